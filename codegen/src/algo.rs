@@ -1,0 +1,439 @@
+//! Rigid-body algorithms, written once over any [`Scalar`]: forward
+//! kinematics, RNEA, CRBA, point Jacobians and `J̇q̇`, the stance map and the
+//! edge-moment rows. Motion and force vectors are in body coordinates
+//! (Featherstone's conventions); kinematic outputs are in the world frame.
+
+use crate::linalg::{Mat3, Vec3};
+use crate::model::{JointMotion, Model, EDGES, GRAVITY, LEGS, NV};
+use crate::scalar::Scalar;
+
+/// A body frame's pose in its parent (or the world): `x_parent = rotation·x + translation`.
+#[derive(Clone, Copy, Debug)]
+pub struct Pose<S> {
+    /// Rotation, columns are the body axes in parent coordinates.
+    pub rotation: Mat3<S>,
+    /// Origin in parent coordinates, m.
+    pub translation: Vec3<S>,
+}
+
+/// A spatial motion vector (angular, linear at the frame origin).
+#[derive(Clone, Copy, Debug)]
+pub struct Motion<S> {
+    /// Angular part, rad/s (or rad/s²).
+    pub angular: Vec3<S>,
+    /// Linear part at the origin, m/s (or m/s²).
+    pub linear: Vec3<S>,
+}
+
+/// A spatial force vector (moment about the frame origin, force).
+#[derive(Clone, Copy, Debug)]
+pub struct Force<S> {
+    /// Moment, N·m.
+    pub moment: Vec3<S>,
+    /// Force, N.
+    pub force: Vec3<S>,
+}
+
+/// A spatial inertia about a frame origin: mass, first moment `h = m·c` and
+/// rotational inertia about the origin.
+#[derive(Clone, Copy, Debug)]
+pub struct Inertia<S> {
+    /// Mass, kg.
+    pub mass: S,
+    /// First mass moment `m·c`, kg·m.
+    pub first_moment: Vec3<S>,
+    /// Rotational inertia about the frame origin, kg·m².
+    pub rotational: Mat3<S>,
+}
+
+/// Body poses for one configuration.
+#[derive(Clone, Debug)]
+pub struct Kinematics<S> {
+    /// Each body in its parent.
+    pub local: Vec<Pose<S>>,
+    /// Each body in the world.
+    pub world: Vec<Pose<S>>,
+}
+
+/// Everything the generated kernels compute, for one state (see the conventions).
+#[derive(Clone, Debug)]
+pub struct Dynamics<S> {
+    /// Mass matrix `M(q)`, 18×18.
+    pub mass_matrix: Vec<Vec<S>>,
+    /// Coriolis and centrifugal terms `V(q, q̇)`, 18.
+    pub coriolis: Vec<S>,
+    /// Gravity terms `G(q)`, 18.
+    pub gravity: Vec<S>,
+    /// Foot positions, world, m.
+    pub feet: [Vec3<S>; LEGS],
+    /// Foot Jacobians, 12×18 (world linear velocity per foot).
+    pub foot_jacobian: Vec<Vec<S>>,
+    /// `J̇ q̇`, 12, m/s².
+    pub foot_bias: Vec<S>,
+    /// Stance map `S`, 18×6.
+    pub stance_map: Vec<[S; 6]>,
+    /// Stance offset `c`, 18: `q̈ = S β̈ + c`.
+    pub stance_offset: Vec<S>,
+    /// Edge rows `L¹`, 4×6, edge order 41, 34, 23, 12.
+    pub edge_gain: [[S; 6]; 4],
+    /// Edge offsets `L²`, 4, N·m.
+    pub edge_offset: [S; 4],
+}
+
+impl<S: Scalar> Motion<S> {
+    fn zero() -> Self {
+        Motion { angular: Vec3::zero(), linear: Vec3::zero() }
+    }
+    fn add(&self, o: &Self) -> Self {
+        Motion { angular: self.angular.add(&o.angular), linear: self.linear.add(&o.linear) }
+    }
+    fn scale(&self, s: S) -> Self {
+        Motion { angular: self.angular.scale(s), linear: self.linear.scale(s) }
+    }
+    /// Motion cross product `self ×ₘ m`.
+    fn cross_motion(&self, m: &Motion<S>) -> Motion<S> {
+        Motion {
+            angular: self.angular.cross(&m.angular),
+            linear: self.angular.cross(&m.linear).add(&self.linear.cross(&m.angular)),
+        }
+    }
+    /// Force cross product `self ×f f`.
+    fn cross_force(&self, f: &Force<S>) -> Force<S> {
+        Force {
+            moment: self.angular.cross(&f.moment).add(&self.linear.cross(&f.force)),
+            force: self.angular.cross(&f.force),
+        }
+    }
+    /// Power pairing with a force.
+    fn dot(&self, f: &Force<S>) -> S {
+        self.angular.dot(&f.moment) + self.linear.dot(&f.force)
+    }
+}
+
+impl<S: Scalar> Force<S> {
+    fn add(&self, o: &Self) -> Self {
+        Force { moment: self.moment.add(&o.moment), force: self.force.add(&o.force) }
+    }
+}
+
+impl<S: Scalar> Pose<S> {
+    /// A motion of the parent frame seen in this frame.
+    fn motion_from_parent(&self, m: &Motion<S>) -> Motion<S> {
+        Motion {
+            angular: self.rotation.tr_mul_vec(&m.angular),
+            linear: self.rotation.tr_mul_vec(&m.linear.add(&m.angular.cross(&self.translation))),
+        }
+    }
+    /// A force of this frame seen in the parent frame.
+    fn force_to_parent(&self, f: &Force<S>) -> Force<S> {
+        let force = self.rotation.mul_vec(&f.force);
+        Force { moment: self.rotation.mul_vec(&f.moment).add(&self.translation.cross(&force)), force }
+    }
+    /// An inertia about this frame seen about the parent frame.
+    fn inertia_to_parent(&self, i: &Inertia<S>) -> Inertia<S> {
+        let r = &self.rotation;
+        let rh = r.mul_vec(&i.first_moment);
+        let (p, rhx) = (Mat3::skew(&self.translation), Mat3::skew(&rh));
+        let rotated = r.mul(&i.rotational).mul(&r.transpose());
+        let coupling = p.mul(&rhx).add(&rhx.mul(&p));
+        let pp = p.mul(&p);
+        let shift = Mat3(pp.0.map(|row| row.map(|x| x * i.mass)));
+        Inertia {
+            mass: i.mass,
+            first_moment: rh.add(&self.translation.scale(i.mass)),
+            rotational: rotated.sub(&coupling).sub(&shift),
+        }
+    }
+}
+
+impl<S: Scalar> Inertia<S> {
+    fn of_body(model: &Model, body: usize) -> Inertia<S> {
+        let mp = &model.bodies[body].mass;
+        let c = Vec3::<S>::constant(mp.com);
+        let m = S::from_f64(mp.mass);
+        let cx = Mat3::<S>::skew(&c);
+        let cc = cx.mul(&cx);
+        let rotational = Mat3::constant(mp.inertia).sub(&Mat3(cc.0.map(|r| r.map(|x| x * m))));
+        Inertia { mass: m, first_moment: c.scale(m), rotational }
+    }
+    fn add(&self, o: &Self) -> Self {
+        Inertia {
+            mass: self.mass + o.mass,
+            first_moment: self.first_moment.add(&o.first_moment),
+            rotational: self.rotational.add(&o.rotational),
+        }
+    }
+    /// Momentum `I·v` of a motion.
+    fn apply(&self, v: &Motion<S>) -> Force<S> {
+        Force {
+            moment: self.rotational.mul_vec(&v.angular).add(&self.first_moment.cross(&v.linear)),
+            force: v.linear.scale(self.mass).sub(&self.first_moment.cross(&v.angular)),
+        }
+    }
+}
+
+/// The joint's motion subspace in its body's coordinates.
+fn subspace<S: Scalar>(motion: &JointMotion) -> Motion<S> {
+    match *motion {
+        JointMotion::Revolute { axis } => Motion { angular: Vec3::constant(axis), linear: Vec3::zero() },
+        JointMotion::Prismatic { axis } => Motion { angular: Vec3::zero(), linear: Vec3::constant(axis) },
+    }
+}
+
+/// Each body's pose in its parent and in the world.
+pub fn forward_kinematics<S: Scalar>(model: &Model, q: &[S]) -> Kinematics<S> {
+    let mut local = Vec::with_capacity(model.bodies.len());
+    let mut world: Vec<Pose<S>> = Vec::with_capacity(model.bodies.len());
+    for body in &model.bodies {
+        let angle = q[body.v_index];
+        let placement = Pose {
+            rotation: Mat3::constant(body.placement.rotation),
+            translation: Vec3::constant(body.placement.translation),
+        };
+        let pose = match body.motion {
+            JointMotion::Revolute { axis } => {
+                let sin = angle.sin().label(&format!("s_{}", body.joint_name));
+                let cos = angle.cos().label(&format!("c_{}", body.joint_name));
+                Pose { rotation: placement.rotation.mul(&Mat3::axis_angle(axis, sin, cos)), ..placement }
+            }
+            JointMotion::Prismatic { axis } => Pose {
+                translation: placement
+                    .translation
+                    .add(&placement.rotation.mul_vec(&Vec3::constant(axis).scale(angle))),
+                ..placement
+            },
+        };
+        let in_world = match body.parent {
+            None => pose,
+            Some(p) => Pose {
+                rotation: world[p].rotation.mul(&pose.rotation),
+                translation: world[p].translation.add(&world[p].rotation.mul_vec(&pose.translation)),
+            },
+        };
+        world.push(Pose { translation: in_world.translation.label(&format!("p_{}", body.name)), ..in_world });
+        local.push(pose);
+    }
+    Kinematics { local, world }
+}
+
+/// Body velocities and accelerations (body coordinates) for `qd`, `qdd` and a
+/// uniform field `field` (the world's acceleration, `-g` for gravity).
+fn motion_pass<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    qd: &[S],
+    qdd: &[S],
+    field: [f64; 3],
+) -> (Vec<Motion<S>>, Vec<Motion<S>>) {
+    let world_acc = Motion { angular: Vec3::zero(), linear: Vec3::constant(field) };
+    let (mut vel, mut acc): (Vec<Motion<S>>, Vec<Motion<S>>) = (Vec::new(), Vec::new());
+    for (i, body) in model.bodies.iter().enumerate() {
+        let (v_parent, a_parent) = match body.parent {
+            None => (Motion::zero(), world_acc),
+            Some(p) => (vel[p], acc[p]),
+        };
+        let s = subspace::<S>(&body.motion);
+        let joint_vel = s.scale(qd[body.v_index]);
+        let v = kin.local[i].motion_from_parent(&v_parent).add(&joint_vel);
+        let a = kin.local[i]
+            .motion_from_parent(&a_parent)
+            .add(&s.scale(qdd[body.v_index]))
+            .add(&v.cross_motion(&joint_vel));
+        vel.push(v);
+        acc.push(a);
+    }
+    (vel, acc)
+}
+
+/// Inverse dynamics (RNEA): `τ = M q̈ + V + G` with gravity `gravity` (world, m/s²).
+pub fn rnea<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S], qdd: &[S], gravity: [f64; 3]) -> Vec<S> {
+    let (vel, acc) = motion_pass(model, kin, qd, qdd, gravity.map(|g| -g));
+    let mut forces: Vec<Force<S>> = (0..model.bodies.len())
+        .map(|i| {
+            let inertia = Inertia::of_body(model, i);
+            inertia.apply(&acc[i]).add(&vel[i].cross_force(&inertia.apply(&vel[i])))
+        })
+        .collect();
+    let mut tau = vec![S::zero(); NV];
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        tau[body.v_index] = subspace::<S>(&body.motion).dot(&forces[i]);
+        if let Some(p) = body.parent {
+            forces[p] = forces[p].add(&kin.local[i].force_to_parent(&forces[i]));
+        }
+    }
+    tau
+}
+
+/// The mass matrix by the composite-rigid-body algorithm.
+pub fn crba<S: Scalar>(model: &Model, kin: &Kinematics<S>) -> Vec<Vec<S>> {
+    let mut composite: Vec<Inertia<S>> =
+        (0..model.bodies.len()).map(|i| Inertia::of_body(model, i)).collect();
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(p) = body.parent {
+            composite[p] = composite[p].add(&kin.local[i].inertia_to_parent(&composite[i]));
+        }
+    }
+    let mut m = vec![vec![S::zero(); NV]; NV];
+    for (i, body) in model.bodies.iter().enumerate() {
+        let mut f = composite[i].apply(&subspace(&body.motion));
+        let vi = body.v_index;
+        m[vi][vi] = subspace::<S>(&body.motion).dot(&f);
+        let mut j = i;
+        while let Some(p) = model.bodies[j].parent {
+            f = kin.local[j].force_to_parent(&f);
+            j = p;
+            let vj = model.bodies[j].v_index;
+            m[vj][vi] = subspace::<S>(&model.bodies[j].motion).dot(&f);
+            m[vi][vj] = m[vj][vi];
+        }
+    }
+    m
+}
+
+/// World position of a point fixed in `body` at `point` (body frame).
+pub fn point_position<S: Scalar>(kin: &Kinematics<S>, body: usize, point: [f64; 3]) -> Vec3<S> {
+    let pose = &kin.world[body];
+    pose.translation.add(&pose.rotation.mul_vec(&Vec3::constant(point)))
+}
+
+/// World linear-velocity Jacobian (3 × 18) of a point fixed in `body`.
+pub fn point_jacobian<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    body: usize,
+    point: [f64; 3],
+) -> [Vec<S>; 3] {
+    let p = point_position(kin, body, point);
+    let mut jac: [Vec<S>; 3] = std::array::from_fn(|_| vec![S::zero(); NV]);
+    for j in model.chain(body) {
+        let pose = &kin.world[j];
+        let column = match model.bodies[j].motion {
+            JointMotion::Revolute { axis } => {
+                pose.rotation.mul_vec(&Vec3::constant(axis)).cross(&p.sub(&pose.translation))
+            }
+            JointMotion::Prismatic { axis } => pose.rotation.mul_vec(&Vec3::constant(axis)),
+        };
+        for (r, row) in jac.iter_mut().enumerate() {
+            row[model.bodies[j].v_index] = column.at(r);
+        }
+    }
+    jac
+}
+
+/// `J̇ q̇` of a point fixed in `body`: its classical acceleration (world) at `q̈ = 0`,
+/// from the body velocities `vel` and zero-`q̈` accelerations `bias` of [`motion_pass`].
+fn point_bias<S: Scalar>(
+    kin: &Kinematics<S>,
+    vel: &[Motion<S>],
+    bias: &[Motion<S>],
+    body: usize,
+    point: [f64; 3],
+) -> Vec3<S> {
+    let (v, a) = (&vel[body], &bias[body]);
+    let r = Vec3::constant(point);
+    let point_vel = v.linear.add(&v.angular.cross(&r));
+    let local = a.linear.add(&a.angular.cross(&r)).add(&v.angular.cross(&point_vel));
+    kin.world[body].rotation.mul_vec(&local)
+}
+
+/// `J̇ q̇` of every foot, 12 (world, m/s²).
+pub fn foot_bias<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S]) -> Vec<S> {
+    let (vel, bias) = motion_pass(model, kin, qd, &[S::zero(); NV], [0.0; 3]);
+    model.feet.iter().flat_map(|f| point_bias(kin, &vel, &bias, f.body, f.point).0).collect()
+}
+
+/// The stance map `S` (18 × 6) and offset `c` (18) with every foot held:
+/// `q̈ = S β̈ + c`, each leg's 3×3 Jacobian inverted in closed form.
+pub fn stance_map<S: Scalar>(foot_jacobian: &[Vec<S>], foot_bias: &[S]) -> (Vec<[S; 6]>, Vec<S>) {
+    let mut s = vec![[S::zero(); 6]; NV];
+    let mut c = vec![S::zero(); NV];
+    for (k, row) in s.iter_mut().enumerate().take(6) {
+        row[k] = S::one();
+    }
+    for leg in 0..LEGS {
+        let rows = &foot_jacobian[3 * leg..3 * leg + 3];
+        let cols = 6 + 3 * leg;
+        let leg_jac = Mat3([0, 1, 2].map(|r| [0, 1, 2].map(|k| rows[r][cols + k])));
+        let inv = leg_jac.inverse();
+        for r in 0..3 {
+            for b in 0..6 {
+                s[cols + r][b] = -(0..3).fold(S::zero(), |acc, k| acc + inv.0[r][k] * rows[k][b]);
+            }
+            c[cols + r] = -(0..3).fold(S::zero(), |acc, k| acc + inv.0[r][k] * foot_bias[3 * leg + k]);
+        }
+    }
+    (s, c)
+}
+
+/// The edge-moment rows: `M_e = L¹_e β̈ + L²_e` for the edges 41, 34, 23, 12.
+///
+/// With the segment CoM accelerations `a_k = A_k β̈ + d_k`, the sums
+/// `Σ m_k A_k`, `Σ m_k p_k × A_k`, `Σ m_k (g − d_k)` and `Σ m_k p_k × (g − d_k)`
+/// are formed once; each edge then takes moments about its start foot `P_j`.
+pub fn edge_rows<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    qd: &[S],
+    feet: &[Vec3<S>; LEGS],
+    stance: &(Vec<[S; 6]>, Vec<S>),
+) -> ([[S; 6]; 4], [S; 4]) {
+    let (vel, bias) = motion_pass(model, kin, qd, &[S::zero(); NV], [0.0; 3]);
+    let (s, c) = stance;
+    let mut force_gain = [Vec3::<S>::zero(); 6];
+    let mut moment_gain = [Vec3::<S>::zero(); 6];
+    let mut force_offset = Vec3::<S>::zero();
+    let mut moment_offset = Vec3::<S>::zero();
+    for &k in &model.segments {
+        let com = model.bodies[k].mass.com;
+        let m = S::from_f64(model.bodies[k].mass.mass);
+        let p = point_position(kin, k, com).label(&format!("com_{}", model.bodies[k].name));
+        let jac = point_jacobian(model, kin, k, com);
+        let row =
+            |r: usize, col: &dyn Fn(usize) -> S| (0..NV).fold(S::zero(), |acc, v| acc + jac[r][v] * col(v));
+        for b in 0..6 {
+            let a = Vec3([0, 1, 2].map(|r| row(r, &|v| s[v][b])));
+            force_gain[b] = force_gain[b].add(&a.scale(m));
+            moment_gain[b] = moment_gain[b].add(&p.cross(&a).scale(m));
+        }
+        let d = Vec3([0, 1, 2].map(|r| row(r, &|v| c[v]))).add(&point_bias(kin, &vel, &bias, k, com));
+        let net = Vec3::<S>::constant(GRAVITY).sub(&d).scale(m);
+        force_offset = force_offset.add(&net);
+        moment_offset = moment_offset.add(&p.cross(&net));
+    }
+    let mut gain = [[S::zero(); 6]; 4];
+    let mut offset = [S::zero(); 4];
+    for (e, &(i, j)) in EDGES.iter().enumerate() {
+        let d = feet[i].sub(&feet[j]);
+        let dir = d.scale(S::one() / d.dot(&d).sqrt());
+        let about_foot = |moment: &Vec3<S>, force: &Vec3<S>| dir.dot(&moment.sub(&feet[j].cross(force)));
+        for b in 0..6 {
+            gain[e][b] = -about_foot(&moment_gain[b], &force_gain[b]);
+        }
+        offset[e] = about_foot(&moment_offset, &force_offset);
+    }
+    (gain, offset)
+}
+
+/// Every kernel for one state `(q, q̇)`.
+pub fn dynamics<S: Scalar>(model: &Model, q: &[S], qd: &[S]) -> Dynamics<S> {
+    let kin = forward_kinematics(model, q);
+    let zero = [S::zero(); NV];
+    let feet = std::array::from_fn(|l| point_position(&kin, model.feet[l].body, model.feet[l].point));
+    let foot_jacobian: Vec<Vec<S>> =
+        model.feet.iter().flat_map(|f| point_jacobian(model, &kin, f.body, f.point)).collect();
+    let foot_bias = foot_bias(model, &kin, qd);
+    let stance = stance_map(&foot_jacobian, &foot_bias);
+    let (edge_gain, edge_offset) = edge_rows(model, &kin, qd, &feet, &stance);
+    Dynamics {
+        mass_matrix: crba(model, &kin),
+        coriolis: rnea(model, &kin, qd, &zero, [0.0; 3]),
+        gravity: rnea(model, &kin, &zero, &zero, GRAVITY),
+        feet,
+        foot_jacobian,
+        foot_bias,
+        stance_map: stance.0,
+        stance_offset: stance.1,
+        edge_gain,
+        edge_offset,
+    }
+}

@@ -1,0 +1,454 @@
+//! The emitter: records every kernel in one expression graph, then prints
+//! each as a straight-line Rust function (`quote` → `syn::File` →
+//! `prettyplease`), under a `tera`-rendered provenance header.
+
+use crate::algo;
+use crate::model::{EDGE_NAMES, NV};
+use crate::robot::Robot;
+use crate::sym::{Expr, Graph, Node, OpCounts};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::quote;
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+/// Version of the generator, written into every generated file.
+pub const GENERATOR_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Largest number of operations folded into one expression before a `let`.
+const MAX_INLINE: usize = 6;
+
+/// The generated source and what went into it.
+#[derive(Debug, Clone)]
+pub struct Generated {
+    /// Formatted Rust source of the kernels module.
+    pub source: String,
+    /// Per kernel: name, operation counts, lines of generated code.
+    pub kernels: Vec<KernelReport>,
+}
+
+/// What one generated function costs.
+#[derive(Debug, Clone)]
+pub struct KernelReport {
+    /// Function name.
+    pub name: String,
+    /// Operations in its body (each shared subexpression counted once).
+    pub ops: OpCounts,
+    /// Lines of formatted code.
+    pub lines: usize,
+}
+
+/// An output slot of a kernel, assigned an expression.
+#[derive(Clone)]
+struct Output {
+    target: TokenStream,
+    expr: Expr,
+}
+
+/// One function to emit.
+struct KernelSpec {
+    name: &'static str,
+    doc: String,
+    params: TokenStream,
+    zero_fill: Vec<TokenStream>,
+    outputs: Vec<Output>,
+}
+
+/// Generates the kernels of `robot`. `toml_text` and `urdf_text` are the
+/// exact sources (hashed into the header and embedded for the runtime).
+pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
+    Graph::begin();
+    let names = robot.model.coordinate_names();
+    let q: Vec<Expr> =
+        (0..NV).map(|i| Graph::input(&format!("q_{}", ident_text(&names[i])), "q", i)).collect();
+    let qd: Vec<Expr> =
+        (0..NV).map(|i| Graph::input(&format!("qd_{}", ident_text(&names[i])), "qd", i)).collect();
+    let dynamics = algo::dynamics(&robot.model, &q, &qd);
+    let graph = Graph::take();
+    let specs = kernel_specs(&dynamics);
+    let mut items = Vec::new();
+    let mut kernels = Vec::new();
+    for spec in &specs {
+        let (tokens, ops) = emit_function(&graph, spec);
+        let lines =
+            prettyplease::unparse(&syn::parse2(tokens.clone()).expect("emitted code parses")).lines().count();
+        kernels.push(KernelReport { name: spec.name.to_string(), ops, lines });
+        items.push(tokens);
+    }
+    let constants = constants(robot, &kernels, toml_text, urdf_text);
+    let file: syn::File = syn::parse2(quote!(#constants #(#items)*)).expect("emitted code parses");
+    let body = prettyplease::unparse(&file);
+    let header = header(robot, toml_text, urdf_text, &kernels);
+    Generated { source: format!("{header}\n{body}"), kernels }
+}
+
+fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
+    let q_param = quote!(q: &[f64; 18]);
+    let qd_param = quote!(qd: &[f64; 18]);
+    let matrix = |prefix: TokenStream, rows: &[Vec<Expr>]| -> Vec<Output> {
+        rows.iter()
+            .enumerate()
+            .flat_map(|(i, row)| {
+                let prefix = prefix.clone();
+                row.iter().enumerate().map(move |(j, &e)| {
+                    let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                    Output { target: quote!(#prefix[#i][#j]), expr: e }
+                })
+            })
+            .collect()
+    };
+    let vector = |prefix: TokenStream, v: &[Expr]| -> Vec<Output> {
+        v.iter()
+            .enumerate()
+            .map(|(i, &e)| {
+                let i = Literal::usize_unsuffixed(i);
+                Output { target: quote!(#prefix[#i]), expr: e }
+            })
+            .collect()
+    };
+    let feet: Vec<Vec<Expr>> = d.feet.iter().map(|f| f.0.to_vec()).collect();
+    let s_rows: Vec<Vec<Expr>> = d.stance_map.iter().map(|r| r.to_vec()).collect();
+    let gain_rows: Vec<Vec<Expr>> = d.edge_gain.iter().map(|r| r.to_vec()).collect();
+    let all_outputs = [
+        matrix(quote!(out.mass_matrix), &d.mass_matrix),
+        vector(quote!(out.coriolis), &d.coriolis),
+        vector(quote!(out.gravity), &d.gravity),
+        matrix(quote!(out.feet), &feet),
+        matrix(quote!(out.foot_jacobian), &d.foot_jacobian),
+        vector(quote!(out.foot_bias), &d.foot_bias),
+        matrix(quote!(out.stance_map), &s_rows),
+        vector(quote!(out.stance_offset), &d.stance_offset),
+        matrix(quote!(out.edge_gain), &gain_rows),
+        vector(quote!(out.edge_offset), &d.edge_offset),
+    ]
+    .concat();
+    let edges = EDGE_NAMES.join(", ");
+    vec![
+        KernelSpec {
+            name: "mass_matrix",
+            doc: "Mass matrix `M(q)` (18×18) in the conventions' coordinates.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
+            zero_fill: vec![quote!(*out = [[0.0; 18]; 18];)],
+            outputs: matrix(quote!(out), &d.mass_matrix),
+        },
+        KernelSpec {
+            name: "coriolis",
+            doc: "Coriolis and centrifugal terms `V(q, q̇) = C q̇` (18), gravity excluded.".into(),
+            params: quote!(#q_param, #qd_param, out: &mut [f64; 18]),
+            zero_fill: vec![quote!(*out = [0.0; 18];)],
+            outputs: vector(quote!(out), &d.coriolis),
+        },
+        KernelSpec {
+            name: "gravity",
+            doc: "Gravity terms `G(q)` (18) for g = (0, 0, −9.81) m/s².".into(),
+            params: quote!(#q_param, out: &mut [f64; 18]),
+            zero_fill: vec![quote!(*out = [0.0; 18];)],
+            outputs: vector(quote!(out), &d.gravity),
+        },
+        KernelSpec {
+            name: "feet",
+            doc: "Foot contact points in the world frame (m), leg order.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 3]; 4]),
+            zero_fill: vec![quote!(*out = [[0.0; 3]; 4];)],
+            outputs: matrix(quote!(out), &feet),
+        },
+        KernelSpec {
+            name: "foot_jacobian",
+            doc: "Foot Jacobians `J` (12×18): world linear velocity of each foot.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 18]; 12]),
+            zero_fill: vec![quote!(*out = [[0.0; 18]; 12];)],
+            outputs: matrix(quote!(out), &d.foot_jacobian),
+        },
+        KernelSpec {
+            name: "foot_bias",
+            doc: "`J̇ q̇` (12, m/s², world): foot accelerations at zero `q̈`.".into(),
+            params: quote!(#q_param, #qd_param, out: &mut [f64; 12]),
+            zero_fill: vec![quote!(*out = [0.0; 12];)],
+            outputs: vector(quote!(out), &d.foot_bias),
+        },
+        KernelSpec {
+            name: "stance_map",
+            doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
+            params: quote!(#q_param, #qd_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
+            zero_fill: vec![quote!(*s = [[0.0; 6]; 18];), quote!(*c = [0.0; 18];)],
+            outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
+        },
+        KernelSpec {
+            name: "edge_rows",
+            doc: format!(
+                "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
+            ),
+            params: quote!(#q_param, #qd_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
+            zero_fill: vec![quote!(*gain = [[0.0; 6]; 4];), quote!(*offset = [0.0; 4];)],
+            outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
+        },
+        KernelSpec {
+            name: "all",
+            doc: "Every kernel at once, sharing the kinematics between them.".into(),
+            params: quote!(#q_param, #qd_param, out: &mut pushrec_codegen::KernelOutputs),
+            zero_fill: vec![quote!(*out = pushrec_codegen::KernelOutputs::default();)],
+            outputs: all_outputs,
+        },
+    ]
+}
+
+/// How a node appears in the function: its tokens and their precedence.
+#[derive(Clone)]
+struct Rendered {
+    tokens: TokenStream,
+    precedence: u8,
+    /// Operations folded into `tokens`.
+    size: usize,
+}
+
+const ADD: u8 = 1;
+const MUL: u8 = 2;
+const UNARY: u8 = 3;
+const ATOM: u8 = 4;
+
+fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
+    let live = reachable(graph, spec.outputs.iter().map(|o| o.expr));
+    let mut uses: HashMap<Expr, usize> = HashMap::new();
+    for &e in &live {
+        for operand in graph.node(e).operands() {
+            *uses.entry(operand).or_default() += 1;
+        }
+    }
+    for output in &spec.outputs {
+        *uses.entry(output.expr).or_default() += 2;
+    }
+    let mut names = Names::default();
+    let mut rendered: HashMap<Expr, Rendered> = HashMap::new();
+    let mut inputs = Vec::new();
+    let mut lets = Vec::new();
+    for &e in &live {
+        let r = render(graph, e, &rendered);
+        let keep_inline = matches!(graph.node(e), Node::Const(_))
+            || (!matches!(graph.node(e), Node::Input(_))
+                && uses.get(&e) == Some(&1)
+                && !graph.labels.contains_key(&e)
+                && r.size <= MAX_INLINE);
+        if keep_inline {
+            rendered.insert(e, r);
+            continue;
+        }
+        let name = match graph.node(e) {
+            Node::Input(n) => graph.inputs[n as usize].name.clone(),
+            _ => graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0)),
+        };
+        let ident = names.unique(&name);
+        match graph.node(e) {
+            Node::Input(n) => {
+                let input = &graph.inputs[n as usize];
+                let array = Ident::new(&input.array, Span::call_site());
+                let index = Literal::usize_unsuffixed(input.index);
+                inputs.push(quote!(let #ident = #array[#index];));
+            }
+            _ => {
+                let value = r.tokens;
+                lets.push(quote!(let #ident = #value;));
+            }
+        }
+        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 });
+    }
+    let assignments = spec.outputs.iter().filter(|o| graph.constant(o.expr) != Some(0.0)).map(|o| {
+        let target = &o.target;
+        let value = &rendered[&o.expr].tokens;
+        quote!(#target = #value;)
+    });
+    let ops = OpCounts::of(graph, live.iter().copied());
+    let (name, doc, params, zero_fill) =
+        (Ident::new(spec.name, Span::call_site()), &spec.doc, &spec.params, &spec.zero_fill);
+    let tokens = quote! {
+        #[doc = #doc]
+        #[inline(never)]
+        pub fn #name(#params) {
+            #(#inputs)*
+            #(#lets)*
+            #(#zero_fill)*
+            #(#assignments)*
+        }
+    };
+    (tokens, ops)
+}
+
+/// Nodes reachable from `roots`, in topological (index) order.
+fn reachable(graph: &Graph, roots: impl Iterator<Item = Expr>) -> Vec<Expr> {
+    let mut seen = vec![false; graph.nodes.len()];
+    let mut stack: Vec<Expr> = roots.collect();
+    while let Some(e) = stack.pop() {
+        if !std::mem::replace(&mut seen[e.0 as usize], true) {
+            stack.extend(graph.node(e).operands());
+        }
+    }
+    (0..graph.nodes.len()).filter(|&i| seen[i]).map(|i| Expr(i as u32)).collect()
+}
+
+fn render(graph: &Graph, e: Expr, done: &HashMap<Expr, Rendered>) -> Rendered {
+    let wrap = |operand: Expr, min: u8| -> (TokenStream, usize) {
+        let r = &done[&operand];
+        let t = &r.tokens;
+        if r.precedence < min {
+            (quote!((#t)), r.size)
+        } else {
+            (t.clone(), r.size)
+        }
+    };
+    let binary = |a: Expr, b: Expr, op: TokenStream, prec: u8| {
+        let ((ta, sa), (tb, sb)) = (wrap(a, prec), wrap(b, prec + 1));
+        Rendered { tokens: quote!(#ta #op #tb), precedence: prec, size: sa + sb + 1 }
+    };
+    let method = |a: Expr, name: &str| {
+        let (ta, sa) = wrap(a, ATOM);
+        let m = Ident::new(name, Span::call_site());
+        Rendered { tokens: quote!(#ta.#m()), precedence: ATOM, size: sa + 1 }
+    };
+    match graph.node(e) {
+        Node::Const(bits) => literal(f64::from_bits(bits)),
+        Node::Input(n) => {
+            let ident = Ident::new(&graph.inputs[n as usize].name, Span::call_site());
+            Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 }
+        }
+        Node::Add(a, b) => binary(a, b, quote!(+), ADD),
+        Node::Sub(a, b) => binary(a, b, quote!(-), ADD),
+        Node::Mul(a, b) => binary(a, b, quote!(*), MUL),
+        Node::Div(a, b) => binary(a, b, quote!(/), MUL),
+        Node::Neg(a) => {
+            let (ta, sa) = wrap(a, ATOM);
+            Rendered { tokens: quote!(-#ta), precedence: UNARY, size: sa + 1 }
+        }
+        Node::Sin(a) => method(a, "sin"),
+        Node::Cos(a) => method(a, "cos"),
+        Node::Sqrt(a) => method(a, "sqrt"),
+    }
+}
+
+fn literal(v: f64) -> Rendered {
+    let text = format!("{:?}", v.abs());
+    let lit = syn::LitFloat::new(&text, Span::call_site());
+    if v.is_sign_negative() {
+        Rendered { tokens: quote!(-#lit), precedence: UNARY, size: 0 }
+    } else {
+        Rendered { tokens: quote!(#lit), precedence: ATOM, size: 0 }
+    }
+}
+
+/// Unique local names.
+#[derive(Default)]
+struct Names {
+    taken: HashSet<String>,
+}
+
+impl Names {
+    fn unique(&mut self, base: &str) -> Ident {
+        let mut name = base.to_string();
+        let mut n = 2;
+        while !self.taken.insert(name.clone()) {
+            name = format!("{base}_{n}");
+            n += 1;
+        }
+        Ident::new(&name, Span::call_site())
+    }
+}
+
+/// A Rust identifier made from a URDF name: lower case, `_` for anything else.
+pub fn ident_text(name: &str) -> String {
+    let mut s: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
+}
+
+fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text: &str) -> TokenStream {
+    let name = &robot.name;
+    let coords = robot.model.coordinate_names();
+    let coords = coords.iter().map(|c| c.as_str());
+    let toml_path = absolute(&robot.toml_path);
+    let urdf_path = absolute(&robot.urdf_path);
+    let (toml_hash, urdf_hash) = (fnv1a(toml_text), fnv1a(urdf_text));
+    let counts = kernels.iter().map(|k| {
+        let n = &k.name;
+        let o = k.ops;
+        let (a, m, d, g, t, s, l) = (o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines);
+        quote!(pushrec_codegen::KernelCost { name: #n, adds: #a, muls: #m, divs: #d, negs: #g, trig: #t, sqrts: #s, lines: #l })
+    });
+    let n_kernels = kernels.len();
+    quote! {
+        /// Name of the robot (URDF `<robot name>`).
+        pub const ROBOT_NAME: &str = #name;
+        /// The 18 coordinates in q order.
+        pub const COORDINATES: [&str; 18] = [#(#coords),*];
+        /// Path of the robot.toml the kernels were generated from.
+        pub const ROBOT_TOML_PATH: &str = #toml_path;
+        /// Path of the URDF the kernels were generated from.
+        pub const URDF_PATH: &str = #urdf_path;
+        /// The robot.toml text the kernels were generated from.
+        pub const ROBOT_TOML: &str = include_str!(#toml_path);
+        /// The URDF text the kernels were generated from.
+        pub const URDF: &str = include_str!(#urdf_path);
+        /// FNV-1a 64-bit hashes of robot.toml and the URDF.
+        pub const SOURCE_HASHES: [u64; 2] = [#toml_hash, #urdf_hash];
+        /// Version of pushrec-codegen that wrote this file.
+        pub const GENERATOR_VERSION: &str = #GENERATOR_VERSION;
+        /// Operation counts and generated lines of each kernel.
+        pub const KERNEL_COSTS: [pushrec_codegen::KernelCost; #n_kernels] = [#(#counts),*];
+    }
+}
+
+fn absolute(path: &Path) -> String {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string()
+}
+
+/// FNV-1a, 64 bit: a stable content hash for the provenance header.
+pub fn fnv1a(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+const HEADER: &str = r#"// @generated by pushrec-codegen {{ version }} — DO NOT EDIT.
+//
+// Dynamics kernels of robot `{{ robot }}`, straight-line code from the
+// expression graph of pushrec-codegen's generic algorithms (CRBA, RNEA,
+// point Jacobians, stance map, edge moments), shared subexpressions computed once.
+//
+// Sources:
+//   {{ toml }}  (FNV-1a {{ toml_hash }})
+//   {{ urdf }}  (FNV-1a {{ urdf_hash }})
+//
+// `cargo build` regenerates this file when a source or the generator changes.
+// Print it with `pushrec codegen --print`.
+//
+// kernel          adds   muls   divs   negs   trig   sqrt  lines
+{% for k in kernels %}// {{ k.name | truncate(length=14, end="") }}{{ k.pad }}{{ k.counts }}
+{% endfor %}"#;
+
+fn header(robot: &Robot, toml_text: &str, urdf_text: &str, kernels: &[KernelReport]) -> String {
+    let rows: Vec<HashMap<&str, String>> = kernels
+        .iter()
+        .map(|k| {
+            let o = k.ops;
+            let counts: String = [o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines]
+                .iter()
+                .map(|c| format!("{c:>7}"))
+                .collect();
+            let pad = " ".repeat(14usize.saturating_sub(k.name.len()));
+            HashMap::from([("name", k.name.clone()), ("pad", pad), ("counts", counts)])
+        })
+        .collect();
+    let mut context = tera::Context::new();
+    context.insert("version", GENERATOR_VERSION);
+    context.insert("robot", &robot.name);
+    context.insert("toml", &absolute(&robot.toml_path));
+    context.insert("urdf", &absolute(&robot.urdf_path));
+    context.insert("toml_hash", &format!("{:016x}", fnv1a(toml_text)));
+    context.insert("urdf_hash", &format!("{:016x}", fnv1a(urdf_text)));
+    context.insert("kernels", &rows);
+    tera::Tera::one_off(HEADER, &context, false).expect("the header template renders")
+}
+
+/// Loads `robot.toml` and generates its kernels; the error names the file at fault.
+pub fn generate_from_file(toml_path: &Path) -> Result<Generated, crate::RobotError> {
+    let sources = crate::robot::Sources::read(toml_path)?;
+    let robot = sources.robot()?;
+    Ok(generate(&robot, &sources.toml_text, &sources.urdf_text))
+}

@@ -1,0 +1,80 @@
+//! The kernel interface shared by the generated code and the generic reference.
+//!
+//! All quantities are in the conventions' coordinates: `q = [x, y, z, roll,
+//! pitch, yaw, LF(3), LH(3), RH(3), RF(3)]`, `q̇ = dq/dt` (Euler rates), SI units,
+//! world frame z up.
+
+use crate::model::NV;
+
+/// Generalized positions or velocities, 18.
+pub type State = [f64; NV];
+
+/// Every kernel's output for one state. Create it with `Default` and reuse it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KernelOutputs {
+    /// `M(q)`, 18×18, kg·m² / kg (mixed units per coordinate).
+    pub mass_matrix: [[f64; NV]; NV],
+    /// `V(q, q̇) = C q̇`, 18, Coriolis and centrifugal terms without gravity.
+    pub coriolis: [f64; NV],
+    /// `G(q)`, 18, gravity terms for `g = (0, 0, −9.81) m/s²`.
+    pub gravity: [f64; NV],
+    /// Foot contact points in the world frame, m, leg order.
+    pub feet: [[f64; 3]; 4],
+    /// Foot Jacobians `J`, 12×18: world linear velocity of each foot, leg order.
+    pub foot_jacobian: [[f64; NV]; 12],
+    /// `J̇ q̇`, 12, m/s², world frame.
+    pub foot_bias: [f64; 12],
+    /// Stance map `S`, 18×6: `q̈ = S β̈ + c` with every foot held.
+    pub stance_map: [[f64; 6]; NV],
+    /// Stance offset `c`, 18.
+    pub stance_offset: [f64; NV],
+    /// Edge rows `L¹`, 4×6, edges 41, 34, 23, 12: `M_e = L¹_e β̈ + L²_e`, N·m per unit β̈.
+    pub edge_gain: [[f64; 6]; 4],
+    /// Edge offsets `L²`, 4, N·m.
+    pub edge_offset: [f64; 4],
+}
+
+/// The dynamics kernels of one robot. Implemented by the generated kernels
+/// (`pushrec_generated::Generated`) and by the generic reference
+/// ([`crate::reference::GenericKernels`]), so callers can swap them.
+pub trait Kernels {
+    /// `M(q)`.
+    fn mass_matrix(&self, q: &State, out: &mut [[f64; NV]; NV]);
+    /// `V(q, q̇)`.
+    fn coriolis(&self, q: &State, qd: &State, out: &mut [f64; NV]);
+    /// `G(q)`.
+    fn gravity(&self, q: &State, out: &mut [f64; NV]);
+    /// Foot positions, world, m.
+    fn feet(&self, q: &State, out: &mut [[f64; 3]; 4]);
+    /// Foot Jacobians, 12×18.
+    fn foot_jacobian(&self, q: &State, out: &mut [[f64; NV]; 12]);
+    /// `J̇ q̇`, 12.
+    fn foot_bias(&self, q: &State, qd: &State, out: &mut [f64; 12]);
+    /// `S` and `c`.
+    fn stance_map(&self, q: &State, qd: &State, s: &mut [[f64; 6]; NV], c: &mut [f64; NV]);
+    /// `L¹` and `L²`.
+    fn edge_rows(&self, q: &State, qd: &State, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]);
+    /// Everything at once, sharing the kinematics.
+    fn all(&self, q: &State, qd: &State, out: &mut KernelOutputs);
+}
+
+/// Cost of one generated kernel, counted on the expression graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelCost {
+    /// Kernel (function) name.
+    pub name: &'static str,
+    /// Additions and subtractions.
+    pub adds: usize,
+    /// Multiplications.
+    pub muls: usize,
+    /// Divisions.
+    pub divs: usize,
+    /// Negations.
+    pub negs: usize,
+    /// Sines and cosines.
+    pub trig: usize,
+    /// Square roots.
+    pub sqrts: usize,
+    /// Lines of generated code.
+    pub lines: usize,
+}

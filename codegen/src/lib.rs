@@ -1,0 +1,31 @@
+//! # pushrec-codegen
+//!
+//! The robot model and its rigid-body algorithms, and (feature `emit`) the
+//! generator that turns them into straight-line Rust kernels.
+//!
+//! - [`robot`] reads `robot.toml` + URDF, folds fixed joints, validates.
+//! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
+//!   the edge-moment rows, written once over a [`Scalar`].
+//! - With `f64` they are the generic reference ([`reference`]); with
+//!   `sym::Expr` they record the expression graph that `emit` prints.
+
+pub mod algo;
+pub mod error;
+pub mod kernels;
+pub mod linalg;
+pub mod model;
+pub mod reference;
+pub mod robot;
+pub mod scalar;
+pub mod spatial;
+pub mod urdf;
+
+#[cfg(feature = "emit")]
+pub mod emit;
+#[cfg(feature = "emit")]
+pub mod sym;
+
+pub use error::RobotError;
+pub use kernels::{KernelCost, KernelOutputs, Kernels};
+pub use robot::Robot;
+pub use scalar::Scalar;

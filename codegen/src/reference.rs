@@ -1,0 +1,93 @@
+//! The generic `f64` reference: the same algorithms the kernels are generated
+//! from, run numerically over the model (they allocate; use them to check and
+//! to compare, not in a control loop).
+
+use crate::algo::{self, Dynamics};
+use crate::kernels::{KernelOutputs, Kernels, State};
+use crate::model::{Model, GRAVITY, NV};
+use crate::robot::Robot;
+
+/// Kernels evaluated by the generic algorithms on a loaded [`Robot`].
+#[derive(Clone, Debug)]
+pub struct GenericKernels {
+    /// The model the algorithms run on.
+    pub model: Model,
+}
+
+impl GenericKernels {
+    /// The reference for `robot`.
+    pub fn new(robot: &Robot) -> Self {
+        GenericKernels { model: robot.model.clone() }
+    }
+
+    fn dynamics(&self, q: &State, qd: &State) -> Dynamics<f64> {
+        algo::dynamics(&self.model, q, qd)
+    }
+}
+
+fn copy_rows<const C: usize>(rows: &[Vec<f64>], out: &mut [[f64; C]]) {
+    for (dst, src) in out.iter_mut().zip(rows) {
+        dst.copy_from_slice(&src[..C]);
+    }
+}
+
+impl Kernels for GenericKernels {
+    fn mass_matrix(&self, q: &State, out: &mut [[f64; NV]; NV]) {
+        copy_rows(&algo::crba(&self.model, &algo::forward_kinematics(&self.model, q)), out);
+    }
+    fn coriolis(&self, q: &State, qd: &State, out: &mut [f64; NV]) {
+        let kin = algo::forward_kinematics(&self.model, q);
+        out.copy_from_slice(&algo::rnea(&self.model, &kin, qd, &[0.0; NV], [0.0; 3]));
+    }
+    fn gravity(&self, q: &State, out: &mut [f64; NV]) {
+        let kin = algo::forward_kinematics(&self.model, q);
+        out.copy_from_slice(&algo::rnea(&self.model, &kin, &[0.0; NV], &[0.0; NV], GRAVITY));
+    }
+    fn feet(&self, q: &State, out: &mut [[f64; 3]; 4]) {
+        let kin = algo::forward_kinematics(&self.model, q);
+        for (dst, foot) in out.iter_mut().zip(&self.model.feet) {
+            *dst = algo::point_position(&kin, foot.body, foot.point).0;
+        }
+    }
+    fn foot_jacobian(&self, q: &State, out: &mut [[f64; NV]; 12]) {
+        let kin = algo::forward_kinematics(&self.model, q);
+        for (l, foot) in self.model.feet.iter().enumerate() {
+            copy_rows(
+                &algo::point_jacobian(&self.model, &kin, foot.body, foot.point),
+                &mut out[3 * l..3 * l + 3],
+            );
+        }
+    }
+    fn foot_bias(&self, q: &State, qd: &State, out: &mut [f64; 12]) {
+        let kin = algo::forward_kinematics(&self.model, q);
+        out.copy_from_slice(&algo::foot_bias(&self.model, &kin, qd));
+    }
+    fn stance_map(&self, q: &State, qd: &State, s: &mut [[f64; 6]; NV], c: &mut [f64; NV]) {
+        let mut jac = [[0.0; NV]; 12];
+        let mut bias = [0.0; 12];
+        self.foot_jacobian(q, &mut jac);
+        self.foot_bias(q, qd, &mut bias);
+        let rows: Vec<Vec<f64>> = jac.iter().map(|r| r.to_vec()).collect();
+        let (map, offset) = algo::stance_map(&rows, &bias);
+        s.copy_from_slice(&map);
+        c.copy_from_slice(&offset);
+    }
+    fn edge_rows(&self, q: &State, qd: &State, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]) {
+        let d = self.dynamics(q, qd);
+        *gain = d.edge_gain;
+        *offset = d.edge_offset;
+    }
+    fn all(&self, q: &State, qd: &State, out: &mut KernelOutputs) {
+        let d = self.dynamics(q, qd);
+        copy_rows(&d.mass_matrix, &mut out.mass_matrix);
+        out.coriolis.copy_from_slice(&d.coriolis);
+        out.gravity.copy_from_slice(&d.gravity);
+        out.feet = d.feet.map(|f| f.0);
+        copy_rows(&d.foot_jacobian, &mut out.foot_jacobian);
+        out.foot_bias.copy_from_slice(&d.foot_bias);
+        out.stance_map.copy_from_slice(&d.stance_map);
+        out.stance_offset.copy_from_slice(&d.stance_offset);
+        out.edge_gain = d.edge_gain;
+        out.edge_offset = d.edge_offset;
+    }
+}

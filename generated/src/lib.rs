@@ -1,0 +1,65 @@
+//! # pushrec-generated
+//!
+//! The dynamics kernels of the configured robot, generated at build time by
+//! `pushrec-codegen` from `PUSHREC_ROBOT` (default
+//! `robots/starleth18/robot.toml`). The source is written to
+//! `target/<profile>/build/pushrec-generated-*/out/kernels.rs`; print it with
+//! `pushrec codegen --print`.
+//!
+//! Every kernel is straight-line code: no loops over links, no heap
+//! allocation. [`Generated`] exposes them through [`Kernels`].
+
+#![allow(clippy::all, clippy::pedantic, unused_parens)]
+
+pub use pushrec_codegen::{KernelCost, KernelOutputs, Kernels};
+
+/// The generated functions and robot constants.
+pub mod kernels {
+    include!(concat!(env!("OUT_DIR"), "/kernels.rs"));
+}
+
+/// The generated source, for `pushrec codegen --print`.
+pub const SOURCE: &str = include_str!(concat!(env!("OUT_DIR"), "/kernels.rs"));
+
+/// The generated kernels as a [`Kernels`] implementation (zero-sized).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Generated;
+
+impl Kernels for Generated {
+    #[inline]
+    fn mass_matrix(&self, q: &[f64; 18], out: &mut [[f64; 18]; 18]) {
+        kernels::mass_matrix(q, out)
+    }
+    #[inline]
+    fn coriolis(&self, q: &[f64; 18], qd: &[f64; 18], out: &mut [f64; 18]) {
+        kernels::coriolis(q, qd, out)
+    }
+    #[inline]
+    fn gravity(&self, q: &[f64; 18], out: &mut [f64; 18]) {
+        kernels::gravity(q, out)
+    }
+    #[inline]
+    fn feet(&self, q: &[f64; 18], out: &mut [[f64; 3]; 4]) {
+        kernels::feet(q, out)
+    }
+    #[inline]
+    fn foot_jacobian(&self, q: &[f64; 18], out: &mut [[f64; 18]; 12]) {
+        kernels::foot_jacobian(q, out)
+    }
+    #[inline]
+    fn foot_bias(&self, q: &[f64; 18], qd: &[f64; 18], out: &mut [f64; 12]) {
+        kernels::foot_bias(q, qd, out)
+    }
+    #[inline]
+    fn stance_map(&self, q: &[f64; 18], qd: &[f64; 18], s: &mut [[f64; 6]; 18], c: &mut [f64; 18]) {
+        kernels::stance_map(q, qd, s, c)
+    }
+    #[inline]
+    fn edge_rows(&self, q: &[f64; 18], qd: &[f64; 18], gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]) {
+        kernels::edge_rows(q, qd, gain, offset)
+    }
+    #[inline]
+    fn all(&self, q: &[f64; 18], qd: &[f64; 18], out: &mut KernelOutputs) {
+        kernels::all(q, qd, out)
+    }
+}

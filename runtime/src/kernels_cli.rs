@@ -1,0 +1,81 @@
+//! `pushrec kernels`: evaluates the kernels on states read as JSON Lines.
+
+use crate::protocol::{parse_state, LineError};
+use pushrec_codegen::{KernelOutputs, Kernels};
+use serde::Serialize;
+use std::io::{BufRead, Write};
+
+/// One output line, keys as the verification expects them.
+#[derive(Serialize)]
+struct KernelLine<'a> {
+    #[serde(rename = "M")]
+    mass_matrix: &'a [[f64; 18]; 18],
+    #[serde(rename = "V")]
+    coriolis: &'a [f64; 18],
+    #[serde(rename = "G")]
+    gravity: &'a [f64; 18],
+    #[serde(rename = "J")]
+    foot_jacobian: &'a [[f64; 18]; 12],
+    #[serde(rename = "Jdot_qd")]
+    foot_bias: &'a [f64; 12],
+    feet: [f64; 12],
+    #[serde(rename = "S")]
+    stance_map: &'a [[f64; 6]; 18],
+    #[serde(rename = "L1")]
+    edge_gain: &'a [[f64; 6]; 4],
+    #[serde(rename = "L2")]
+    edge_offset: &'a [f64; 4],
+}
+
+/// Why `kernels` stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum KernelsError {
+    /// A bad input line.
+    #[error(transparent)]
+    Line(#[from] LineError),
+    /// Reading stdin or writing stdout failed.
+    #[error("i/o: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// Reads states from `input` and writes one JSON line per state to `output`.
+/// Stops at the first bad line. Blank lines are skipped.
+pub fn run(
+    kernels: &dyn Kernels,
+    input: impl BufRead,
+    mut output: impl Write,
+) -> Result<usize, KernelsError> {
+    let mut out = KernelOutputs::default();
+    let mut count = 0;
+    for (i, line) in input.lines().enumerate() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let (q, qd) = parse_state(&line, i + 1)?;
+        kernels.all(&q, &qd, &mut out);
+        serde_json::to_writer(&mut output, &to_line(&out)).map_err(std::io::Error::other)?;
+        output.write_all(b"\n")?;
+        count += 1;
+    }
+    output.flush()?;
+    Ok(count)
+}
+
+fn to_line(out: &KernelOutputs) -> KernelLine<'_> {
+    let mut feet = [0.0; 12];
+    for (l, p) in out.feet.iter().enumerate() {
+        feet[3 * l..3 * l + 3].copy_from_slice(p);
+    }
+    KernelLine {
+        mass_matrix: &out.mass_matrix,
+        coriolis: &out.coriolis,
+        gravity: &out.gravity,
+        foot_jacobian: &out.foot_jacobian,
+        foot_bias: &out.foot_bias,
+        feet,
+        stance_map: &out.stance_map,
+        edge_gain: &out.edge_gain,
+        edge_offset: &out.edge_offset,
+    }
+}

@@ -1,0 +1,9 @@
+//! # pushrec
+//!
+//! The runtime of pushrec: the push-recovery controller, the floating-base
+//! simulator, and the command-line tools, all over the generated kernels of
+//! the robot the crate was built for (`PUSHREC_ROBOT`).
+
+pub mod kernels_cli;
+pub mod protocol;
+pub mod robot;

@@ -1,0 +1,100 @@
+//! Line protocols on stdin/stdout: one JSON object per line.
+//!
+//! Parsing never panics: every problem is an [`LineError`] naming the line
+//! number and what is wrong.
+
+use serde_json::{Map, Value};
+
+/// A bad input line: its 1-based number and the problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("line {line}: {problem}")]
+pub struct LineError {
+    /// 1-based line number.
+    pub line: usize,
+    /// What is wrong.
+    pub problem: String,
+}
+
+/// Parses a JSON object line; `line` is its 1-based number for errors.
+pub fn parse_object(text: &str, line: usize) -> Result<Map<String, Value>, LineError> {
+    let err = |problem: String| LineError { line, problem };
+    match serde_json::from_str::<Value>(text) {
+        Ok(Value::Object(map)) => Ok(map),
+        Ok(other) => Err(err(format!("expected a JSON object, found {}", kind(&other)))),
+        Err(e) => Err(err(format!("malformed JSON: {e}"))),
+    }
+}
+
+/// Reads key `key` of `object` as exactly `N` finite numbers.
+pub fn finite_array<const N: usize>(
+    object: &Map<String, Value>,
+    key: &str,
+    line: usize,
+) -> Result<[f64; N], LineError> {
+    let err = |problem: String| LineError { line, problem };
+    let values = match object.get(key) {
+        None => return Err(err(format!("missing key \"{key}\""))),
+        Some(Value::Array(values)) => values,
+        Some(other) => {
+            return Err(err(format!("\"{key}\" must be an array of {N} numbers, found {}", kind(other))))
+        }
+    };
+    if values.len() != N {
+        return Err(err(format!("\"{key}\" must have {N} numbers, found {}", values.len())));
+    }
+    let mut out = [0.0; N];
+    for (i, v) in values.iter().enumerate() {
+        out[i] = match v.as_f64() {
+            Some(x) if x.is_finite() => x,
+            Some(_) => return Err(err(format!("\"{key}\"[{i}] is not finite"))),
+            None => return Err(err(format!("\"{key}\"[{i}] is not a number but {}", kind(v)))),
+        };
+    }
+    Ok(out)
+}
+
+/// Reads an optional finite number.
+pub fn optional_number(
+    object: &Map<String, Value>,
+    key: &str,
+    line: usize,
+) -> Result<Option<f64>, LineError> {
+    match object.get(key) {
+        None => Ok(None),
+        Some(v) => match v.as_f64() {
+            Some(x) if x.is_finite() => Ok(Some(x)),
+            _ => Err(LineError {
+                line,
+                problem: format!("\"{key}\" must be a finite number, found {}", kind(v)),
+            }),
+        },
+    }
+}
+
+/// Rejects keys other than `allowed`.
+pub fn only_keys(object: &Map<String, Value>, allowed: &[&str], line: usize) -> Result<(), LineError> {
+    match object.keys().find(|k| !allowed.contains(&k.as_str())) {
+        Some(k) => {
+            Err(LineError { line, problem: format!("unknown key \"{k}\" (allowed: {})", allowed.join(", ")) })
+        }
+        None => Ok(()),
+    }
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// A state line `{"q": [18], "qd": [18]}` of `pushrec kernels`.
+pub fn parse_state(text: &str, line: usize) -> Result<([f64; 18], [f64; 18]), LineError> {
+    let object = parse_object(text, line)?;
+    only_keys(&object, &["q", "qd"], line)?;
+    Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?))
+}
