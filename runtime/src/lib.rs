@@ -5,5 +5,8 @@
 //! the robot the crate was built for (`PUSHREC_ROBOT`).
 
 pub mod kernels_cli;
+pub mod scenario;
+pub mod terrain;
 pub mod protocol;
+pub mod record;
 pub mod robot;

@@ -1,0 +1,330 @@
+//! Scenario files (`scenarios/*.toml`): terrain, push, controller settings and
+//! simulation timing. Unknown keys are rejected; every bad value is reported
+//! with its field name and allowed range.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used for output files.
+    pub name: String,
+    /// One line for the report.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// The controller.
+    pub control: ControlSettings,
+    /// The ground.
+    pub terrain: Terrain,
+    /// The external push (absent: none).
+    #[serde(default)]
+    pub push: Option<Push>,
+    /// Integration settings.
+    #[serde(default)]
+    pub sim: SimSettings,
+    /// Times (s) of the snapshot strip.
+    #[serde(default = "default_snapshots")]
+    pub snapshots: Vec<f64>,
+    /// Paper figures to compare with in the report (optional).
+    #[serde(default)]
+    pub paper: Option<PaperFigures>,
+}
+
+/// How joint torques are derived from the admissible base accelerations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TorqueLaw {
+    /// `τ = (S_aᵀ)^# (M_β β̈ + V_β + G_β)`, the paper's Eq. 21 minimum-norm torques.
+    Paper,
+    /// The torques that realise exactly the minimum-norm contact forces of Eq. 23.
+    Consistent,
+    /// The QP also chooses the contact forces (18 variables, 6 equalities).
+    Optimal,
+}
+
+/// Which tumbling condition the QP enforces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StabilityModel {
+    /// The paper's edge moments with leg masses (L¹, L²).
+    Full,
+    /// Point-mass ZMP: all mass at the base origin moving with the base.
+    Zmp,
+    /// No stability rows.
+    None,
+}
+
+/// QP backend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// Fixed-size Goldfarb–Idnani dual active set, allocation-free, warm-started.
+    Dense,
+    /// Clarabel interior point, set up once and updated in place.
+    Clarabel,
+}
+
+/// Controller settings.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSettings {
+    /// Control rate, Hz.
+    #[serde(default = "default_rate")]
+    pub rate_hz: f64,
+    /// `K_p`, order x, y, z, roll, pitch, yaw (1/s²).
+    pub kp: [f64; 6],
+    /// `K_v`, same order (1/s).
+    pub kv: [f64; 6],
+    /// Diagonal of the QP weight `W`.
+    #[serde(default = "ones6")]
+    pub weights: [f64; 6],
+    /// Torque law.
+    #[serde(default = "default_law")]
+    pub torque_law: TorqueLaw,
+    /// Stability model.
+    #[serde(default = "default_stability")]
+    pub stability: StabilityModel,
+    /// Whether the friction-pyramid rows are in the QP.
+    #[serde(default = "yes")]
+    pub friction_rows: bool,
+    /// QP backend.
+    #[serde(default = "default_backend")]
+    pub backend: Backend,
+    /// Margin `m_min` of the edge moments, N·m (≥ 0).
+    #[serde(default)]
+    pub min_edge_moment: f64,
+    /// Least normal force `f_min`, N (≥ 0).
+    #[serde(default)]
+    pub min_normal_force: f64,
+    /// Weight of the force-change regularisation of the `optimal` law, 1/N² relative to W.
+    #[serde(default = "default_regularization")]
+    pub force_regularization: f64,
+    /// Friction coefficient the controller assumes (default: the terrain's).
+    #[serde(default)]
+    pub mu: Option<f64>,
+}
+
+/// The ground.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Terrain {
+    /// Its shape and compliance.
+    pub kind: TerrainKind,
+    /// Slope angle, degrees, rising along +x (`incline` only).
+    #[serde(default)]
+    pub incline_deg: f64,
+    /// Coulomb friction coefficient μ.
+    pub mu: f64,
+    /// Vertical stiffness per foot, N/m (`soft` only).
+    #[serde(default = "default_stiffness")]
+    pub stiffness: f64,
+    /// Vertical damping per foot, N·s/m (`soft` only).
+    #[serde(default = "default_damping")]
+    pub damping: f64,
+}
+
+/// Terrain kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TerrainKind {
+    /// Rigid level ground.
+    Flat,
+    /// Rigid plane rising along +x by `incline_deg`.
+    Incline,
+    /// Level ground with a vertical spring-damper under each foot.
+    Soft,
+}
+
+/// A push on the body.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// Magnitude, N.
+    pub force: f64,
+    /// Direction, world frame (normalised on load).
+    pub direction: [f64; 3],
+    /// Point of application in the base frame, m.
+    #[serde(default)]
+    pub point: [f64; 3],
+    /// Start time, s.
+    pub start: f64,
+    /// Duration, s.
+    pub duration: f64,
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Integration steps per control tick.
+    #[serde(default = "default_substeps")]
+    pub substeps: u32,
+    /// Baumgarte natural frequency of the held feet, rad/s.
+    #[serde(default = "default_baumgarte")]
+    pub baumgarte_hz: f64,
+    /// Standard deviation of noise added to measured q (rad or m).
+    #[serde(default)]
+    pub noise_q: f64,
+    /// Standard deviation of noise added to measured qd (rad/s or m/s).
+    #[serde(default)]
+    pub noise_qd: f64,
+    /// Seed of the noise.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings { substeps: 1, baumgarte_hz: default_baumgarte(), noise_q: 0.0, noise_qd: 0.0, seed: 0 }
+    }
+}
+
+/// The paper's Table II-style figures, for side-by-side reporting.
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperFigures {
+    /// RMS and max of the base x error, m.
+    pub x: [f64; 2],
+    /// RMS and max of the base z error, m.
+    pub z: [f64; 2],
+    /// RMS and max of the pitch error, rad.
+    pub pitch: [f64; 2],
+}
+
+fn default_snapshots() -> Vec<f64> {
+    vec![0.0, 0.5, 0.6, 0.8, 1.2, 2.0]
+}
+fn default_rate() -> f64 {
+    1000.0
+}
+fn ones6() -> [f64; 6] {
+    [1.0; 6]
+}
+fn default_law() -> TorqueLaw {
+    TorqueLaw::Paper
+}
+fn default_stability() -> StabilityModel {
+    StabilityModel::Full
+}
+fn default_backend() -> Backend {
+    Backend::Dense
+}
+fn yes() -> bool {
+    true
+}
+fn default_regularization() -> f64 {
+    1e-4
+}
+fn default_stiffness() -> f64 {
+    1e5
+}
+fn default_damping() -> f64 {
+    50.0
+}
+fn default_substeps() -> u32 {
+    1
+}
+fn default_baumgarte() -> f64 {
+    20.0
+}
+
+/// A scenario that cannot be used: the file, the field and the problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct ScenarioError {
+    /// The scenario file.
+    pub file: String,
+    /// What is wrong (field name and allowed range).
+    pub message: String,
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let err = |message: String| ScenarioError { file: path.display().to_string(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        Self::parse(&text).map_err(|e| err(e.message))
+    }
+
+    /// Parses and checks scenario text.
+    pub fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+        let err = |message: String| ScenarioError { file: "<scenario>".into(), message };
+        let mut scenario: Scenario = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+        scenario.validate().map_err(err)?;
+        if let Some(push) = &mut scenario.push {
+            let n = push.direction.iter().map(|d| d * d).sum::<f64>().sqrt();
+            push.direction = push.direction.map(|d| d / n);
+        }
+        Ok(scenario)
+    }
+
+    /// The friction coefficient the controller uses.
+    pub fn controller_mu(&self) -> f64 {
+        self.control.mu.unwrap_or(self.terrain.mu)
+    }
+
+    /// Control period, s.
+    pub fn control_dt(&self) -> f64 {
+        1.0 / self.control.rate_hz
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let c = &self.control;
+        let t = &self.terrain;
+        check("duration", self.duration, 1e-3, 600.0)?;
+        check("control.rate_hz", c.rate_hz, 10.0, 100_000.0)?;
+        for i in 0..6 {
+            check(&format!("control.kp[{i}]"), c.kp[i], 0.0, 1e6)?;
+            check(&format!("control.kv[{i}]"), c.kv[i], 0.0, 1e6)?;
+            check(&format!("control.weights[{i}]"), c.weights[i], 1e-9, 1e9)?;
+        }
+        check("control.min_edge_moment", c.min_edge_moment, 0.0, 1e4)?;
+        check("control.min_normal_force", c.min_normal_force, 0.0, 1e4)?;
+        check("control.force_regularization", c.force_regularization, 0.0, 1e3)?;
+        if let Some(mu) = c.mu {
+            check("control.mu", mu, 0.0, 10.0)?;
+        }
+        check("terrain.mu", t.mu, 0.0, 10.0)?;
+        check("terrain.incline_deg", t.incline_deg, -45.0, 45.0)?;
+        check("terrain.stiffness", t.stiffness, 1.0, 1e9)?;
+        check("terrain.damping", t.damping, 0.0, 1e7)?;
+        if t.kind != TerrainKind::Incline && t.incline_deg != 0.0 {
+            return Err("terrain.incline_deg is only allowed with kind = \"incline\"".into());
+        }
+        if let Some(p) = &self.push {
+            check("push.force", p.force, 0.0, 1e5)?;
+            check("push.start", p.start, 0.0, self.duration)?;
+            check("push.duration", p.duration, 0.0, self.duration)?;
+            for i in 0..3 {
+                check(&format!("push.direction[{i}]"), p.direction[i], -1e3, 1e3)?;
+                check(&format!("push.point[{i}]"), p.point[i], -10.0, 10.0)?;
+            }
+            if p.direction.iter().map(|d| d * d).sum::<f64>() < 1e-12 {
+                return Err("push.direction must not be the zero vector".into());
+            }
+        }
+        let s = &self.sim;
+        if !(1..=1000).contains(&s.substeps) {
+            return Err(format!("sim.substeps = {} is out of range [1, 1000]", s.substeps));
+        }
+        check("sim.baumgarte_hz", s.baumgarte_hz, 0.0, 1e4)?;
+        check("sim.noise_q", s.noise_q, 0.0, 1.0)?;
+        check("sim.noise_qd", s.noise_qd, 0.0, 10.0)?;
+        for (i, &t) in self.snapshots.iter().enumerate() {
+            check(&format!("snapshots[{i}]"), t, 0.0, self.duration)?;
+        }
+        Ok(())
+    }
+}
+
+fn check(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), String> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(format!("{field} = {value} is out of range [{lo}, {hi}]"))
+    }
+}
