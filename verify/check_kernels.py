@@ -1,0 +1,294 @@
+#!/usr/bin/env python3
+"""Check the generated Rust kernels against Pinocchio and an independent CasADi model.
+
+For every robot: build ``pushrec`` for it (``PUSHREC_ROBOT=... cargo build
+--release -p pushrec``, copied to ``target/verify-bin/pushrec-<name>``; the
+paper's robot starleth18 is built last so ``target/release/pushrec`` is left
+for it), draw random states with a fixed seed, pipe them through
+``pushrec kernels`` and ``pushrec kernels --generic`` and compare every kernel.
+CasADi is also compared with Pinocchio, which validates the references
+themselves even when no binary exists.
+
+Acceptance per kernel: max abs error <= tol * max |entry| of the reference
+over the sample (tol = 1e-9).  Exit status 1 on any FAIL.
+
+    .venv/bin/python verify/check_kernels.py [--quick] [--robots anymal_b solo12]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from model_casadi import CasadiModel, joint_limits  # noqa: E402
+from model_pin import PinModel  # noqa: E402
+from robot_toml import KERNEL_SHAPES, REPO_DIR, Robot, default_robot_tomls, load_robot  # noqa: E402
+
+TOL = 1e-9
+MAX_LEG_COND = 1e4          # states with a near-singular leg Jacobian are redrawn
+BIN_DIR = REPO_DIR / "target" / "verify-bin"
+PAPER_ROBOT = "starleth18"
+DEFAULT_SEED = 20240611
+
+
+@dataclasses.dataclass
+class Row:
+    """One line of the result table."""
+    robot: str
+    subject: str        # what is checked: casadi, rust, rust --generic
+    kernel: str
+    reference: str      # pin or casadi
+    err: float = math.nan
+    scale: float = math.nan
+    note: str = ""
+
+    @property
+    def rel(self) -> float:
+        return self.err / self.scale if self.scale > 0 else self.err
+
+    @property
+    def passed(self) -> bool:
+        return not self.note and self.err <= TOL * self.scale
+
+
+# --------------------------------------------------------------------------
+# States
+# --------------------------------------------------------------------------
+
+def leg_conditions(J: np.ndarray) -> np.ndarray:
+    """Condition numbers of the four 3x3 leg Jacobians J_L,i."""
+    return np.array([np.linalg.cond(J[3 * i:3 * i + 3, 6 + 3 * i:9 + 3 * i]) for i in range(4)])
+
+
+def stance_state(robot: Robot) -> tuple[np.ndarray, np.ndarray] | None:
+    """Nominal stance from robot.toml at rest, base 0.5 m up (None without stances)."""
+    if not all(leg.stance for leg in robot.legs):
+        return None
+    q = np.concatenate([[0, 0, 0.5, 0, 0, 0], [a for leg in robot.legs for a in leg.stance]])
+    return q, np.zeros(18)
+
+
+def draw_states(robot: Robot, n: int, seed: int, pin_model: PinModel):
+    """n random (q, qd) within joint limits; the first is the nominal stance at rest."""
+    rng = np.random.default_rng(seed)
+    limits = np.clip(joint_limits(robot), -np.pi, np.pi)
+    Q, QD, redrawn = [], [], 0
+    while len(Q) < n:
+        q = np.concatenate([rng.uniform(-0.2, 0.2, 3) + [0, 0, 0.5], rng.uniform(-0.5, 0.5, 3),
+                            rng.uniform(limits[:, 0], limits[:, 1])])
+        qd = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-10, 10, 15)])
+        if not Q and stance_state(robot) is not None:
+            q, qd = stance_state(robot)
+        if leg_conditions(pin_model.kernels(q, qd)["J"]).max() > MAX_LEG_COND:
+            redrawn += 1
+            continue
+        Q.append(q)
+        QD.append(qd)
+    return np.array(Q), np.array(QD), redrawn
+
+
+# --------------------------------------------------------------------------
+# Binary
+# --------------------------------------------------------------------------
+
+def binary_path(robot: Robot) -> Path:
+    return BIN_DIR / f"pushrec-{robot.name}"
+
+
+def build_binary(robot: Robot) -> str:
+    """Build pushrec for robot; return '' on success or an error message."""
+    env = dict(os.environ, PUSHREC_ROBOT=str(robot.toml_path))
+    print(f"[build] PUSHREC_ROBOT={robot.toml_path} cargo build --release -p pushrec", flush=True)
+    try:
+        proc = subprocess.run(["cargo", "build", "--release", "-p", "pushrec"], cwd=REPO_DIR,
+                              env=env, capture_output=True, text=True, timeout=3600)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"cargo build failed: {exc}"
+    if proc.returncode != 0:
+        lines = proc.stderr.strip().splitlines()
+        print(f"[build] FAILED for {robot.name}:\n" + "\n".join(lines[-15:]), flush=True)
+        first = next((line for line in lines if line.startswith("error")), "")
+        return f"cargo build failed: {first[:120]}"
+    built = REPO_DIR / "target" / "release" / "pushrec"
+    if not built.exists():
+        return f"cargo build succeeded but {built} is missing"
+    BIN_DIR.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(built, binary_path(robot))
+    return ""
+
+
+def find_binary(robot: Robot) -> Path | None:
+    """Binary for robot without building (paper robot falls back to target/release)."""
+    path = binary_path(robot)
+    if path.exists():
+        return path
+    release = REPO_DIR / "target" / "release" / "pushrec"
+    return release if robot.name == PAPER_ROBOT and release.exists() else None
+
+
+def run_binary(binary: Path, Q: np.ndarray, QD: np.ndarray, generic: bool) -> dict[str, np.ndarray]:
+    """Pipe all states through ``pushrec kernels [--generic]``; kernels as (N, ...) arrays."""
+    lines = "".join(json.dumps({"q": q.tolist(), "qd": qd.tolist()}) + "\n" for q, qd in zip(Q, QD))
+    cmd = [str(binary), "kernels"] + (["--generic"] if generic else [])
+    proc = subprocess.run(cmd, input=lines, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr.strip()[-500:]}")
+    records = [json.loads(line) for line in proc.stdout.splitlines() if line.strip()]
+    if len(records) != len(Q):
+        raise RuntimeError(f"{' '.join(cmd)}: {len(records)} output lines for {len(Q)} states")
+    out = {}
+    for name, shape in KERNEL_SHAPES.items():
+        if name not in records[0]:
+            raise RuntimeError(f"{' '.join(cmd)}: output has no key {name!r}")
+        arr = np.array([r[name] for r in records], dtype=float)
+        if arr.shape[1:] != shape:
+            raise RuntimeError(f"{' '.join(cmd)}: {name} has shape {arr.shape[1:]}, want {shape}")
+        out[name] = arr
+    return out
+
+
+# --------------------------------------------------------------------------
+# Comparison
+# --------------------------------------------------------------------------
+
+def compare(robot: str, subject: str, reference: str, got, want) -> list[Row]:
+    """One row per kernel: max abs error of got vs want over the sample."""
+    rows = []
+    for name in KERNEL_SHAPES:
+        err = np.abs(got[name] - want[name]).max()
+        row = Row(robot, subject, name, reference, float(err), float(np.abs(want[name]).max()))
+        if not np.isfinite(got[name]).all():
+            row.note = "non-finite output"
+        rows.append(row)
+    return rows
+
+
+def failed_row(robot: str, subject: str, note: str) -> Row:
+    """A single FAIL row for a subject that could not be evaluated at all."""
+    return Row(robot, subject, "*", "-", note=note)
+
+
+def references(robot: Robot, n_states: int, seed: int):
+    """Random states and the Pinocchio and CasADi kernels at them."""
+    pin_model, cas_model = PinModel(robot), CasadiModel(robot)
+    Q, QD, redrawn = draw_states(robot, n_states, seed, pin_model)
+    print(f"[{robot.name}] {n_states} states (seed {seed}, {redrawn} near-singular redrawn)",
+          flush=True)
+    per_state = [pin_model.kernels(q, qd) for q, qd in zip(Q, QD)]
+    ref_pin = {name: np.array([k[name] for k in per_state]) for name in KERNEL_SHAPES}
+    return Q, QD, ref_pin, cas_model.kernels_batch(Q, QD)
+
+
+def check_references(robot: Robot, n_states: int, seed: int) -> list[Row]:
+    """CasADi against Pinocchio only (no Rust needed)."""
+    _, _, ref_pin, ref_cas = references(robot, n_states, seed)
+    return compare(robot.name, "casadi", "pin", ref_cas, ref_pin)
+
+
+def check_robot(robot: Robot, n_states: int, seed: int, build: bool) -> list[Row]:
+    """All comparisons for one robot: CasADi vs Pinocchio, Rust vs both."""
+    Q, QD, ref_pin, ref_cas = references(robot, n_states, seed)
+    rows = compare(robot.name, "casadi", "pin", ref_cas, ref_pin)
+    error = build_binary(robot) if build else ""
+    binary = None if error else find_binary(robot)
+    if binary is None and not error:
+        error = f"no binary {binary_path(robot)} (run without --skip-build)"
+    for generic in (False, True):
+        subject = "rust --generic" if generic else "rust"
+        if error:
+            rows.append(failed_row(robot.name, subject, error))
+            continue
+        try:
+            got = run_binary(binary, Q, QD, generic)
+        except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as exc:
+            print(f"[{robot.name}] {subject}: {exc}", flush=True)
+            rows.append(failed_row(robot.name, subject, str(exc).splitlines()[0][:160]))
+            continue
+        rows += compare(robot.name, subject, "pin", got, ref_pin)
+        rows += compare(robot.name, subject, "casadi", got, ref_cas)
+    return rows
+
+
+# --------------------------------------------------------------------------
+# Output
+# --------------------------------------------------------------------------
+
+HEADER = ("robot", "checked", "kernel", "reference", "max abs err", "max |entry|", "rel err", "result")
+
+
+def row_cells(row: Row) -> tuple[str, ...]:
+    result = "PASS" if row.passed else "FAIL" + (f" ({row.note})" if row.note else "")
+    return (row.robot, row.subject, row.kernel, row.reference, f"{row.err:.3e}",
+            f"{row.scale:.3e}", f"{row.rel:.3e}", result)
+
+
+def print_table(rows: list[Row]) -> None:
+    cells = [HEADER] + [row_cells(r) for r in rows]
+    widths = [max(len(c[i]) for c in cells) for i in range(len(HEADER) - 1)]
+    for c in cells:
+        print("  ".join(x.ljust(w) for x, w in zip(c, widths)) + "  " + c[-1])
+
+
+def md_row(cells) -> str:
+    """A markdown table row, with literal pipes escaped."""
+    return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+
+def write_markdown(rows: list[Row], path: Path, n_states: int, seed: int) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [f"# Kernel verification ({n_states} states per robot, seed {seed}, "
+             f"tolerance {TOL:g} x max |entry|)", "",
+             md_row(HEADER), "|" + "---|" * len(HEADER)]
+    lines += [md_row(row_cells(r)) for r in rows]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def select_robots(names: list[str] | None) -> list[Robot]:
+    """Robots by name or toml path (default: all), paper robot last."""
+    robots = [load_robot(t) for t in default_robot_tomls()]
+    if names:
+        by_name = {r.name: r for r in robots}
+        robots = [by_name[n] if n in by_name else load_robot(n) for n in names]
+    return sorted(robots, key=lambda r: r.name == PAPER_ROBOT)
+
+
+def run(names=None, n_states=1000, seed=DEFAULT_SEED, build=True, out_md=None) -> list[Row]:
+    """Check the given robots; print the table, write markdown; return all rows."""
+    rows = []
+    for robot in select_robots(names):
+        rows += check_robot(robot, n_states, seed, build)
+    print_table(rows)
+    if out_md:
+        write_markdown(rows, Path(out_md), n_states, seed)
+        print(f"table written to {out_md}")
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--states", type=int, default=1000, help="random states per robot")
+    parser.add_argument("--quick", action="store_true", help="100 states (development)")
+    parser.add_argument("--robots", nargs="+", help="robot names or robot.toml paths")
+    parser.add_argument("--skip-build", action="store_true", help="use the binaries as they are")
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    parser.add_argument("--out-md", default=str(REPO_DIR / "target" / "verify" / "kernels.md"))
+    args = parser.parse_args(argv)
+    rows = run(args.robots, 100 if args.quick else args.states, args.seed,
+               not args.skip_build, args.out_md)
+    failed = [r for r in rows if not r.passed]
+    print(f"{len(rows) - len(failed)}/{len(rows)} checks passed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
