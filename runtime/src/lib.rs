@@ -4,9 +4,13 @@
 //! simulator, and the command-line tools, all over the generated kernels of
 //! the robot the crate was built for (`PUSHREC_ROBOT`).
 
+pub mod control;
 pub mod kernels_cli;
 pub mod scenario;
 pub mod terrain;
 pub mod protocol;
 pub mod record;
 pub mod robot;
+pub mod run;
+pub mod sim;
+pub mod report;

@@ -1,0 +1,161 @@
+//! A closed-loop run: the controller ticks on the simulator's (optionally
+//! noisy) state, the simulator integrates with the torques held for one
+//! control period. The push is known only to the simulator.
+
+use crate::control::{Controller, ControllerSettings, Fallback, MissingTorqueLimit, TickInput};
+use crate::record::Sample;
+use crate::scenario::Scenario;
+use crate::sim::{standing_state, SimError, Simulator, ViolationInterval};
+use crate::terrain::Ground;
+use nalgebra::{Matrix3, Vector3};
+use pushrec_codegen::Robot;
+use pushrec_generated::Generated;
+
+/// Base height loss (m) or tilt (rad) beyond which the robot has fallen.
+pub const FALL_HEIGHT: f64 = 0.15;
+/// See [`FALL_HEIGHT`].
+pub const FALL_TILT: f64 = 0.6;
+
+/// Why a run could not be carried out at all.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The robot lacks torque limits.
+    #[error(transparent)]
+    Robot(#[from] MissingTorqueLimit),
+    /// The simulator refused the set-up.
+    #[error("simulator: {0}")]
+    Sim(#[from] SimError),
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// One sample per control tick.
+    pub samples: Vec<Sample>,
+    /// True-force cone violations per foot.
+    pub violations: Vec<ViolationInterval>,
+    /// Why the run ended early (fall, simulator stop or error), if it did.
+    pub ended_early: Option<String>,
+}
+
+/// Runs `scenario` on `robot`; `progress` is called with the fraction done.
+pub fn simulate(scenario: &Scenario, robot: &Robot, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
+    let ground = Ground::new(&scenario.terrain);
+    let q0 = standing_state(robot, &ground);
+    let mut sim = Simulator::new(robot, ground.clone(), &scenario.sim, scenario.push.clone(), q0, [0.0; 18])?;
+    let settings = ControllerSettings::from_scenario(scenario, robot)?;
+    let limits = settings.torque_limits;
+    let mut controller = Controller::new(settings, Generated, [0.0; 12]);
+    let frames = [ground.frame; 4];
+    let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
+    let nominal = controller.tick(&tick_input(&q0, &[0.0; 18], &target, &frames));
+    controller.set_safe_torques(nominal.tau);
+    let dt = scenario.control_dt();
+    let ticks = (scenario.duration / dt).round() as usize;
+    let mut noise = Noise::new(scenario.sim.seed, scenario.sim.noise_q, scenario.sim.noise_qd);
+    let mut samples = Vec::with_capacity(ticks);
+    let mut ended_early = None;
+    for k in 0..ticks {
+        let (q, qd) = (*sim.q(), *sim.qd());
+        let (qm, qdm) = noise.measure(&q, &qd);
+        let out = controller.tick(&tick_input(&qm, &qdm, &target, &frames));
+        let step = sim.step(&out.tau, dt);
+        samples.push(sample(&sim, &out, &q, &qd, &target, &limits, &ground, dt * k as f64));
+        match step {
+            Err(e) => ended_early = Some(format!("simulator stopped at t = {:.3} s: {e}", sim.time())),
+            Ok(report) if report.failed => ended_early = Some(format!("contact violation at t = {:.3} s", sim.time())),
+            Ok(_) => ended_early = fallen(&q, &q0).map(|why| format!("fell at t = {:.3} s: {why}", sim.time())),
+        }
+        if ended_early.is_some() {
+            break;
+        }
+        if k % 100 == 0 {
+            progress(k as f64 / ticks as f64);
+        }
+    }
+    progress(1.0);
+    Ok(RunOutput { samples, violations: sim.violations(), ended_early })
+}
+
+fn tick_input(q: &[f64; 18], qd: &[f64; 18], target: &[f64; 6], frames: &[Matrix3<f64>; 4]) -> TickInput {
+    TickInput { q: *q, qd: *qd, base_desired: *target, base_rate_desired: [0.0; 6], contact_frames: *frames }
+}
+
+fn fallen(q: &[f64; 18], q0: &[f64; 18]) -> Option<String> {
+    if q0[2] - q[2] > FALL_HEIGHT {
+        return Some(format!("base {:.3} m below its start", q0[2] - q[2]));
+    }
+    let tilt = (q[3] - q0[3]).abs().max((q[4] - q0[4]).abs());
+    (tilt > FALL_TILT || !q.iter().all(|v| v.is_finite())).then(|| format!("base tilted by {tilt:.3} rad"))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sample(
+    sim: &Simulator,
+    out: &crate::control::TickOutput,
+    q: &[f64; 18],
+    qd: &[f64; 18],
+    target: &[f64; 6],
+    limits: &[f64; 12],
+    ground: &Ground,
+    t: f64,
+) -> Sample {
+    let d = &out.diagnostics;
+    let to_local = |f: &[f64; 3]| -> [f64; 3] { (ground.frame.transpose() * Vector3::from(*f)).into() };
+    Sample {
+        t,
+        q: *q,
+        qd: *qd,
+        base_desired: *target,
+        acc_desired: d.acc_desired,
+        acc_admissible: d.acc_admissible,
+        tau: out.tau,
+        tau_limit: *limits,
+        force_predicted: d.forces_predicted,
+        force_true: sim.contact_forces(),
+        force_true_local: sim.contact_forces_local(),
+        force_predicted_local: d.forces_predicted.map(|f| to_local(&f)),
+        edge_moments: d.edge_moments,
+        mu: ground.mu,
+        feet: sim.feet(),
+        push: sim.push_at(t),
+        qp_iterations: d.qp.iterations,
+        fallback: d.fallback != Fallback::None,
+        qp_time_us: d.qp_time_ns as f64 * 1e-3,
+    }
+}
+
+/// Deterministic Gaussian measurement noise (xorshift64* and Box–Muller).
+struct Noise {
+    state: u64,
+    sigma_q: f64,
+    sigma_qd: f64,
+}
+
+impl Noise {
+    fn new(seed: u64, sigma_q: f64, sigma_qd: f64) -> Noise {
+        Noise { state: seed ^ 0x9e37_79b9_7f4a_7c15, sigma_q, sigma_qd }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.state ^= self.state >> 12;
+        self.state ^= self.state << 25;
+        self.state ^= self.state >> 27;
+        let bits = self.state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+        (bits as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    fn gaussian(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+
+    fn measure(&mut self, q: &[f64; 18], qd: &[f64; 18]) -> ([f64; 18], [f64; 18]) {
+        if self.sigma_q == 0.0 && self.sigma_qd == 0.0 {
+            return (*q, *qd);
+        }
+        let qm = q.map(|v| v + self.sigma_q * self.gaussian());
+        let qdm = qd.map(|v| v + self.sigma_qd * self.gaussian());
+        (qm, qdm)
+    }
+}
