@@ -6,11 +6,14 @@
 
 pub mod control;
 pub mod kernels_cli;
-pub mod scenario;
-pub mod terrain;
+pub mod outputs;
 pub mod protocol;
 pub mod record;
+pub mod report;
+pub mod reproduce;
 pub mod robot;
 pub mod run;
+pub mod scenario;
+pub mod serve;
 pub mod sim;
-pub mod report;
+pub mod terrain;

@@ -1,7 +1,9 @@
 //! The `pushrec` command line.
 
 use clap::{Parser, Subcommand};
+use pushrec::scenario::{Scenario, TorqueLaw};
 use std::io::{stdin, stdout};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -19,6 +21,38 @@ enum Command {
         #[arg(long)]
         generic: bool,
     },
+    /// Run one scenario and write log.csv, summary.json, figures and snapshots.
+    Simulate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/simulate")]
+        out: PathBuf,
+        /// Override the scenario's torque law.
+        #[arg(long, value_parser = ["paper", "consistent", "optimal"])]
+        law: Option<String>,
+    },
+    /// Run every paper scenario with each torque law and write report.md.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+        /// Folder of the scenario files.
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
+    },
+    /// Serve control ticks over stdin/stdout, one JSON line each (see README).
+    Serve {
+        /// Use stdin/stdout (the only transport).
+        #[arg(long)]
+        stdio: bool,
+        /// Scenario giving the gains, law, backend and terrain (contact frames, μ).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Override the scenario's torque law.
+        #[arg(long, value_parser = ["paper", "consistent", "optimal"])]
+        law: Option<String>,
+    },
     /// Show the generated kernels of the robot this binary was built for.
     Codegen {
         /// Print the whole generated source.
@@ -31,6 +65,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Kernels { generic } => kernels(generic),
+        Command::Simulate { scenario, out, law } => simulate(&scenario, &out, law.as_deref()),
+        Command::Reproduce { out, scenarios } => reproduce(&scenarios, &out),
+        Command::Serve { stdio: _, scenario, law } => serve(&scenario, law.as_deref()),
         Command::Codegen { print } => {
             codegen(print);
             Ok(())
@@ -75,4 +112,57 @@ fn codegen(print: bool) {
         );
     }
     println!("total lines: {}", pushrec_generated::SOURCE.lines().count());
+}
+
+fn load_scenario(path: &Path, law: Option<&str>) -> Result<Scenario, String> {
+    let mut scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    if let Some(law) = law {
+        scenario.control.torque_law = match law {
+            "consistent" => TorqueLaw::Consistent,
+            "optimal" => TorqueLaw::Optimal,
+            _ => TorqueLaw::Paper,
+        };
+    }
+    Ok(scenario)
+}
+
+fn simulate(path: &Path, out: &Path, law: Option<&str>) -> Result<(), String> {
+    let scenario = load_scenario(path, law)?;
+    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
+    let written = pushrec::outputs::simulate_to_dir(&scenario, &robot, out, &mut |f| {
+        eprint!("\r{}: {:>3.0}%", scenario.name, 100.0 * f)
+    })
+    .map_err(|e| e.to_string())?;
+    eprintln!();
+    let m = &written.metrics;
+    println!(
+        "x RMS {:.4} m, max {:.4} m; z RMS {:.4} m, max {:.4} m; pitch RMS {:.4} rad, max {:.4} rad",
+        m.x.rms, m.x.max, m.z.rms, m.z.max, m.pitch.rms, m.pitch.max
+    );
+    if let Some(why) = &written.output.ended_early {
+        println!("ended early: {why}");
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn reproduce(scenarios: &Path, out: &Path) -> Result<(), String> {
+    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
+    let report = pushrec::reproduce::reproduce(scenarios, out, &robot).map_err(|e| e.to_string())?;
+    println!("wrote {}", report.display());
+    Ok(())
+}
+
+fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
+    let scenario = load_scenario(path, law)?;
+    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
+    let settings =
+        pushrec::control::ControllerSettings::from_scenario(&scenario, &robot).map_err(|e| e.to_string())?;
+    let ground = pushrec::terrain::Ground::new(&scenario.terrain);
+    let standing = pushrec::sim::standing_state(&robot, &ground);
+    let safe = pushrec::sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
+    let mut controller = pushrec::control::Controller::new(settings, pushrec_generated::Generated, safe);
+    pushrec::serve::serve(&mut controller, [ground.frame; 4], stdin().lock(), stdout().lock())
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }

@@ -39,7 +39,11 @@ pub struct RunOutput {
 }
 
 /// Runs `scenario` on `robot`; `progress` is called with the fraction done.
-pub fn simulate(scenario: &Scenario, robot: &Robot, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
+pub fn simulate(
+    scenario: &Scenario,
+    robot: &Robot,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutput, RunError> {
     let ground = Ground::new(&scenario.terrain);
     let q0 = standing_state(robot, &ground);
     let mut sim = Simulator::new(robot, ground.clone(), &scenario.sim, scenario.push.clone(), q0, [0.0; 18])?;
@@ -63,8 +67,12 @@ pub fn simulate(scenario: &Scenario, robot: &Robot, progress: &mut dyn FnMut(f64
         samples.push(sample(&sim, &out, &q, &qd, &target, &limits, &ground, dt * k as f64));
         match step {
             Err(e) => ended_early = Some(format!("simulator stopped at t = {:.3} s: {e}", sim.time())),
-            Ok(report) if report.failed => ended_early = Some(format!("contact violation at t = {:.3} s", sim.time())),
-            Ok(_) => ended_early = fallen(&q, &q0).map(|why| format!("fell at t = {:.3} s: {why}", sim.time())),
+            Ok(report) if report.failed => {
+                ended_early = Some(format!("contact violation at t = {:.3} s", sim.time()))
+            }
+            Ok(_) => {
+                ended_early = fallen(&q, &q0).map(|why| format!("fell at t = {:.3} s: {why}", sim.time()))
+            }
         }
         if ended_early.is_some() {
             break;

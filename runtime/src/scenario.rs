@@ -175,11 +175,33 @@ pub struct SimSettings {
     /// Seed of the noise.
     #[serde(default)]
     pub seed: u64,
+    /// What the simulator does when a held foot pulls on the ground or leaves
+    /// its friction cone: keep holding it (default, as the paper) or stop the run.
+    #[serde(default)]
+    pub on_violation: OnViolation,
+}
+
+/// The simulator's response to a contact violation (lift-off or slip).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnViolation {
+    /// Keep the feet held; the violation is only recorded.
+    #[default]
+    Hold,
+    /// Record the violation and report the run as failed; `step` refuses to go on.
+    Stop,
 }
 
 impl Default for SimSettings {
     fn default() -> Self {
-        SimSettings { substeps: 1, baumgarte_hz: default_baumgarte(), noise_q: 0.0, noise_qd: 0.0, seed: 0 }
+        SimSettings {
+            substeps: 1,
+            baumgarte_hz: default_baumgarte(),
+            noise_q: 0.0,
+            noise_qd: 0.0,
+            seed: 0,
+            on_violation: OnViolation::Hold,
+        }
     }
 }
 

@@ -29,7 +29,13 @@ impl Ground {
             Vector3::new(0.0, 1.0, 0.0),
             Vector3::new(-s, 0.0, c),
         ]);
-        Ground { kind: terrain.kind, frame, mu: terrain.mu, stiffness: terrain.stiffness, damping: terrain.damping }
+        Ground {
+            kind: terrain.kind,
+            frame,
+            mu: terrain.mu,
+            stiffness: terrain.stiffness,
+            damping: terrain.damping,
+        }
     }
 
     /// Outward unit normal, world.

@@ -39,7 +39,13 @@ fn settings(robot: &Robot, law: TorqueLaw) -> ControllerSettings {
 }
 
 fn input(q: [f64; 18], qd: [f64; 18], desired: [f64; 6]) -> TickInput {
-    TickInput { q, qd, base_desired: desired, base_rate_desired: [0.0; 6], contact_frames: [Matrix3::identity(); 4] }
+    TickInput {
+        q,
+        qd,
+        base_desired: desired,
+        base_rate_desired: [0.0; 6],
+        contact_frames: [Matrix3::identity(); 4],
+    }
 }
 
 /// Residual of `M q̈ + V + G = [0; τ] + Jᵀ F` with `q̈ = S β̈ + c`.
@@ -96,8 +102,12 @@ fn consistent_and_optimal_torques_realise_their_forces_exactly() {
             }
             let desired = [q0[0] + 0.05 * uniform(), 0.0, q0[2], 0.0, 0.0, 0.0];
             let out = controller.tick(&input(q, qd, desired));
-            let residual =
-                dynamics_residual(controller.kernel_outputs(), &out.diagnostics.acc_admissible, &out.tau, &out.diagnostics.forces_predicted);
+            let residual = dynamics_residual(
+                controller.kernel_outputs(),
+                &out.diagnostics.acc_admissible,
+                &out.tau,
+                &out.diagnostics.forces_predicted,
+            );
             assert!(residual < 1e-8, "{law:?}: dynamics residual {residual}");
         }
     }
@@ -114,12 +124,15 @@ fn paper_torques_give_the_commanded_base_acceleration_but_not_the_predicted_forc
     let m = SMatrix::<f64, 18, 18>::from_fn(|i, j| k.mass_matrix[i][j]);
     let s = SMatrix::<f64, 18, 6>::from_fn(|i, j| k.stance_map[i][j]);
     let acc = SVector::<f64, 6>::from(out.diagnostics.acc_admissible);
-    let h = m * SVector::<f64, 18>::from(k.stance_offset) + SVector::<f64, 18>::from(k.coriolis) + SVector::<f64, 18>::from(k.gravity);
+    let h = m * SVector::<f64, 18>::from(k.stance_offset)
+        + SVector::<f64, 18>::from(k.coriolis)
+        + SVector::<f64, 18>::from(k.gravity);
     let lhs = s.transpose() * (m * s * acc + h);
     let rhs = s.fixed_rows::<12>(6).transpose() * SVector::<f64, 12>::from(out.tau);
     assert!((lhs - rhs).abs().max() < 1e-8);
     // …but its torques do not in general realise the minimum-norm forces.
-    let residual = dynamics_residual(&k, &out.diagnostics.acc_admissible, &out.tau, &out.diagnostics.forces_predicted);
+    let residual =
+        dynamics_residual(&k, &out.diagnostics.acc_admissible, &out.tau, &out.diagnostics.forces_predicted);
     assert!(residual > 1e-3, "paper law unexpectedly consistent: residual {residual}");
 }
 

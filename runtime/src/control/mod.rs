@@ -12,7 +12,9 @@ use crate::scenario::{Backend, StabilityModel, TorqueLaw};
 use nalgebra::{Matrix3, SVector, Vector3};
 use pushrec_codegen::model::EDGES;
 use pushrec_codegen::{KernelOutputs, Kernels};
-use pushrec_qp::{ClarabelQp, ClarabelQpSettings, DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus};
+use pushrec_qp::{
+    ClarabelQp, ClarabelQpSettings, DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus,
+};
 use qp_rows::{RowData, RowGroups, ROWS};
 use reduced::{Affine12, Reduced};
 use std::time::Instant;
@@ -142,7 +144,9 @@ impl<K: Kernels> Controller<K> {
     /// returned when the state is unusable (NaN, singular leg).
     pub fn new(settings: ControllerSettings, kernels: K, safe_tau: [f64; 12]) -> Self {
         let solvers = match (settings.torque_law, settings.backend) {
-            (TorqueLaw::Optimal, backend) => Solvers::Internal(solver(backend), Box::new(QpProblem::zeroed())),
+            (TorqueLaw::Optimal, backend) => {
+                Solvers::Internal(solver(backend), Box::new(QpProblem::zeroed()))
+            }
             (_, backend) => Solvers::Base(solver(backend), Box::new(QpProblem::zeroed())),
         };
         Controller { settings, kernels, outputs: Box::default(), solvers, safe_tau }
@@ -193,19 +197,36 @@ impl<K: Kernels> Controller<K> {
         check_legs(&self.outputs)?;
         let reduced = Reduced::new(&self.outputs);
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
-        let torques = reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
+        let torques =
+            reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
         let started = Instant::now();
         let solved = match &mut self.solvers {
-            Solvers::Base(solver, problem) => {
-                solve_law(solver.as_mut(), problem, &self.settings, input, &acc_desired, &edges, &forces, &torques)
-            }
+            Solvers::Base(solver, problem) => solve_law(
+                solver.as_mut(),
+                problem,
+                &self.settings,
+                input,
+                &acc_desired,
+                &edges,
+                &forces,
+                &torques,
+            ),
             Solvers::Internal(solver, problem) => {
                 let basis = reduced.internal_force_basis().ok_or(TickError::DegenerateSupport)?;
                 let forces = with_internal(&forces, &basis);
                 let torques = reduced.torques_realising(&forces);
-                solve_law(solver.as_mut(), problem, &self.settings, input, &acc_desired, &edges, &forces, &torques)
+                solve_law(
+                    solver.as_mut(),
+                    problem,
+                    &self.settings,
+                    input,
+                    &acc_desired,
+                    &edges,
+                    &forces,
+                    &torques,
+                )
             }
         };
         let qp_time_ns = started.elapsed().as_nanos() as u64;
@@ -346,7 +367,8 @@ fn solve_law<const N: usize, A: AsAffine<N>>(
         torque_limits: &s.torque_limits,
     };
     qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization);
-    let full = RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
+    let full =
+        RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
     let relaxed = RowGroups { stability: false, friction: false, torque: true };
     let mut x = [0.0; N];
     let mut fallback = Fallback::None;

@@ -52,7 +52,12 @@ pub struct RowData<'a, const N: usize> {
 
 /// Writes the cost: `W`-weighted distance of `β̈` to `acc_desired`, plus
 /// `regularization · |x[6..]|²`.
-pub fn write_cost<const N: usize>(p: &mut QpProblem<N, ROWS>, weights: &[f64; 6], acc_desired: &[f64; 6], regularization: f64) {
+pub fn write_cost<const N: usize>(
+    p: &mut QpProblem<N, ROWS>,
+    weights: &[f64; 6],
+    acc_desired: &[f64; 6],
+    regularization: f64,
+) {
     p.hessian = [[0.0; N]; N];
     p.linear = [0.0; N];
     for i in 0..N {

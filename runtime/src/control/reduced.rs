@@ -101,7 +101,10 @@ impl Reduced {
         let jt = self.j_legs.transpose();
         let mut legs_gain = SMatrix::<f64, 12, N>::zeros();
         legs_gain.fixed_columns_mut::<6>(0).copy_from(&self.ms.fixed_rows::<12>(6));
-        Affine12 { gain: legs_gain - jt * forces.gain, offset: self.h.fixed_rows::<12>(6) - jt * forces.offset }
+        Affine12 {
+            gain: legs_gain - jt * forces.gain,
+            offset: self.h.fixed_rows::<12>(6) - jt * forces.offset,
+        }
     }
 
     /// An orthonormal basis (12 × 6) of the internal forces: the null space
@@ -109,7 +112,8 @@ impl Reduced {
     /// Gram–Schmidt on the columns of the projector onto it.
     pub fn internal_force_basis(&self) -> Option<SMatrix<f64, 12, 6>> {
         let jb = &self.j_base;
-        let projector = SMatrix::<f64, 12, 12>::identity() - jb * (jb.transpose() * jb).try_inverse()? * jb.transpose();
+        let projector =
+            SMatrix::<f64, 12, 12>::identity() - jb * (jb.transpose() * jb).try_inverse()? * jb.transpose();
         let mut residual = projector;
         let mut basis = SMatrix::<f64, 12, 6>::zeros();
         for k in 0..6 {

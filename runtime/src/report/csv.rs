@@ -1,0 +1,85 @@
+//! The CSV time series: one row per control tick, every quantity the paper
+//! plots, deterministic, lossless formatting (`{:e}`: the shortest
+//! text that reads back to the same f64), no wall-clock time.
+
+use super::{ReportError, BASE, EDGES, JOINTS, LEGS};
+use crate::record::Sample;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+const FORCE_AXES: [&str; 3] = ["t1", "t2", "n"];
+const PUSH_AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The column names of [`write_csv`], in order.
+///
+/// Base pose `x..yaw` (m, rad, world), desired pose `<c>_d`, accelerations
+/// `acc_desired_<c>` / `acc_admissible_<c>` (m/s², rad/s²), joint torques
+/// `tau_<leg>_<joint>` and limits `tau_limit_<leg>_<joint>` (N·m), contact
+/// forces `f_true_<leg>_{t1,t2,n}` / `f_pred_<leg>_{t1,t2,n}` (N, contact
+/// frame), `mu`, edge moments `edge_<ij>` and `min_edge_moment` (N·m),
+/// `push_{x,y,z}` (N, world), `qp_iterations`, `fallback` (0/1).
+pub fn csv_header() -> Vec<String> {
+    let mut h = vec!["t".to_string()];
+    h.extend(BASE.iter().map(|c| c.to_string()));
+    h.extend(BASE.iter().map(|c| format!("{c}_d")));
+    h.extend(BASE.iter().map(|c| format!("acc_desired_{c}")));
+    h.extend(BASE.iter().map(|c| format!("acc_admissible_{c}")));
+    h.extend(leg_joint_names("tau"));
+    h.extend(leg_joint_names("tau_limit"));
+    h.extend(force_names("f_true"));
+    h.extend(force_names("f_pred"));
+    h.push("mu".into());
+    h.extend(EDGES.iter().map(|e| format!("edge_{e}")));
+    h.push("min_edge_moment".into());
+    h.extend(PUSH_AXES.iter().map(|a| format!("push_{a}")));
+    h.push("qp_iterations".into());
+    h.push("fallback".into());
+    h
+}
+
+fn leg_joint_names(prefix: &str) -> Vec<String> {
+    LEGS.iter().flat_map(|l| JOINTS.iter().map(move |j| format!("{prefix}_{l}_{j}"))).collect()
+}
+
+fn force_names(prefix: &str) -> Vec<String> {
+    LEGS.iter().flat_map(|l| FORCE_AXES.iter().map(move |a| format!("{prefix}_{l}_{a}"))).collect()
+}
+
+/// Writes the time series of `samples` to `path` (header row, then one row
+/// per sample; columns as [`csv_header`]). The same samples always give a
+/// byte-identical file. An empty run is an error.
+pub fn write_csv(samples: &[Sample], path: &Path) -> Result<(), ReportError> {
+    if samples.is_empty() {
+        return Err(ReportError::empty(path));
+    }
+    let mut text = csv_header().join(",");
+    text.push('\n');
+    for s in samples {
+        push_row(&mut text, s);
+    }
+    let mut file = std::fs::File::create(path).map_err(|e| ReportError::io(path, e))?;
+    file.write_all(text.as_bytes()).map_err(|e| ReportError::io(path, e))
+}
+
+fn push_row(out: &mut String, s: &Sample) {
+    let mut values: Vec<f64> = Vec::with_capacity(110);
+    values.push(s.t);
+    values.extend_from_slice(&s.q[..6]);
+    values.extend_from_slice(&s.base_desired);
+    values.extend_from_slice(&s.acc_desired);
+    values.extend_from_slice(&s.acc_admissible);
+    values.extend_from_slice(&s.tau);
+    values.extend_from_slice(&s.tau_limit);
+    values.extend(s.force_true_local.iter().flatten());
+    values.extend(s.force_predicted_local.iter().flatten());
+    values.push(s.mu);
+    values.extend_from_slice(&s.edge_moments);
+    values.push(s.min_edge_moment());
+    values.extend_from_slice(&s.push);
+    for v in values {
+        // Writing into a String cannot fail.
+        let _ = write!(out, "{v:e},");
+    }
+    let _ = writeln!(out, "{},{}", s.qp_iterations, u8::from(s.fallback));
+}

@@ -1,0 +1,383 @@
+//! Table II metrics and the other figures of merit of a run, and the
+//! `summary.json` they are written to.
+
+use super::{push_interval, ReportError, EDGES, JOINTS, LEGS};
+use crate::record::Sample;
+use crate::scenario::PaperFigures;
+use serde::Serialize;
+use std::path::Path;
+
+/// What ran: copied into the summary as given by the caller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunInfo {
+    /// Scenario name.
+    pub scenario: String,
+    /// Torque law (`paper`, `consistent`, `optimal`).
+    pub torque_law: String,
+    /// Stability model (`full`, `zmp`, `none`).
+    pub stability: String,
+    /// QP backend (`dense`, `clarabel`).
+    pub backend: String,
+    /// Robot the crate was built for.
+    pub robot: String,
+}
+
+/// Thresholds of the metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tolerance {
+    /// Recovery band of each of base x, y, z, m.
+    pub position: f64,
+    /// Recovery band of each of roll, pitch, yaw, rad.
+    pub angle: f64,
+    /// Slack of the friction-cone test, N: a violation is
+    /// `|f_t| > μ f_n + slack` or `f_n < -slack`.
+    pub cone_slack: f64,
+}
+
+impl Default for Tolerance {
+    /// 1 cm, 0.01 rad, 1e-6 N.
+    fn default() -> Self {
+        Tolerance { position: 0.01, angle: 0.01, cone_slack: 1e-6 }
+    }
+}
+
+/// RMS and maximum of the absolute tracking error of one base coordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Root mean square of `q - q_d` over the run (m or rad).
+    pub rms: f64,
+    /// Maximum of `|q - q_d|` (m or rad).
+    pub max: f64,
+    /// Time of the maximum, s.
+    pub t_max: f64,
+}
+
+/// The least edge moment of the run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilityMargin {
+    /// Minimum over time and edges of the edge moment, N·m (negative: tumbling).
+    pub min: f64,
+    /// When, s.
+    pub t: f64,
+    /// Which edge (`41`, `34`, `23`, `12`).
+    pub edge: String,
+}
+
+/// The joint closest to (or furthest over) its torque limit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TorquePeak {
+    /// Maximum of `|τ| / τ_limit` over time and joints (> 1: saturated).
+    pub ratio: f64,
+    /// Joint, `<leg>_<joint>`.
+    pub joint: String,
+    /// When, s.
+    pub t: f64,
+}
+
+/// A closed time interval `[start, end]` of consecutive ticks, s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// Time of the first tick, s.
+    pub start: f64,
+    /// Time of the last tick, s.
+    pub end: f64,
+}
+
+/// Friction-cone statistics of one foot's forces (contact frame).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConeStats {
+    /// Leg name.
+    pub leg: String,
+    /// Ticks with `|f_t| > μ f_n` or `f_n < 0` (up to the slack).
+    pub violations: usize,
+    /// Maximum of `|f_t| / f_n` over the ticks with `f_n > 0` (None: none).
+    pub peak_ratio: Option<f64>,
+    /// Least normal force, N.
+    pub min_normal: f64,
+    /// The runs of consecutive violating ticks.
+    pub intervals: Vec<Interval>,
+}
+
+/// QP effort of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct QpStats {
+    /// Mean iterations per tick.
+    pub iterations_mean: f64,
+    /// Most iterations of a tick.
+    pub iterations_max: u32,
+    /// Ticks on the controller's fallback.
+    pub fallback_ticks: usize,
+    /// Median solve wall time, µs (not deterministic).
+    pub time_median_us: f64,
+    /// 99th percentile (nearest rank) of the solve time, µs.
+    pub time_p99_us: f64,
+    /// Longest solve, µs.
+    pub time_max_us: f64,
+}
+
+/// Figures of merit of one run (Table II and more).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Number of samples.
+    pub ticks: usize,
+    /// Time of the first and last sample, s.
+    pub t_start: f64,
+    /// Time of the last sample, s.
+    pub t_end: f64,
+    /// First and last sample time with nonzero push, s.
+    pub push: Option<Interval>,
+    /// Base x error (Table II), m.
+    pub x: ErrorStats,
+    /// Base z error (Table II), m.
+    pub z: ErrorStats,
+    /// Pitch error (Table II), rad.
+    pub pitch: ErrorStats,
+    /// Least edge moment (stability margin).
+    pub stability: StabilityMargin,
+    /// Peak torque use.
+    pub torque: TorquePeak,
+    /// First time after the push from which the base stays within tolerance
+    /// to the end, s (None: never). Without a push, measured from the start.
+    pub recovery_time: Option<f64>,
+    /// `recovery_time` less the end of the push, s.
+    pub recovery_after_push: Option<f64>,
+    /// Cone statistics of the true (simulator) forces, leg order.
+    pub cone_true: Vec<ConeStats>,
+    /// Cone statistics of the forces the controller predicted, leg order.
+    pub cone_predicted: Vec<ConeStats>,
+    /// QP effort.
+    pub qp: QpStats,
+    /// Ticks with a non-finite value among the quantities above; such values
+    /// are left out of the statistics.
+    pub non_finite_ticks: usize,
+    /// The tolerances used.
+    pub tolerance: Tolerance,
+}
+
+/// Why metrics cannot be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MetricsError {
+    /// No samples.
+    #[error("no samples")]
+    Empty,
+    /// A tolerance is negative or not finite.
+    #[error("bad tolerance: {0}")]
+    BadTolerance(String),
+}
+
+impl MetricsError {
+    /// The same error, for the file that was to hold the metrics.
+    pub fn with_file(self, file: &Path) -> ReportError {
+        match self {
+            MetricsError::Empty => ReportError::empty(file),
+            MetricsError::BadTolerance(m) => {
+                ReportError::Invalid { file: file.to_path_buf(), message: format!("bad tolerance: {m}") }
+            }
+        }
+    }
+}
+
+/// What `summary.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary<'a> {
+    /// What ran.
+    pub run: &'a RunInfo,
+    /// The metrics.
+    pub metrics: &'a Metrics,
+    /// The paper's Table II values, if the scenario gives them.
+    pub paper: Option<&'a PaperFigures>,
+}
+
+/// Computes the metrics of a run. Errors only on an empty run or a bad tolerance.
+pub fn compute_metrics(samples: &[Sample], tolerance: &Tolerance) -> Result<Metrics, MetricsError> {
+    check_tolerance(tolerance)?;
+    let (first, last) = match (samples.first(), samples.last()) {
+        (Some(f), Some(l)) => (f, l),
+        _ => return Err(MetricsError::Empty),
+    };
+    let push = push_interval(samples).map(|(start, end)| Interval { start, end });
+    let recovery_time = recovery_time(samples, tolerance);
+    Ok(Metrics {
+        ticks: samples.len(),
+        t_start: first.t,
+        t_end: last.t,
+        push,
+        x: error_stats(samples, 0),
+        z: error_stats(samples, 2),
+        pitch: error_stats(samples, 4),
+        stability: stability_margin(samples),
+        torque: torque_peak(samples),
+        recovery_time,
+        recovery_after_push: recovery_time.zip(push).map(|(r, p)| r - p.end),
+        cone_true: (0..4).map(|l| cone_stats(samples, l, |s| s.force_true_local[l], tolerance)).collect(),
+        cone_predicted: (0..4)
+            .map(|l| cone_stats(samples, l, |s| s.force_predicted_local[l], tolerance))
+            .collect(),
+        qp: qp_stats(samples),
+        non_finite_ticks: samples.iter().filter(|s| !sample_finite(s)).count(),
+        tolerance: *tolerance,
+    })
+}
+
+fn check_tolerance(tol: &Tolerance) -> Result<(), MetricsError> {
+    for (name, v) in [("position", tol.position), ("angle", tol.angle), ("cone_slack", tol.cone_slack)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(MetricsError::BadTolerance(format!("{name} = {v} must be finite and >= 0")));
+        }
+    }
+    Ok(())
+}
+
+/// Whether every quantity the metrics use is finite.
+fn sample_finite(s: &Sample) -> bool {
+    let forces = s.force_true_local.iter().chain(&s.force_predicted_local).flatten();
+    [s.t, s.mu]
+        .iter()
+        .chain(&s.q[..6])
+        .chain(&s.base_desired)
+        .chain(&s.tau)
+        .chain(&s.edge_moments)
+        .all(|v| v.is_finite())
+        && forces.into_iter().all(|v| v.is_finite())
+}
+
+/// RMS / max of `q[i] - base_desired[i]` over the finite samples.
+fn error_stats(samples: &[Sample], i: usize) -> ErrorStats {
+    let errors = samples.iter().map(|s| (s.t, s.q[i] - s.base_desired[i])).filter(|(_, e)| e.is_finite());
+    let (mut sum_sq, mut n, mut max, mut t_max) = (0.0, 0usize, 0.0, samples[0].t);
+    for (t, e) in errors {
+        sum_sq += e * e;
+        n += 1;
+        if e.abs() > max {
+            (max, t_max) = (e.abs(), t);
+        }
+    }
+    let rms = if n == 0 { f64::NAN } else { (sum_sq / n as f64).sqrt() };
+    ErrorStats { rms, max, t_max }
+}
+
+fn stability_margin(samples: &[Sample]) -> StabilityMargin {
+    let mut best = StabilityMargin { min: f64::INFINITY, t: samples[0].t, edge: EDGES[0].into() };
+    for s in samples {
+        for (e, &m) in s.edge_moments.iter().enumerate() {
+            if m < best.min {
+                best = StabilityMargin { min: m, t: s.t, edge: EDGES[e].into() };
+            }
+        }
+    }
+    best
+}
+
+fn torque_peak(samples: &[Sample]) -> TorquePeak {
+    let mut best = TorquePeak { ratio: 0.0, joint: joint_name(0), t: samples[0].t };
+    for s in samples {
+        for j in 0..12 {
+            let ratio = s.tau[j].abs() / s.tau_limit[j];
+            if s.tau_limit[j] > 0.0 && ratio > best.ratio {
+                best = TorquePeak { ratio, joint: joint_name(j), t: s.t };
+            }
+        }
+    }
+    best
+}
+
+fn joint_name(j: usize) -> String {
+    format!("{}_{}", LEGS[j / 3], JOINTS[j % 3])
+}
+
+/// Whether the base pose of `s` is within the recovery band (NaN is not).
+fn within(s: &Sample, tol: &Tolerance) -> bool {
+    (0..6).all(|i| {
+        let band = if i < 3 { tol.position } else { tol.angle };
+        (s.q[i] - s.base_desired[i]).abs() <= band
+    })
+}
+
+/// First sample time after the last pushing tick from which every sample to
+/// the end is within tolerance.
+fn recovery_time(samples: &[Sample], tol: &Tolerance) -> Option<f64> {
+    let after_push = samples.iter().rposition(|s| s.push.iter().any(|&p| p != 0.0)).map_or(0, |i| i + 1);
+    let tail = samples.get(after_push..).filter(|t| !t.is_empty())?;
+    match tail.iter().rposition(|s| !within(s, tol)) {
+        None => Some(tail[0].t),
+        Some(k) => tail.get(k + 1).map(|s| s.t),
+    }
+}
+
+/// Cone statistics of leg `leg`, forces `(t1, t2, n)` taken by `force`.
+fn cone_stats(
+    samples: &[Sample],
+    leg: usize,
+    force: impl Fn(&Sample) -> [f64; 3],
+    tol: &Tolerance,
+) -> ConeStats {
+    let mut stats = ConeStats {
+        leg: LEGS[leg].into(),
+        violations: 0,
+        peak_ratio: None,
+        min_normal: f64::INFINITY,
+        intervals: Vec::new(),
+    };
+    let mut open: Option<Interval> = None;
+    for s in samples {
+        let f = force(s);
+        let (ft, fn_) = ((f[0] * f[0] + f[1] * f[1]).sqrt(), f[2]);
+        stats.min_normal = stats.min_normal.min(fn_);
+        if fn_ > 0.0 && ft.is_finite() {
+            let r = ft / fn_;
+            stats.peak_ratio = Some(stats.peak_ratio.map_or(r, |p: f64| p.max(r)));
+        }
+        let violated = ft > s.mu * fn_ + tol.cone_slack || fn_ < -tol.cone_slack;
+        if violated {
+            stats.violations += 1;
+            open = Some(open.map_or(Interval { start: s.t, end: s.t }, |i| Interval { end: s.t, ..i }));
+        } else if let Some(i) = open.take() {
+            stats.intervals.push(i);
+        }
+    }
+    stats.intervals.extend(open);
+    stats
+}
+
+fn qp_stats(samples: &[Sample]) -> QpStats {
+    let iters: Vec<u32> = samples.iter().map(|s| s.qp_iterations).collect();
+    let mut times: Vec<f64> = samples.iter().map(|s| s.qp_time_us).filter(|t| t.is_finite()).collect();
+    times.sort_by(f64::total_cmp);
+    QpStats {
+        iterations_mean: iters.iter().map(|&i| f64::from(i)).sum::<f64>() / iters.len() as f64,
+        iterations_max: iters.iter().copied().max().unwrap_or(0),
+        fallback_ticks: samples.iter().filter(|s| s.fallback).count(),
+        time_median_us: median(&times),
+        time_p99_us: nearest_rank(&times, 0.99),
+        time_max_us: times.last().copied().unwrap_or(f64::NAN),
+    }
+}
+
+/// Median of sorted values (NaN if none).
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => sorted[n / 2],
+        _ => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+    }
+}
+
+/// Nearest-rank percentile `p` in (0, 1] of sorted values (NaN if none).
+fn nearest_rank(sorted: &[f64], p: f64) -> f64 {
+    let rank = (p * sorted.len() as f64).ceil() as usize;
+    sorted.get(rank.max(1) - 1).copied().unwrap_or(f64::NAN)
+}
+
+/// Writes `summary.json` (pretty JSON of [`Summary`]; non-finite numbers become `null`).
+pub fn write_summary(
+    info: &RunInfo,
+    metrics: &Metrics,
+    paper: Option<&PaperFigures>,
+    path: &Path,
+) -> Result<(), ReportError> {
+    let summary = Summary { run: info, metrics, paper };
+    let text = serde_json::to_string_pretty(&summary)
+        .map_err(|source| ReportError::Json { file: path.to_path_buf(), source })?;
+    std::fs::write(path, text + "\n").map_err(|e| ReportError::io(path, e))
+}

@@ -1,0 +1,102 @@
+//! `pushrec serve --stdio`: the controller as a line-protocol server, so any
+//! simulator (MuJoCo from Python, say) can close the loop on it.
+//!
+//! Each input line is `{"t": s, "q": [18], "qd": [18]}` with optional
+//! `"base_desired": [6]` and `"base_rate_desired": [6]`; without them the
+//! base pose of the first good line is held as the target. Each line is
+//! answered by one line: `{"ok": true, "tau": [12], …diagnostics}` or
+//! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
+//! never stops the server.
+
+use crate::control::{Controller, TickInput, TickOutput};
+use crate::protocol::{finite_array, only_keys, optional_number, parse_object, LineError};
+use nalgebra::Matrix3;
+use pushrec_codegen::Kernels;
+use serde_json::{json, Value};
+use std::io::{BufRead, Write};
+
+const KEYS: [&str; 5] = ["t", "q", "qd", "base_desired", "base_rate_desired"];
+
+/// One parsed request.
+struct Request {
+    q: [f64; 18],
+    qd: [f64; 18],
+    base_desired: Option<[f64; 6]>,
+    base_rate_desired: [f64; 6],
+}
+
+fn parse_request(text: &str, line: usize) -> Result<Request, LineError> {
+    let object = parse_object(text, line)?;
+    only_keys(&object, &KEYS, line)?;
+    optional_number(&object, "t", line)?;
+    let base_desired = match object.contains_key("base_desired") {
+        true => Some(finite_array(&object, "base_desired", line)?),
+        false => None,
+    };
+    let base_rate_desired = match object.contains_key("base_rate_desired") {
+        true => finite_array(&object, "base_rate_desired", line)?,
+        false => [0.0; 6],
+    };
+    Ok(Request {
+        q: finite_array(&object, "q", line)?,
+        qd: finite_array(&object, "qd", line)?,
+        base_desired,
+        base_rate_desired,
+    })
+}
+
+fn response(out: &TickOutput) -> Value {
+    let d = &out.diagnostics;
+    let forces: Vec<f64> = d.forces_predicted.iter().flatten().copied().collect();
+    json!({
+        "ok": d.error.is_none(),
+        "tau": out.tau,
+        "error": d.error.map(|e| e.to_string()),
+        "qp_status": format!("{:?}", d.qp.status),
+        "qp_iterations": d.qp.iterations,
+        "fallback": format!("{:?}", d.fallback),
+        "acc_desired": d.acc_desired,
+        "acc_admissible": d.acc_admissible,
+        "forces_predicted": forces,
+        "edge_moments": d.edge_moments,
+        "min_edge_moment": d.edge_moments.iter().copied().fold(f64::INFINITY, f64::min),
+    })
+}
+
+/// Serves ticks from `input` to `output` until end of input. Returns the number of lines answered.
+pub fn serve<K: Kernels>(
+    controller: &mut Controller<K>,
+    frames: [Matrix3<f64>; 4],
+    input: impl BufRead,
+    mut output: impl Write,
+) -> std::io::Result<usize> {
+    let mut target: Option<[f64; 6]> = None;
+    let mut answered = 0;
+    for (i, line) in input.lines().enumerate() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = match parse_request(&line, i + 1) {
+            Err(e) => json!({"ok": false, "error": e.to_string()}),
+            Ok(r) => {
+                let desired =
+                    *r.base_desired.as_ref().or(target.as_ref()).unwrap_or(&std::array::from_fn(|k| r.q[k]));
+                target.get_or_insert(desired);
+                let tick = TickInput {
+                    q: r.q,
+                    qd: r.qd,
+                    base_desired: desired,
+                    base_rate_desired: r.base_rate_desired,
+                    contact_frames: frames,
+                };
+                response(&controller.tick(&tick))
+            }
+        };
+        serde_json::to_writer(&mut output, &reply)?;
+        output.write_all(b"\n")?;
+        output.flush()?;
+        answered += 1;
+    }
+    Ok(answered)
+}

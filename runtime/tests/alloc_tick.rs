@@ -1,0 +1,131 @@
+//! The control tick and the generated kernels make no heap allocation after
+//! set-up: counted with a global allocator over ticks on states recorded
+//! from a pushed-robot simulation.
+
+use pushrec::control::{Controller, ControllerSettings, TickInput};
+use pushrec::scenario::{Backend, Scenario, TorqueLaw};
+use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_generated::Generated;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+static COUNTING: AtomicBool = AtomicBool::new(false);
+/// Tests run on several threads; only one may count at a time.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::SeqCst) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::SeqCst) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `f` (on this thread's watch).
+fn count_allocations(f: impl FnOnce()) -> usize {
+    ALLOCATIONS.store(0, Ordering::SeqCst);
+    COUNTING.store(true, Ordering::SeqCst);
+    f();
+    COUNTING.store(false, Ordering::SeqCst);
+    ALLOCATIONS.load(Ordering::SeqCst)
+}
+
+fn scenario(law: TorqueLaw, backend: Backend) -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
+    let mut s = Scenario::load(std::path::Path::new(path)).expect("case A loads");
+    s.control.torque_law = law;
+    s.control.backend = backend;
+    s.duration = 1.5;
+    s
+}
+
+/// Tick inputs recorded from a pushed run (the push acts from 0.5 s to 0.6 s).
+fn recorded_inputs(s: &Scenario) -> Vec<TickInput> {
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
+    let frame = nalgebra::Matrix3::identity();
+    run.samples
+        .iter()
+        .map(|x| TickInput {
+            q: x.q,
+            qd: x.qd,
+            base_desired: x.base_desired,
+            base_rate_desired: [0.0; 6],
+            contact_frames: [frame; 4],
+        })
+        .collect()
+}
+
+fn controller(s: &Scenario) -> Controller<Generated> {
+    let robot = pushrec::robot::built_robot().expect("robot");
+    Controller::new(ControllerSettings::from_scenario(s, &robot).expect("limits"), Generated, [0.0; 12])
+}
+
+#[test]
+fn dense_tick_allocates_nothing_for_every_law() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let s = scenario(law, Backend::Dense);
+        let inputs = recorded_inputs(&s);
+        let mut c = controller(&s);
+        c.tick(&inputs[0]);
+        let n = count_allocations(|| {
+            for input in &inputs {
+                std::hint::black_box(c.tick(input));
+            }
+        });
+        assert_eq!(n, 0, "{law:?}: {n} allocations over {} ticks", inputs.len());
+    }
+}
+
+#[test]
+fn generated_kernels_allocate_nothing() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let q = robot.stance_q([0.0, 0.0, 0.4, 0.1, -0.1, 0.2]);
+    let qd = [0.3; 18];
+    let mut out = Box::<KernelOutputs>::default();
+    let n = count_allocations(|| {
+        for _ in 0..100 {
+            Generated.all(&q, &qd, &mut out);
+            Generated.mass_matrix(&q, &mut out.mass_matrix);
+            Generated.coriolis(&q, &qd, &mut out.coriolis);
+            Generated.edge_rows(&q, &qd, &mut out.edge_gain, &mut out.edge_offset);
+        }
+    });
+    assert_eq!(n, 0);
+}
+
+#[test]
+fn clarabel_tick_allocations_are_reported() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let s = scenario(TorqueLaw::Paper, Backend::Clarabel);
+    let inputs = recorded_inputs(&s);
+    let mut c = controller(&s);
+    c.tick(&inputs[0]);
+    let n = count_allocations(|| {
+        for input in &inputs {
+            std::hint::black_box(c.tick(input));
+        }
+    });
+    let per_tick = n as f64 / inputs.len() as f64;
+    println!("clarabel backend: {per_tick:.2} heap allocations per tick over {} ticks", inputs.len());
+    assert!(per_tick > 0.0, "Clarabel was expected to allocate inside solve");
+}

@@ -1,0 +1,174 @@
+"""Build the C/C++ benchmark harnesses of verify/bench/.
+
+* ``pinocchio_bench`` from ``pinocchio_bench.cpp`` against the pin wheel in the
+  venv (headers and libraries under ``site-packages/cmeel.prefix``; Eigen and
+  urdfdom headers from Debian's libeigen3-dev and liburdfdom-headers-dev,
+  installed with apt-get when missing and running as root);
+* ``casadi_bench_<robot>`` from CasADi-generated C (verify/model_casadi.py).
+
+Outputs go to ``target/bench/`` of the workspace.  Run as a script to build
+the Pinocchio harness only:  ``.venv/bin/python verify/bench/build.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parent
+VERIFY_DIR = BENCH_DIR.parent
+REPO_DIR = VERIFY_DIR.parent
+OUT_DIR = REPO_DIR / "target" / "bench"
+sys.path.insert(0, str(VERIFY_DIR))
+
+# From the wheel's lib/cmake/pinocchio/pinocchioTargets.cmake (INTERFACE_COMPILE_DEFINITIONS).
+PIN_DEFINES = [
+    "BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
+    "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "BOOST_FUSION_INVOKE_MAX_ARITY=12",
+    "PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "PINOCCHIO_WITH_URDFDOM",
+    "PINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3", "PINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
+    "PINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0", "NDEBUG",
+]
+APT_PACKAGES = ["libeigen3-dev", "liburdfdom-headers-dev"]
+EIGEN_DIR = Path("/usr/include/eigen3")
+URDF_HEADERS = Path("/usr/include/urdf_model/model.h")
+
+
+class ToolchainMissing(RuntimeError):
+    """No C/C++ compiler on this machine."""
+
+
+def cmeel_prefix() -> Path:
+    """The venv's cmeel prefix (pin wheel's include/ and lib/)."""
+    prefix = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"
+    if not (prefix / "include" / "pinocchio").is_dir():
+        raise FileNotFoundError(f"Pinocchio headers not found under {prefix} (pip install pin)")
+    return prefix
+
+
+def compiler(name: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        raise ToolchainMissing(f"{name} not found on PATH")
+    return path
+
+
+def ensure_system_headers() -> None:
+    """Eigen and urdfdom headers: apt-get install them if missing (root only)."""
+    if EIGEN_DIR.is_dir() and URDF_HEADERS.exists():
+        return
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        raise RuntimeError(f"missing {EIGEN_DIR} or {URDF_HEADERS}: "
+                           f"apt-get install {' '.join(APT_PACKAGES)}")
+    print(f"[build] apt-get install -y {' '.join(APT_PACKAGES)}", flush=True)
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    cmd = ["apt-get", "install", "-y", "--no-install-recommends", *APT_PACKAGES]
+    if subprocess.run(cmd, env=env).returncode != 0:
+        subprocess.run(["apt-get", "update"], env=env, check=True)
+        subprocess.run(cmd, env=env, check=True)
+
+
+def _stale(target: Path, sources: list[Path]) -> bool:
+    return not target.exists() or any(s.stat().st_mtime > target.stat().st_mtime for s in sources)
+
+
+def build_pinocchio(force: bool = False) -> Path:
+    """Compile pinocchio_bench (about a minute); returns the binary path."""
+    gxx = compiler("g++")
+    src = BENCH_DIR / "pinocchio_bench.cpp"
+    binary = OUT_DIR / "pinocchio_bench"
+    prefix = cmeel_prefix()
+    lib = prefix / "lib"
+    # No -march=native: the wheel is built for baseline x86-64, and a different
+    # Eigen alignment/vectorization ABI crashes the URDF-built Model.
+    cmd = [gxx, "-O3", "-std=c++17", *[f"-D{d}" for d in PIN_DEFINES],
+           "-isystem", str(prefix / "include"), "-isystem", str(EIGEN_DIR),
+           str(src), "-o", str(binary),
+           f"-L{lib}", f"-Wl,-rpath,{lib}",
+           "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
+           "-lboost_filesystem", "-lboost_serialization", "-lboost_system", "-lconsole_bridge"]
+    cmd = [c for c in cmd if not c.startswith("-l") or _has_lib(lib, c[2:])]
+    stamp = OUT_DIR / "pinocchio_bench.cmd"   # rebuild when the command changes
+    if (not force and not _stale(binary, [src]) and stamp.exists()
+            and stamp.read_text() == " ".join(cmd)):
+        return binary
+    ensure_system_headers()
+    OUT_DIR.mkdir(parents=True, exist_ok=True)
+    print("[build] " + " ".join(cmd), flush=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError("g++ failed:\n" + proc.stderr[-4000:])
+    stamp.write_text(" ".join(cmd))
+    return binary
+
+
+def _has_lib(lib: Path, name: str) -> bool:
+    return any(lib.glob(f"lib{name}.so*")) or any(lib.glob(f"lib{name}.a"))
+
+
+# --------------------------------------------------------------------------
+# CasADi
+# --------------------------------------------------------------------------
+
+CASADI_KERNELS = {
+    # bench kernel name -> outputs of model_casadi.build_function
+    "mass_matrix": ["M"], "coriolis": ["V"], "gravity": ["G"], "foot_jacobian": ["J"],
+    "foot_bias": ["Jdot_qd"], "stance_map": ["S"], "edge_rows": ["L1", "L2"],
+    "all": ["M", "V", "G", "J", "Jdot_qd", "feet", "S", "L1", "L2"],
+}
+
+
+def generate_casadi(robot, out_dir: Path) -> Path:
+    """Write casadi_kernels.c (one C function per kernel) for robot; returns its path."""
+    import casadi as ca
+    from model_casadi import KERNELS, build_function
+
+    full = build_function(robot)
+    q, qd = ca.SX.sym("q", 18), ca.SX.sym("qd", 18)
+    outputs = dict(zip(KERNELS, full(q, qd)))
+    gen = ca.CodeGenerator("casadi_kernels.c", {"with_header": True, "casadi_real": "double"})
+    for name, outs in CASADI_KERNELS.items():
+        # Each kernel's own expression graph (only the nodes its outputs need),
+        # with CasADi's common-subexpression elimination.
+        gen.add(ca.Function(f"k_{name}", [q, qd], [outputs[o] for o in outs], {"cse": True}))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    gen.generate(str(out_dir) + os.sep)
+    return out_dir / "casadi_kernels.c"
+
+
+def build_casadi(robot, force: bool = False) -> Path:
+    """Generate the CasADi C for robot, compile it (gcc -O3) and link the harness."""
+    gcc = compiler("gcc")
+    out_dir = OUT_DIR / f"casadi_{robot.name}"
+    c_file, obj = out_dir / "casadi_kernels.c", out_dir / "casadi_kernels.o"
+    binary = out_dir / "casadi_bench"
+    model_sources = [robot.urdf_path, robot.toml_path, VERIFY_DIR / "model_casadi.py"]
+    stamp = out_dir / "casadi_kernels.cmd"   # regenerate when the settings change
+    settings = f"{CASADI_KERNELS!r} cse=True gcc -O3"
+    if (force or _stale(obj, model_sources) or not stamp.exists()
+            or stamp.read_text() != settings):
+        print(f"[build] CasADi C for {robot.name}", flush=True)
+        generate_casadi(robot, out_dir)
+        lines = sum(1 for _ in open(c_file))
+        cmd = [gcc, "-O3", "-c", str(c_file), "-o", str(obj)]
+        print("[build] " + " ".join(cmd) + f"  ({lines} generated lines; a few minutes)", flush=True)
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("gcc failed:\n" + proc.stderr[-4000:])
+        stamp.write_text(settings)
+    harness = BENCH_DIR / "casadi_bench.c"
+    if force or _stale(binary, [obj, harness]):
+        cmd = [gcc, "-O3", "-I", str(out_dir), str(harness), str(obj), "-o", str(binary), "-lm"]
+        print("[build] " + " ".join(cmd), flush=True)
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("gcc failed:\n" + proc.stderr[-4000:])
+    return binary
+
+
+if __name__ == "__main__":
+    print(build_pinocchio(force="--force" in sys.argv))

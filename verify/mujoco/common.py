@@ -1,0 +1,79 @@
+"""Paths and the pushrec subprocess helpers shared by the MuJoCo cross-check."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+PUSHREC = Path(os.environ.get("PUSHREC_BIN", REPO / "target" / "release" / "pushrec"))
+SCENARIOS = REPO / "scenarios"
+
+
+def have_pushrec() -> bool:
+    return PUSHREC.is_file() and os.access(PUSHREC, os.X_OK)
+
+
+def pushrec_has(subcommand: str) -> bool:
+    if not have_pushrec():
+        return False
+    out = subprocess.run([str(PUSHREC), "--help"], capture_output=True, text=True)
+    return any(line.strip().startswith(subcommand + " ") or line.strip() == subcommand
+               for line in out.stdout.splitlines())
+
+
+def kernels(states: list[tuple[np.ndarray, np.ndarray]]) -> list[dict]:
+    """Evaluates `pushrec kernels` on (q, qd) pairs; returns one dict per state."""
+    text = "".join(json.dumps({"q": list(map(float, q)), "qd": list(map(float, qd))}) + "\n"
+                   for q, qd in states)
+    out = subprocess.run([str(PUSHREC), "kernels"], input=text, capture_output=True, text=True, check=True)
+    return [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
+
+
+class Server:
+    """`pushrec serve --stdio --scenario FILE`: one JSON line in, one out."""
+
+    def __init__(self, scenario: Path, extra: list[str] | None = None):
+        cmd = [str(PUSHREC), "serve", "--stdio", "--scenario", str(scenario)] + (extra or [])
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, bufsize=1)
+        self.lines = 0
+
+    def ask(self, t: float, q: np.ndarray, qd: np.ndarray, **extra) -> dict:
+        msg = {"t": float(t), "q": [float(x) for x in q], "qd": [float(x) for x in qd]}
+        for k, v in extra.items():
+            msg[k] = [float(x) for x in v]
+        self.proc.stdin.write(json.dumps(msg) + "\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        self.lines += 1
+        if not line:
+            err = self.proc.stderr.read()
+            raise RuntimeError(f"pushrec serve closed its output after {self.lines} lines: {err}")
+        return json.loads(line)
+
+    def close(self):
+        if self.proc.poll() is None:
+            try:
+                self.proc.stdin.close()
+            except OSError:
+                pass
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,298 @@
+"""Runs one pushrec scenario in MuJoCo with the controller in the loop.
+
+    .venv/bin/python verify/mujoco/run_case.py scenarios/case_a.toml [--law optimal]
+        [--force 250] [--duration 3] [--out target/mujoco/case_a.csv]
+
+The controller is `pushrec serve --stdio --scenario FILE` (a subprocess with
+line-buffered pipes); it is ticked at the scenario's control rate and its
+torques are held for the MuJoCo substeps in between (0.5 ms steps, 2 per tick
+at 1 kHz).  As in `pushrec simulate` (runtime/src/run.rs), the controller is
+primed with one tick at the initial state before the loop, the base pose of
+the initial state is the target, and the push is known only to the simulator.
+
+The push (scenario `[push]`: force, direction (world), point (base frame),
+start, duration) is applied through `xfrc_applied` of the base body, which acts
+at the base centre of mass (= the base origin for this robot): force f and
+moment (R p + x_origin - x_com) x f, so the line of action passes through the
+push point exactly as the project's generalized force Q = J_point^T f.  It is
+set per MuJoCo substep on [start, start + duration) and cleared afterwards.
+
+CSV columns: t, x, y, z, roll, pitch, yaw; per foot (LF, LH, RH, RF) the
+displacement from the start (dx, dy, dz, world, m) and its tangential norm
+(slide, m, in the ground plane); the contact force on each foot (fx, fy, fz,
+world, N, from mj_contactForce); tau_<joint> (N m, as sent by the controller);
+qp_status, fallback, min_edge_moment.
+
+Fall detection (the run stops): base height drop > FALL_HEIGHT or base tilt
+(roll / pitch away from the start) > FALL_TILT, as runtime/src/run.rs, or a
+foot sliding more than SLIDE_LIMIT.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import dataclasses
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+import common
+from common import Server
+from scene import SceneSettings, build_scene, initial_state, load_scenario, terrain_of
+from state import rot_zyx, to_q, foot_positions
+
+FALL_HEIGHT = 0.15
+FALL_TILT = 0.6
+SLIDE_LIMIT = 0.02
+LEGS = ("LF", "LH", "RH", "RF")
+
+
+# ----------------------------------------------------------------------------- scenario files
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def dump_toml(data: dict) -> str:
+    """Minimal TOML writer for scenario files (top-level keys and one level of tables)."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines.append(f"\n[{k}]")
+            lines += [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
+    return "\n".join(lines) + "\n"
+
+
+def modified_scenario(path: Path, law: str | None = None, force: float | None = None,
+                      duration: float | None = None, push_duration: float | None = None,
+                      tmpdir: Path | None = None, **control) -> tuple[dict, Path]:
+    """The scenario at `path` with overrides, written to a temp file if anything changed."""
+    sc = load_scenario(path)
+    new = copy.deepcopy(sc)
+    if law is not None:
+        new["control"]["torque_law"] = law
+    if force is not None:
+        new.setdefault("push", {})["force"] = float(force)
+    if push_duration is not None:
+        new["push"]["duration"] = float(push_duration)
+    if duration is not None:
+        new["duration"] = float(duration)
+        if "snapshots" in new:
+            new["snapshots"] = [s for s in new["snapshots"] if s <= duration]
+        if "push" in new:
+            new["push"]["start"] = min(new["push"]["start"], duration)
+            new["push"]["duration"] = min(new["push"]["duration"], duration)
+    for k, v in control.items():
+        new["control"][k] = v
+    if new == sc:
+        return sc, Path(path)
+    tmpdir = Path(tmpdir or tempfile.mkdtemp(prefix="pushrec_mj_"))
+    tmpdir.mkdir(parents=True, exist_ok=True)
+    out = tmpdir / f"{new['name']}_{law or 'x'}_{force if force is not None else 'f'}_{duration or 'd'}.toml"
+    out.write_text(dump_toml(new))
+    return new, out
+
+
+# ----------------------------------------------------------------------------- contact forces
+
+def foot_contact_forces(scene, data) -> np.ndarray:
+    """World force (N) on each foot from all its contacts, shape (4, 3)."""
+    out = np.zeros((4, 3))
+    f6 = np.zeros(6)
+    geom_to_foot = {int(g): k for k, g in enumerate(scene.foot_geoms)}
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if g1 in geom_to_foot:
+            foot, sign = geom_to_foot[g1], -1.0
+        elif g2 in geom_to_foot:
+            foot, sign = geom_to_foot[g2], 1.0
+        else:
+            continue
+        mujoco.mj_contactForce(scene.model, data, i, f6)
+        frame = c.frame.reshape(3, 3)   # rows: normal (geom1 -> geom2), tangents
+        out[foot] += sign * (frame.T @ f6[:3])
+    return out
+
+
+# ----------------------------------------------------------------------------- the run
+
+@dataclasses.dataclass
+class CaseResult:
+    name: str
+    scenario_path: Path
+    law: str
+    columns: list[str]
+    rows: np.ndarray                 # one row per tick, numeric columns
+    status: list[tuple[str, str]]    # qp_status, fallback per tick
+    fell: str | None
+    max_slide: float                 # m, any foot, tangential
+    max_slide_foot: np.ndarray       # m, per foot
+    final_error: np.ndarray          # |base q(end) - q0| (6)
+    error_at_3s: np.ndarray | None
+    peak_tau: float
+    not_ok: int                      # controller answers with ok = false
+    wall: float
+
+    def col(self, name: str) -> np.ndarray:
+        return self.rows[:, self.columns.index(name)]
+
+    @property
+    def recovered(self) -> bool:
+        e = self.final_error
+        return self.fell is None and max(e[:3]) < 0.01 and max(e[3:]) < 0.02
+
+    def write_csv(self, path: Path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.columns + ["qp_status", "fallback"])
+            for r, s in zip(self.rows, self.status):
+                w.writerow([f"{x:.9g}" for x in r] + list(s))
+
+
+def run_case(scenario_path: Path, law: str | None = None, force: float | None = None,
+             duration: float | None = None, push_duration: float | None = None,
+             settings: SceneSettings | None = None, stop_on_fall: bool = True,
+             slide_limit: float = SLIDE_LIMIT, verbose: bool = False) -> CaseResult:
+    scenario, path = modified_scenario(Path(scenario_path), law=law, force=force, duration=duration,
+                                       push_duration=push_duration)
+    terrain = terrain_of(scenario)
+    scene = build_scene(terrain, settings=settings)
+    m = scene.model
+    d = mujoco.MjData(m)
+    q0, d.qpos[:], d.qvel[:] = initial_state(scene)
+    mujoco.mj_forward(m, d)
+    rate = float(scenario["control"].get("rate_hz", 1000.0))
+    dt_ctrl = 1.0 / rate
+    sub = max(1, round(dt_ctrl / m.opt.timestep))
+    ticks = round(float(scenario["duration"]) / dt_ctrl)
+    push = scenario.get("push")
+    if push:
+        pdir = np.array(push["direction"], float)
+        pdir /= np.linalg.norm(pdir)
+        pforce = float(push["force"]) * pdir
+        ppoint = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
+        p_start, p_end = float(push["start"]), float(push["start"]) + float(push["duration"])
+    n = terrain.normal
+    feet0 = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
+    joint_names = scene.robot.joint_names
+    columns = ["t", "x", "y", "z", "roll", "pitch", "yaw"]
+    for leg in LEGS:
+        columns += [f"{leg}_dx", f"{leg}_dy", f"{leg}_dz", f"{leg}_slide"]
+    for leg in LEGS:
+        columns += [f"{leg}_fx", f"{leg}_fy", f"{leg}_fz"]
+    columns += [f"tau_{j}" for j in joint_names] + ["min_edge_moment", "push_fx"]
+    rows, status = [], []
+    fell = None
+    not_ok = 0
+    max_slide_foot = np.zeros(4)
+    base_id = scene.base_body
+    t0 = time.time()
+    with Server(path) as server:
+        q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
+        server.ask(0.0, q, qd)          # priming tick, as runtime/src/run.rs
+        for k in range(ticks):
+            t = k * dt_ctrl
+            q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
+            ans = server.ask(t, q, qd)
+            if not ans.get("ok", False):
+                not_ok += 1
+                if verbose and not_ok < 5:
+                    print("controller:", ans.get("error"))
+            tau = np.array(ans["tau"], float)
+            d.ctrl[:] = tau
+            feet = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
+            disp = feet - feet0
+            slide = np.linalg.norm(disp - np.outer(disp @ n, n), axis=1)
+            max_slide_foot = np.maximum(max_slide_foot, slide)
+            applied = 0.0
+            row = [t, *q[:6]]
+            for l in range(4):
+                row += [*disp[l], slide[l]]
+            # Step (torques held), push per substep.
+            for s in range(sub):
+                ts = t + s * m.opt.timestep
+                if push and p_start <= ts < p_end:
+                    R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
+                    arm = R @ (ppoint - m.body_ipos[base_id])   # push point - base CoM, world
+                    d.xfrc_applied[base_id, :3] = pforce
+                    d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
+                    applied = pforce[0]
+                else:
+                    d.xfrc_applied[base_id] = 0.0
+                mujoco.mj_step(m, d)
+            # Contact forces of the last substep (computed with this tick's torques).
+            row += list(foot_contact_forces(scene, d).reshape(12))
+            row += list(tau) + [float(ans.get("min_edge_moment", math.nan) or math.nan), applied]
+            rows.append(row)
+            status.append((str(ans.get("qp_status", "")), str(ans.get("fallback", ""))))
+            if fell is None:
+                why = []
+                if q0[2] - q[2] > FALL_HEIGHT:
+                    why.append(f"base height drop {q0[2] - q[2]:.3f} m")
+                if max(abs(q[3] - q0[3]), abs(q[4] - q0[4])) > FALL_TILT:
+                    why.append("base tilt beyond %.2f rad" % FALL_TILT)
+                if slide.max() > slide_limit:
+                    why.append(f"foot {LEGS[int(slide.argmax())]} slid {slide.max() * 1e3:.1f} mm")
+                if not np.all(np.isfinite(d.qpos)):
+                    why.append("non-finite state")
+                if why:
+                    fell = f"t = {t:.3f} s: " + "; ".join(why)
+                    if stop_on_fall:
+                        break
+    rows = np.array(rows)
+    qend, _ = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
+    tcol = rows[:, 0]
+    base = rows[:, 1:7]
+    final = np.abs(base[-1] - q0[:6])
+    at3 = None
+    if tcol[-1] >= 3.0 - 1e-9:
+        at3 = np.abs(base[np.searchsorted(tcol, 3.0 - 1e-9)] - q0[:6])
+    taus = rows[:, [columns.index(f"tau_{j}") for j in joint_names]]
+    return CaseResult(scenario["name"], path, scenario["control"].get("torque_law", "paper"), columns, rows,
+                      status, fell, float(max_slide_foot.max()), max_slide_foot, final, at3,
+                      float(np.abs(taus).max()), not_ok, time.time() - t0)
+
+
+def summary_line(r: CaseResult) -> str:
+    e = r.final_error
+    return (f"{r.name} [{r.law}] fell={r.fell} recovered={r.recovered} "
+            f"final |dx|={e[0]*1e3:.2f} mm |dz|={e[2]*1e3:.2f} mm |dpitch|={e[4]:.4f} rad, "
+            f"max slide {r.max_slide*1e3:.3f} mm (per foot {np.round(r.max_slide_foot*1e3, 3)}), "
+            f"peak |tau| {r.peak_tau:.2f} N m, not-ok answers {r.not_ok}, {r.wall:.1f} s wall")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scenario", type=Path)
+    ap.add_argument("--law", choices=["paper", "consistent", "optimal"])
+    ap.add_argument("--force", type=float)
+    ap.add_argument("--duration", type=float)
+    ap.add_argument("--soft-model", choices=["pad", "solref"], default="pad")
+    ap.add_argument("--out", type=Path, help="CSV path (default target/mujoco/<name>_<law>.csv)")
+    args = ap.parse_args()
+    r = run_case(args.scenario, law=args.law, force=args.force, duration=args.duration,
+                 settings=SceneSettings(soft_model=args.soft_model), verbose=True)
+    out = args.out or common.REPO / "target" / "mujoco" / f"{r.name}_{r.law}.csv"
+    r.write_csv(out)
+    print(summary_line(r))
+    print("csv:", out)
+
+
+if __name__ == "__main__":
+    main()
