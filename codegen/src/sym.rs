@@ -151,6 +151,8 @@ fn ordered(a: Expr, b: Expr) -> (Expr, Expr) {
     }
 }
 
+// Float comparisons read clearer as guards than as literal patterns.
+#[allow(clippy::redundant_guards)]
 fn add(a: Expr, b: Expr) -> Expr {
     match (value(a), value(b), node(a), node(b)) {
         (Some(x), Some(y), ..) => constant(x + y),
@@ -165,6 +167,8 @@ fn add(a: Expr, b: Expr) -> Expr {
     }
 }
 
+// Float comparisons read clearer as guards than as literal patterns.
+#[allow(clippy::redundant_guards)]
 fn sub(a: Expr, b: Expr) -> Expr {
     match (value(a), value(b), node(b)) {
         (Some(x), Some(y), _) => constant(x - y),
@@ -176,6 +180,8 @@ fn sub(a: Expr, b: Expr) -> Expr {
     }
 }
 
+// Float comparisons read clearer as guards than as literal patterns.
+#[allow(clippy::redundant_guards)]
 fn mul(a: Expr, b: Expr) -> Expr {
     match (value(a), value(b), node(a), node(b)) {
         (Some(x), Some(y), ..) => constant(x * y),
@@ -193,6 +199,8 @@ fn mul(a: Expr, b: Expr) -> Expr {
     }
 }
 
+// Float comparisons read clearer as guards than as literal patterns.
+#[allow(clippy::redundant_guards)]
 fn div(a: Expr, b: Expr) -> Expr {
     match (value(a), value(b)) {
         (Some(x), Some(y)) => constant(x / y),

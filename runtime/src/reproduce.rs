@@ -113,11 +113,11 @@ fn header(md: &mut String, robot: &Robot) {
     );
 }
 
-fn dense<'a>(entries: &'a [Entry], law: TorqueLaw) -> Option<&'a Entry> {
+fn dense(entries: &[Entry], law: TorqueLaw) -> Option<&Entry> {
     entries.iter().find(|e| e.law == law && e.backend == Backend::Dense)
 }
 
-fn clarabel<'a>(entries: &'a [Entry], law: TorqueLaw) -> Option<&'a Entry> {
+fn clarabel(entries: &[Entry], law: TorqueLaw) -> Option<&Entry> {
     entries.iter().find(|e| e.law == law && e.backend == Backend::Clarabel)
 }
 

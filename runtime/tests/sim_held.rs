@@ -235,7 +235,7 @@ fn bad_input_is_an_error_not_a_panic() {
 fn on_violation_is_read_from_the_scenario() {
     let text = |extra: &str| {
         format!(
-            "name = \"t\"\nduration = 1.0\n[control]\nkp = [1,1,1,1,1,1]\nkv = [1,1,1,1,1,1]\n\
+            "name = \"t\"\nduration = 3.0\n[control]\nkp = [1,1,1,1,1,1]\nkv = [1,1,1,1,1,1]\n\
              [terrain]\nkind = \"flat\"\nmu = 0.8\n[sim]\nsubsteps = 2\n{extra}"
         )
     };

@@ -70,7 +70,9 @@ pub struct TickInput {
 pub enum Fallback {
     /// No fallback: the full QP was solved.
     None,
-    /// The full QP failed; solved again with the torque rows only.
+    /// The full QP failed; solved again without the stability rows.
+    WithoutStabilityRows,
+    /// That failed too; solved with the torque rows only.
     TorqueRowsOnly,
     /// Even that failed: `β̈ = 0` (hold), torques clamped to their limits.
     Hold,
@@ -291,8 +293,8 @@ pub fn zmp_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64) -> ([[f64; 6]; 4
         let (pi, pj) = (Vector3::from(feet[i]), Vector3::from(feet[j]));
         let dir = (pi - pj).normalize();
         let r = p - pj;
-        for k in 0..3 {
-            gain[e][k] = -mass * dir.dot(&r.cross(&Vector3::ith(k, 1.0)));
+        for (k, g) in gain[e].iter_mut().enumerate().take(3) {
+            *g = -mass * dir.dot(&r.cross(&Vector3::ith(k, 1.0)));
         }
         offset[e] = mass * dir.dot(&r.cross(&g));
     }
@@ -343,6 +345,20 @@ impl AsAffine<12> for Affine12<12> {
     }
 }
 
+/// The QP is tried with fewer row groups until one is solved: all rows; no
+/// stability rows; torque rows only. If none is, the tick holds (`β̈ = 0`).
+fn fallback_tiers(s: &ControllerSettings) -> [(RowGroups, Fallback); 3] {
+    let stability = s.stability != StabilityModel::None;
+    [
+        (RowGroups { stability, friction: s.friction_rows, torque: true }, Fallback::None),
+        (
+            RowGroups { stability: false, friction: s.friction_rows, torque: true },
+            Fallback::WithoutStabilityRows,
+        ),
+        (RowGroups { stability: false, friction: false, torque: true }, Fallback::TorqueRowsOnly),
+    ]
+}
+
 /// Builds and solves the QP, with the fallbacks, and maps x back to β̈, F and τ.
 #[allow(clippy::too_many_arguments)]
 fn solve_law<const N: usize, A: AsAffine<N>>(
@@ -367,21 +383,18 @@ fn solve_law<const N: usize, A: AsAffine<N>>(
         torque_limits: &s.torque_limits,
     };
     qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization);
-    let full =
-        RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
-    let relaxed = RowGroups { stability: false, friction: false, torque: true };
     let mut x = [0.0; N];
-    let mut fallback = Fallback::None;
-    qp_rows::write_rows(problem, &data, full);
-    let mut info = solver.solve(problem, &mut x);
-    if info.status != QpStatus::Solved {
-        fallback = Fallback::TorqueRowsOnly;
-        qp_rows::write_rows(problem, &data, relaxed);
+    let (mut info, mut fallback) = (QpInfo::failed(QpStatus::Infeasible), Fallback::Hold);
+    for (groups, tier) in fallback_tiers(s) {
+        qp_rows::write_rows(problem, &data, groups);
         info = solver.solve(problem, &mut x);
-        if info.status != QpStatus::Solved {
-            fallback = Fallback::Hold;
-            x = [0.0; N];
+        if info.status == QpStatus::Solved {
+            fallback = tier;
+            break;
         }
+    }
+    if fallback == Fallback::Hold {
+        x = [0.0; N];
     }
     let xv = SVector::<f64, N>::from(x);
     let forces_v = forces.at(&xv);
