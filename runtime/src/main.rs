@@ -162,7 +162,7 @@ fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     let standing = pushrec::sim::standing_state(&robot, &ground);
     let safe = pushrec::sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
     let mut controller = pushrec::control::Controller::new(settings, pushrec_generated::Generated, safe);
-    pushrec::serve::serve(&mut controller, [ground.frame; 4], stdin().lock(), stdout().lock())
+    pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), stdin().lock(), stdout().lock())
         .map_err(|e| e.to_string())?;
     Ok(())
 }

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// The torque laws compared in every case.
 pub const LAWS: [TorqueLaw; 3] = [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal];
 /// The paper's cases.
-pub const CASES: [&str; 3] = ["case_a", "case_b", "case_c"];
+pub const CASES: [&str; 4] = ["case_a", "case_b", "case_b_pyramid45", "case_c"];
 
 /// Why reproduce failed.
 #[derive(Debug, thiserror::Error)]
@@ -128,6 +128,9 @@ fn case_section(md: &mut String, s: &Scenario, entries: &[Entry], out: &Path) {
     }
     laws_table(md, entries);
     let _ = writeln!(md);
+    if s.terrain.kind == crate::scenario::TerrainKind::Incline {
+        friction_budget(md, s);
+    }
     findings(md, s, entries);
     if let Some(e) = dense(entries, TorqueLaw::Paper) {
         figures(md, e, out);
@@ -156,6 +159,29 @@ fn table_two(md: &mut String, paper: &crate::scenario::PaperFigures, m: &Metrics
         );
     }
     let _ = writeln!(md);
+}
+
+/// What the friction pyramid leaves for accelerating up the slope: the whole
+/// robot as a point, `a_max = g (μ_eff cos α − sin α)`.
+fn friction_budget(md: &mut String, s: &Scenario) {
+    let alpha = s.terrain.incline_deg.to_radians();
+    let mu = s.controller_mu();
+    let turn = s.control.pyramid_rotation_deg.to_radians();
+    // Along t1 the pyramid allows |f_t| ≤ μ_n f_n / max(|cos θ|, |sin θ|) for a pyramid turned by θ.
+    let mu_along = mu / std::f64::consts::SQRT_2 / turn.cos().abs().max(turn.sin().abs());
+    let g = 9.81;
+    let budget = g * (mu_along * alpha.cos() - alpha.sin());
+    let _ = writeln!(
+        md,
+        "**Friction budget on the slope.** Standing still needs |f_t|/f_n = tan {:.0}° = {:.4}; the pyramid turned by {:.0}° allows {:.4} along the slope. \
+         That leaves g(μ_eff cos α − sin α) = {:.4} m/s² for accelerating the robot up the slope (the uphill deceleration that stops it sliding back after the push), \
+         before any foot may slip.\n",
+        s.terrain.incline_deg,
+        alpha.tan(),
+        s.control.pyramid_rotation_deg,
+        mu_along,
+        budget
+    );
 }
 
 fn cone_summary(m: &Metrics) -> (usize, f64) {

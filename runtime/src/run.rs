@@ -50,7 +50,7 @@ pub fn simulate(
     let settings = ControllerSettings::from_scenario(scenario, robot)?;
     let limits = settings.torque_limits;
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
-    let frames = [ground.frame; 4];
+    let frames = scenario.pyramid_frames(&ground);
     let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
     let nominal = controller.tick(&tick_input(&q0, &[0.0; 18], &target, &frames));
     controller.set_safe_torques(nominal.tau);

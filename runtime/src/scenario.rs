@@ -106,6 +106,11 @@ pub struct ControlSettings {
     /// Friction coefficient the controller assumes (default: the terrain's).
     #[serde(default)]
     pub mu: Option<f64>,
+    /// Rotation of the friction pyramid about the contact normal, degrees.
+    /// 0 puts its faces across t1 and t2 as in the paper; 45 puts its edges
+    /// along them, so the full μ is available along the slope.
+    #[serde(default)]
+    pub pyramid_rotation_deg: f64,
 }
 
 /// The ground.
@@ -163,7 +168,7 @@ pub struct SimSettings {
     /// Integration steps per control tick.
     #[serde(default = "default_substeps")]
     pub substeps: u32,
-    /// Baumgarte natural frequency of the held feet, rad/s.
+    /// Baumgarte natural frequency of the held feet, Hz (ω = 2π·this).
     #[serde(default = "default_baumgarte")]
     pub baumgarte_hz: f64,
     /// Standard deviation of noise added to measured q (rad or m).
@@ -239,7 +244,7 @@ fn yes() -> bool {
     true
 }
 fn default_regularization() -> f64 {
-    1e-4
+    1e-6
 }
 fn default_stiffness() -> f64 {
     1e5
@@ -284,6 +289,16 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// The contact frames the controller's friction pyramid uses: the ground's,
+    /// turned by `control.pyramid_rotation_deg` about the normal.
+    pub fn pyramid_frames(&self, ground: &crate::terrain::Ground) -> [nalgebra::Matrix3<f64>; 4] {
+        let turn = nalgebra::Rotation3::from_axis_angle(
+            &nalgebra::Vector3::z_axis(),
+            self.control.pyramid_rotation_deg.to_radians(),
+        );
+        [ground.frame * turn.matrix(); 4]
+    }
+
     /// The friction coefficient the controller uses.
     pub fn controller_mu(&self) -> f64 {
         self.control.mu.unwrap_or(self.terrain.mu)
@@ -307,6 +322,7 @@ impl Scenario {
         check("control.min_edge_moment", c.min_edge_moment, 0.0, 1e4)?;
         check("control.min_normal_force", c.min_normal_force, 0.0, 1e4)?;
         check("control.force_regularization", c.force_regularization, 0.0, 1e3)?;
+        check("control.pyramid_rotation_deg", c.pyramid_rotation_deg, -90.0, 90.0)?;
         if let Some(mu) = c.mu {
             check("control.mu", mu, 0.0, 10.0)?;
         }

@@ -56,7 +56,11 @@ fn kernels_refuses_bad_lines_with_their_number() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("line 2") && err.contains(message), "for {bad}: {err}");
         assert!(!err.contains("panicked"), "{err}");
-        assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1, "the good first line is answered");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout).lines().count(),
+            1,
+            "the good first line is answered"
+        );
     }
 }
 
@@ -66,7 +70,8 @@ fn serve_answers_every_line_and_survives_bad_ones() {
     let out = run(&["serve", "--stdio", "--scenario", "scenarios/case_a.toml"], &input);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).expect("utf-8");
-    let replies: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("json")).collect();
+    let replies: Vec<serde_json::Value> =
+        text.lines().map(|l| serde_json::from_str(l).expect("json")).collect();
     assert_eq!(replies.len(), 4);
     assert_eq!(replies[1]["ok"], false);
     assert!(replies[1]["error"].as_str().unwrap_or("").starts_with("line 2"));
@@ -82,13 +87,21 @@ fn bad_scenario_is_reported_with_its_field() {
     let dir = std::env::temp_dir().join(format!("pushrec-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("bad.toml");
-    let good = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml")).expect("case A");
+    let good = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml"))
+        .expect("case A");
     std::fs::write(&path, good.replace("mu = 0.25", "mu = -1.0")).expect("write");
-    let out = run(&["simulate", path.to_str().expect("path"), "--out", dir.join("out").to_str().expect("path")], "");
+    let out = run(
+        &["simulate", path.to_str().expect("path"), "--out", dir.join("out").to_str().expect("path")],
+        "",
+    );
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("terrain.mu") && err.contains("out of range"), "{err}");
     std::fs::write(&path, good.replace("[push]", "[push]\nforse = 3.0")).expect("write");
     let out = run(&["simulate", path.to_str().expect("path")], "");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown field"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("unknown field"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -3,7 +3,8 @@
 use pushrec::scenario::{Scenario, TorqueLaw};
 
 fn case_a() -> Scenario {
-    Scenario::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml"))).expect("case A")
+    Scenario::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml")))
+        .expect("case A")
 }
 
 fn robot() -> pushrec_codegen::Robot {
@@ -21,7 +22,11 @@ fn without_a_push_the_true_forces_are_the_predicted_ones_for_consistent_and_opti
         let worst = run
             .samples
             .iter()
-            .flat_map(|x| (0..4).flat_map(move |f| (0..3).map(move |k| (x.force_true[f][k] - x.force_predicted[f][k]).abs())))
+            .flat_map(|x| {
+                (0..4).flat_map(move |f| {
+                    (0..3).map(move |k| (x.force_true[f][k] - x.force_predicted[f][k]).abs())
+                })
+            })
             .fold(0.0, f64::max);
         assert!(worst < 1e-6, "{law:?}: true and predicted forces differ by {worst} N");
     }
@@ -34,7 +39,8 @@ fn the_paper_law_applies_internal_forces_it_did_not_predict() {
     s.duration = 0.1;
     let run = pushrec::run::simulate(&s, &robot(), &mut |_| {}).expect("run");
     let x = &run.samples[50];
-    let difference = (0..4).map(|f| (x.force_true_local[f][0] - x.force_predicted_local[f][0]).abs()).fold(0.0, f64::max);
+    let difference =
+        (0..4).map(|f| (x.force_true_local[f][0] - x.force_predicted_local[f][0]).abs()).fold(0.0, f64::max);
     assert!(difference > 1.0, "expected internal tangential forces, found {difference} N");
     let net: f64 = (0..4).map(|f| x.force_true[f][0] - x.force_predicted[f][0]).sum();
     assert!(net.abs() < 1e-6, "internal forces have no net force: {net}");
