@@ -9,8 +9,9 @@ CPU model and the date.
 Implementations (all evaluate the same pre-drawn random states, cycling):
 
 * ours, generated:  ``pushrec_generated::kernels::*`` (criterion bench
-  ``generated/benches/kernels.rs``, the Rust benchmark of record; medians from
-  ``target/criterion/**/new/estimates.json``);
+  ``generated/benches/kernels.rs``, the Rust benchmark of record, built once
+  with ``cargo bench --no-run`` and run directly each round; medians from
+  ``target/bench/criterion/**/new/estimates.json``);
 * ours, generic:    ``GenericKernels`` through the ``Kernels`` trait (same bench),
   and the bare algorithms ``algo::crba`` (M), ``algo::rnea`` (V+G),
   ``algo::point_jacobian`` x 4 (J), each with its forward kinematics;
@@ -53,7 +54,7 @@ VERIFY_DIR = BENCH_DIR.parent
 sys.path.insert(0, str(VERIFY_DIR))
 sys.path.insert(0, str(BENCH_DIR))
 
-import build  # noqa: E402
+import bench_build as build  # noqa: E402
 from robot_toml import REPO_DIR, Robot, default_robot_tomls, load_robot  # noqa: E402
 
 PAPER_ROBOT = "starleth18"
@@ -131,17 +132,40 @@ def write_states(robot: Robot, path: Path) -> None:
 # Runners: each returns {(column, kernel): ns}
 # --------------------------------------------------------------------------
 
-def run_criterion(robot: Robot, states: Path, quick: bool) -> dict:
-    env = cargo_env(robot)
-    env["PUSHREC_BENCH_STATES"] = str(states)
+def build_criterion(robot: Robot) -> Path:
+    """``cargo bench --no-run`` for robot; returns the bench executable.
+
+    The rounds run this executable directly, so every round times the same
+    build even if the workspace changes meanwhile."""
+    proc = run(["cargo", "bench", "-p", "pushrec-generated", "--bench", "kernels", "--no-run",
+                "--message-format=json"], env=cargo_env(robot))
+    exe = None
+    for line in proc.stdout.splitlines():
+        try:
+            msg = json.loads(line)
+        except ValueError:
+            continue
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
+                and msg.get("target", {}).get("name") == "kernels":
+            exe = Path(msg["executable"])
+    if exe is None:
+        raise RuntimeError("cargo bench --no-run: no executable for bench 'kernels'")
+    # Keep a copy per robot: a later build for another robot replaces the original.
+    copy = build.OUT_DIR / f"criterion_kernels_{robot.name}"
+    shutil.copy2(exe, copy)
+    return copy
+
+
+def run_criterion(exe: Path, states: Path, quick: bool) -> dict:
+    home = build.OUT_DIR / "criterion"
+    env = dict(os.environ, PUSHREC_BENCH_STATES=str(states), CRITERION_HOME=str(home))
     args = ["--warm-up-time", "0.5", "--measurement-time", "1.5", "--sample-size", "20"] if quick \
         else ["--warm-up-time", "1", "--measurement-time", "3", "--sample-size", "50"]
-    run(["cargo", "bench", "-p", "pushrec-generated", "--bench", "kernels", "--", *args], env=env)
-    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO_DIR / "target"))
+    run([str(exe), "--bench", *args], env=env, cwd=REPO_DIR / "generated")
     out = {}
     for kernel in KERNELS:
         for column in ("generated", "generic", "algo"):
-            est = target / "criterion" / kernel / column / "new" / "estimates.json"
+            est = home / kernel / column / "new" / "estimates.json"
             if est.exists():
                 out[(column, kernel)] = json.loads(est.read_text())["median"]["point_estimate"]
     return out
@@ -289,28 +313,28 @@ def main(argv=None) -> int:
     log("[build] CasADi C (a few minutes when stale)")
     cas_bin = build.build_casadi(robot)
     log(f"[build] cargo bench --no-run -p pushrec-generated ({robot.name})")
-    run(["cargo", "bench", "-p", "pushrec-generated", "--bench", "kernels", "--no-run"],
-        env=cargo_env(robot))
+    try:
+        crit_exe = build_criterion(robot)
+    finally:
+        if robot.name != PAPER_ROBOT:
+            log("[build] restoring the default robot: cargo bench --no-run -p pushrec-generated")
+            build_criterion(select_robot(PAPER_ROBOT))
+    # Clear previous criterion estimates so a missing benchmark cannot reuse old numbers.
+    shutil.rmtree(build.OUT_DIR / "criterion", ignore_errors=True)
 
     runners = [
-        ("rust (criterion)", lambda: run_criterion(robot, states, args.quick)),
+        ("rust (criterion)", lambda: run_criterion(crit_exe, states, args.quick)),
         ("pinocchio", lambda: run_pinocchio(pin_bin, robot, states, args.quick)),
         ("casadi", lambda: run_casadi(cas_bin, states, args.quick)),
     ]
     rounds = []
-    try:
-        for r in range(rounds_n):
-            merged = {}
-            order = runners[r % len(runners):] + runners[:r % len(runners)]
-            for name, fn in order:
-                log(f"[round {r + 1}/{rounds_n}] {name}")
-                merged.update(fn())
-            rounds.append(merged)
-    finally:
-        if robot.name != PAPER_ROBOT:
-            log("[build] restoring the default robot: cargo bench --no-run -p pushrec-generated")
-            run(["cargo", "bench", "-p", "pushrec-generated", "--bench", "kernels", "--no-run"],
-                env=cargo_env(select_robot(PAPER_ROBOT)))
+    for r in range(rounds_n):
+        merged = {}
+        order = runners[r % len(runners):] + runners[:r % len(runners)]
+        for name, fn in order:
+            log(f"[round {r + 1}/{rounds_n}] {name}")
+            merged.update(fn())
+        rounds.append(merged)
     results = combine(rounds)
     cost = None if args.no_build_cost else build_cost(robot)
     load_end = os.getloadavg()
@@ -335,7 +359,7 @@ def main(argv=None) -> int:
                f"{' --quick' if args.quick else ''}{' --no-build-cost' if args.no_build_cost else ''}`",
                f"- {N_STATES} random states (seed {SEED}, verify/check_kernels.py draw_states), one "
                f"state per call, cycling; {rounds_n} rounds alternating the implementations; "
-               "median over rounds of each round's median ns per call; (×) = ratio to ours generated.",
+               "median over rounds of each round's median ns per call; (Nx) = ratio to ours generated.",
                "", render_md(rows), "", "What each Pinocchio / CasADi entry times:", ""]
     section += [f"- {k}: {v}" for k, v in NOTES.items()]
     section += ["- all (Pinocchio computeAllTerms): computeAllTerms (also centroidal terms, energy) "

@@ -18,7 +18,7 @@ BENCH_DIR = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH_DIR.parent))
 sys.path.insert(0, str(BENCH_DIR))
 
-import build  # noqa: E402
+import bench_build as build  # noqa: E402
 from robot_toml import REPO_DIR, load_robot  # noqa: E402
 
 KERNELS = {"mass_matrix", "coriolis", "gravity", "foot_jacobian", "foot_bias",

@@ -2,8 +2,8 @@
 
 MuJoCo survival: no fall (run_case fall detection) and no foot sliding more
 than 2 cm.  Our simulator: `pushrec simulate` on a temp scenario with the
-force changed; survival per ours.survived (no early end, recovered, no true
-contact force outside its cone).  Both bisections use a shortened horizon
+force changed; survival per ours.survived without the recovery requirement
+(no early end, no true contact force outside its cone).  Both bisections use a shortened horizon
 (`--horizon`, default 3 s: a fall or a slide shows up within ~1 s of the push).
 
     .venv/bin/python verify/mujoco/bisect_push.py [--law paper] [--hi 2000] [--tol 5]
@@ -51,7 +51,7 @@ def ours_survives(law: str | None, horizon: float, scenario: Path = CASE_A, log=
     def f(force: float) -> bool:
         _, path = modified_scenario(scenario, law=law, force=force, duration=horizon, tmpdir=tmp)
         run = simulate(path, tmp / f"out_{force:.3f}")
-        ok, why = survived(run)
+        ok, why = survived(run, require_recovery=False)
         log(f"  ours   {force:8.2f} N: {'survives' if ok else 'fails'} ({why})")
         return ok
     return f

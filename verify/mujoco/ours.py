@@ -43,7 +43,7 @@ def simulate(scenario: Path, out_dir: Path | None = None, extra: list[str] | Non
             "returncode": proc.returncode, "stderr": proc.stderr}
 
 
-def survived(run: dict) -> tuple[bool, str]:
+def survived(run: dict, require_recovery: bool = True) -> tuple[bool, str]:
     """Survival of one of our runs (summary.json): it did not end early (fall or
     simulator stop), it recovered (metrics.recovery_time not null), no true
     contact force left its cone (metrics.cone_true[*].violations == 0) and the
@@ -53,7 +53,7 @@ def survived(run: dict) -> tuple[bool, str]:
     why = []
     if s.get("ended_early"):
         why.append(f"ended early: {s['ended_early']}")
-    if m.get("recovery_time") is None:
+    if require_recovery and m.get("recovery_time") is None:
         why.append("not recovered")
     bad = [c["leg"] for c in m.get("cone_true", []) if c.get("violations", 0) > 0]
     if bad:

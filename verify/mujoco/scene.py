@@ -22,11 +22,16 @@ Scene settings (see ``SceneSettings``; measured in ``test_state.py``):
   0.002, 0.020 mm at 0.001, identical with impratio 100, noslip or a 0.25 ms
   step), so r = 0.001 m is used and the foot-point displacement is a fair
   sliding measure (rolling <= r * shank rotation, 0.05 mm per 0.05 rad);
-* an initial penetration of 5e-7 m (``initial_penetration``; the static
+* an initial penetration of 5.4e-6 m (``initial_penetration``; the static
   penetration of the contact) so the contacts are active at the first step;
-* rigid ground: solref (0.002, 1), solimp (0.999, 0.999, 0.001), condim 3,
+* rigid ground: solref (0.002, 1), solimp (0.99, 0.99, 0.001), condim 3,
   friction mu = the scenario's ``terrain.mu`` (MuJoCo combines geom frictions
-  with max, both geoms get mu);
+  with max, both geoms get mu).  solimp 0.999 (the notes' value) holds a
+  standing robot but *chatters* under a push: single ticks with a foot's
+  contact force 0 followed by a ~190 N spike (82 such ticks in 2.5 s of case A,
+  optimal law), and the feet then slide 7-10 mm; at 0.99 (also 0.98, 0.95)
+  there are none and the feet move < 0.5 mm (0.995: 4 ticks, 0.8 mm; smaller
+  timestep 0.25 ms or noslip did not cure 0.999);
 * motors: one torque actuator per leg joint, in leg order (LF, LH, RH, RF;
   HAA, HFE, KFE), gear 1, ctrlrange +-effort from the URDF (30 N m);
 * joint limits from the URDF (``compiler.degree = False``), no armature, no
@@ -256,10 +261,10 @@ class SceneSettings:
     tolerance: float = 1e-10
     noslip_iterations: int = 0
     # Initial foot penetration, m: the static penetration of the rigid contact
-    # (measured ~5e-7 m).  With the feet exactly touching, the first step has no
+    # (measured 5.4e-6 m at solimp 0.99; 5e-7 m at 0.999).  With the feet exactly touching, the first step has no
     # active contact; the holding torques then swing the light legs for one step
     # and the feet land with tangential speed and slide ~0.2 mm.
-    initial_penetration: float = 5e-7
+    initial_penetration: float = 5.4e-6
 
 
 # ----------------------------------------------------------------------------- building

@@ -7,7 +7,7 @@
 * ``casadi_bench_<robot>`` from CasADi-generated C (verify/model_casadi.py).
 
 Outputs go to ``target/bench/`` of the workspace.  Run as a script to build
-the Pinocchio harness only:  ``.venv/bin/python verify/bench/build.py``.
+the Pinocchio harness only:  ``.venv/bin/python verify/bench/bench_build.py``.
 """
 
 from __future__ import annotations
