@@ -49,7 +49,6 @@ struct KernelSpec {
     name: &'static str,
     doc: String,
     params: TokenStream,
-    zero_fill: Vec<TokenStream>,
     outputs: Vec<Output>,
 }
 
@@ -127,49 +126,42 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
             name: "mass_matrix",
             doc: "Mass matrix `M(q)` (18×18) in the conventions' coordinates.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
-            zero_fill: vec![quote!(*out = [[0.0; 18]; 18];)],
             outputs: matrix(quote!(out), &d.mass_matrix),
         },
         KernelSpec {
             name: "coriolis",
             doc: "Coriolis and centrifugal terms `V(q, q̇) = C q̇` (18), gravity excluded.".into(),
             params: quote!(#q_param, #qd_param, out: &mut [f64; 18]),
-            zero_fill: vec![quote!(*out = [0.0; 18];)],
             outputs: vector(quote!(out), &d.coriolis),
         },
         KernelSpec {
             name: "gravity",
             doc: "Gravity terms `G(q)` (18) for g = (0, 0, −9.81) m/s².".into(),
             params: quote!(#q_param, out: &mut [f64; 18]),
-            zero_fill: vec![quote!(*out = [0.0; 18];)],
             outputs: vector(quote!(out), &d.gravity),
         },
         KernelSpec {
             name: "feet",
             doc: "Foot contact points in the world frame (m), leg order.".into(),
             params: quote!(#q_param, out: &mut [[f64; 3]; 4]),
-            zero_fill: vec![quote!(*out = [[0.0; 3]; 4];)],
             outputs: matrix(quote!(out), &feet),
         },
         KernelSpec {
             name: "foot_jacobian",
             doc: "Foot Jacobians `J` (12×18): world linear velocity of each foot.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 12]),
-            zero_fill: vec![quote!(*out = [[0.0; 18]; 12];)],
             outputs: matrix(quote!(out), &d.foot_jacobian),
         },
         KernelSpec {
             name: "foot_bias",
             doc: "`J̇ q̇` (12, m/s², world): foot accelerations at zero `q̈`.".into(),
             params: quote!(#q_param, #qd_param, out: &mut [f64; 12]),
-            zero_fill: vec![quote!(*out = [0.0; 12];)],
             outputs: vector(quote!(out), &d.foot_bias),
         },
         KernelSpec {
             name: "stance_map",
             doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
             params: quote!(#q_param, #qd_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
-            zero_fill: vec![quote!(*s = [[0.0; 6]; 18];), quote!(*c = [0.0; 18];)],
             outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
         },
         KernelSpec {
@@ -178,14 +170,12 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
                 "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
             ),
             params: quote!(#q_param, #qd_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
-            zero_fill: vec![quote!(*gain = [[0.0; 6]; 4];), quote!(*offset = [0.0; 4];)],
             outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
         },
         KernelSpec {
             name: "all",
             doc: "Every kernel at once, sharing the kinematics between them.".into(),
             params: quote!(#q_param, #qd_param, out: &mut pushrec_codegen::KernelOutputs),
-            zero_fill: vec![quote!(*out = pushrec_codegen::KernelOutputs::default();)],
             outputs: all_outputs,
         },
     ]
@@ -250,21 +240,19 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
         }
         rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 });
     }
-    let assignments = spec.outputs.iter().filter(|o| graph.constant(o.expr) != Some(0.0)).map(|o| {
+    let assignments = spec.outputs.iter().map(|o| {
         let target = &o.target;
         let value = &rendered[&o.expr].tokens;
         quote!(#target = #value;)
     });
     let ops = OpCounts::of(graph, live.iter().copied());
-    let (name, doc, params, zero_fill) =
-        (Ident::new(spec.name, Span::call_site()), &spec.doc, &spec.params, &spec.zero_fill);
+    let (name, doc, params) = (Ident::new(spec.name, Span::call_site()), &spec.doc, &spec.params);
     let tokens = quote! {
         #[doc = #doc]
         #[inline(never)]
         pub fn #name(#params) {
             #(#inputs)*
             #(#lets)*
-            #(#zero_fill)*
             #(#assignments)*
         }
     };

@@ -6,8 +6,10 @@
 //! - [`robot`] reads `robot.toml` + URDF, folds fixed joints, validates.
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
 //!   the edge-moment rows, written once over a [`Scalar`].
-//! - With `f64` they are the generic reference ([`reference`]); with
+//! - With `f64` they are the generic reference ([`mod@reference`]); with
 //!   `sym::Expr` they record the expression graph that `emit` prints.
+
+#![warn(missing_docs)]
 
 pub mod algo;
 pub mod error;

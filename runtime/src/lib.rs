@@ -4,6 +4,8 @@
 //! simulator, and the command-line tools, all over the generated kernels of
 //! the robot the crate was built for (`PUSHREC_ROBOT`).
 
+#![warn(missing_docs)]
+
 pub mod control;
 pub mod kernels_cli;
 pub mod outputs;
