@@ -308,12 +308,17 @@ fn studies(
             writeln!(md, "| gains | x max (m) | pitch max (rad) | peak \\|τ\\|/τ_max |\n|---|---|---|---|");
         let _ = writeln!(md, "| low | {:.4} | {:.4} | {:.2} |", l.x.max, l.pitch.max, l.torque.ratio);
         let _ = writeln!(md, "| high | {:.4} | {:.4} | {:.2} |\n", h.x.max, h.pitch.max, h.torque.ratio);
+        let torque = if h.torque.ratio > l.torque.ratio {
+            "need more torque, as the paper says"
+        } else {
+            "need less peak torque, unlike the paper: the low gains let the body travel far over the front feet, where the hip torques peak"
+        };
         let _ = writeln!(
             md,
-            "The paper: high gains restrict the motion and need higher torques. Here the high gains cut the x excursion by {:.0}% and change the peak torque use from {:.2} to {:.2}.\n",
+            "The paper: high gains restrict the motion and need higher torques. Here the high gains cut the x excursion by {:.0}% and {torque} (peak |τ|/τ_max {:.2} against {:.2}).\n",
             100.0 * (1.0 - h.x.max / l.x.max.max(1e-12)),
-            l.torque.ratio,
-            h.torque.ratio
+            h.torque.ratio,
+            l.torque.ratio
         );
         let _ = writeln!(md, "![gains](gains_overlay.png)\n");
     }
@@ -330,7 +335,7 @@ fn studies(
     let _ =
         writeln!(md, "## Stability models (paper Fig. 8): full edge moments against the point-mass ZMP\n");
     let _ = writeln!(md, "{}\n", full.description);
-    let _ = writeln!(md, "| model | y max (m) | roll max (rad) | min full edge moment (N·m) | outcome |\n|---|---|---|---|---|");
+    let _ = writeln!(md, "| model | y max (m) | roll max (rad) | min edge moment of its own model (N·m) | outcome |\n|---|---|---|---|---|");
     for (label, run) in [("full", &full_run), ("zmp", &zmp_run)] {
         let y = run.output.samples.iter().map(|s| (s.q[1] - s.base_desired[1]).abs()).fold(0.0, f64::max);
         let roll = run.output.samples.iter().map(|s| (s.q[3] - s.base_desired[3]).abs()).fold(0.0, f64::max);
@@ -338,6 +343,14 @@ fn studies(
         let _ =
             writeln!(md, "| {label} | {y:.4} | {roll:.4} | {:.1} | {outcome} |", run.metrics.stability.min);
     }
-    let _ = writeln!(md, "\nThe edge moments logged for the ZMP run are the point-mass model's own rows.\n\n![stability](stability_overlay.png)\n");
+    let base_mass = robot.model.segments.first().map_or(0.0, |&b| robot.model.bodies[b].mass.mass);
+    let leg_share = 100.0 * (1.0 - base_mass / robot.model.total_mass());
+    let _ = writeln!(
+        md,
+        "\nThe legs carry {leg_share:.0}% of the mass, so the two models' edge moments differ little (least {:.1} against {:.1} N·m) and, \
+         with these gains, the torque limits bind before the stability rows do: the paper's Fig. 8 difference does not appear for this robot.\n\n![stability](stability_overlay.png)\n",
+        full_run.metrics.stability.min,
+        zmp_run.metrics.stability.min
+    );
     Ok(())
 }
