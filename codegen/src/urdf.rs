@@ -164,6 +164,9 @@ fn parse_joint(node: roxmltree::Node, file: &Path) -> Result<Joint, RobotError> 
     let effort = limit.map(|l| optional_number(l, "effort", file, &element)).transpose()?.flatten();
     let lower = limit.map(|l| optional_number(l, "lower", file, &element)).transpose()?.flatten();
     let upper = limit.map(|l| optional_number(l, "upper", file, &element)).transpose()?.flatten();
+    if let Some(e) = effort.filter(|e| *e < 0.0) {
+        return Err(RobotError::new(file, element, format!("<limit effort=\"{e}\"> must not be negative")));
+    }
     let range = match (lower, upper, type_name.as_str()) {
         (_, _, "continuous") => None,
         (Some(lo), Some(hi), _) => Some([lo, hi]),

@@ -72,7 +72,7 @@ fn draw_states(robot: &Robot, n: usize, seed: u64) -> Vec<(State, State)> {
             }
             for j in 0..12 {
                 let [lo, hi] = robot.joint_ranges[j].unwrap_or([-1.0, 1.0]);
-                q[6 + j] = rng.uniform(lo.max(-3.14), hi.min(3.14));
+                q[6 + j] = rng.uniform(lo.max(-std::f64::consts::PI), hi.min(std::f64::consts::PI));
             }
             for v in &mut qd[3..] {
                 *v = rng.uniform(-10.0, 10.0);

@@ -1,6 +1,6 @@
 //! `pushrec kernels`: evaluates the kernels on states read as JSON Lines.
 
-use crate::protocol::{parse_state, LineError};
+use crate::protocol::{numbered_lines, parse_state, LineError};
 use pushrec_codegen::{KernelOutputs, Kernels};
 use serde::Serialize;
 use std::io::{BufRead, Write};
@@ -47,12 +47,13 @@ pub fn run(
 ) -> Result<usize, KernelsError> {
     let mut out = KernelOutputs::default();
     let mut count = 0;
-    for (i, line) in input.lines().enumerate() {
+    for item in numbered_lines(input) {
+        let (number, line) = item?;
         let line = line?;
         if line.trim().is_empty() {
             continue;
         }
-        let (q, qd) = parse_state(&line, i + 1)?;
+        let (q, qd) = parse_state(&line, number)?;
         kernels.all(&q, &qd, &mut out);
         serde_json::to_writer(&mut output, &to_line(&out)).map_err(std::io::Error::other)?;
         output.write_all(b"\n")?;

@@ -18,4 +18,5 @@ pub mod run;
 pub mod scenario;
 pub mod serve;
 pub mod sim;
+pub mod sweep;
 pub mod terrain;

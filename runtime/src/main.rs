@@ -53,6 +53,26 @@ enum Command {
         #[arg(long, value_parser = ["paper", "consistent", "optimal"])]
         law: Option<String>,
     },
+    /// Bisect the largest survivable push per direction, duration, terrain and controller variant.
+    Sweep {
+        /// Sweep spec (TOML, see sweeps/quick.toml).
+        spec: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Run only shard i of n (jobs i, i+n, i+2n, ...), e.g. 0/4.
+        #[arg(long)]
+        shard: Option<pushrec::sweep::Shard>,
+    },
+    /// Join sweep shard folders into one results.csv, polar plots and sweep.md.
+    SweepMerge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Show the generated kernels of the robot this binary was built for.
     Codegen {
         /// Print the whole generated source.
@@ -68,6 +88,8 @@ fn main() -> ExitCode {
         Command::Simulate { scenario, out, law } => simulate(&scenario, &out, law.as_deref()),
         Command::Reproduce { out, scenarios } => reproduce(&scenarios, &out),
         Command::Serve { stdio: _, scenario, law } => serve(&scenario, law.as_deref()),
+        Command::Sweep { spec, out, shard } => sweep(&spec, &out, shard),
+        Command::SweepMerge { dirs, out } => sweep_merge(&dirs, &out),
         Command::Codegen { print } => {
             codegen(print);
             Ok(())
@@ -165,4 +187,27 @@ fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), stdin().lock(), stdout().lock())
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+fn sweep(spec: &Path, out: &Path, shard: Option<pushrec::sweep::Shard>) -> Result<(), String> {
+    let options =
+        pushrec::sweep::SweepOptions { shard: shard.unwrap_or(pushrec::sweep::Shard::ALL), progress: true };
+    let outcome = pushrec::sweep::run_sweep(spec, out, &options).map_err(|e| e.to_string())?;
+    print_sweep(&outcome, out);
+    Ok(())
+}
+
+fn sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
+    let outcome = pushrec::sweep::merge(dirs, out).map_err(|e| e.to_string())?;
+    print_sweep(&outcome, out);
+    Ok(())
+}
+
+fn print_sweep(outcome: &pushrec::sweep::SweepOutcome, out: &Path) {
+    let runs: u64 = outcome.rows.iter().map(|r| u64::from(r.runs)).sum();
+    println!("{} bisections, {runs} simulations", outcome.rows.len());
+    if !outcome.complete {
+        println!("partial (a shard): merge the shard folders with `pushrec sweep-merge`");
+    }
+    println!("wrote {}", out.display());
 }

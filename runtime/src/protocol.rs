@@ -98,3 +98,30 @@ pub fn parse_state(text: &str, line: usize) -> Result<([f64; 18], [f64; 18]), Li
     only_keys(&object, &["q", "qd"], line)?;
     Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?))
 }
+
+/// One input line: its 1-based number and its text, or why it is not text.
+pub type NumberedLine = (usize, Result<String, LineError>);
+
+/// The lines of `input` (without the line break), numbered from 1. A line
+/// that is not UTF-8 is an error naming it, not the end of the input.
+pub fn numbered_lines<R: std::io::BufRead>(
+    mut input: R,
+) -> impl Iterator<Item = std::io::Result<NumberedLine>> {
+    let mut number = 0;
+    std::iter::from_fn(move || {
+        let mut bytes = Vec::new();
+        match input.read_until(b'\n', &mut bytes) {
+            Ok(0) => None,
+            Err(e) => Some(Err(e)),
+            Ok(_) => {
+                number += 1;
+                while matches!(bytes.last(), Some(b'\n' | b'\r')) {
+                    bytes.pop();
+                }
+                let text = String::from_utf8(bytes)
+                    .map_err(|_| LineError { line: number, problem: "the line is not valid UTF-8".into() });
+                Some(Ok((number, text)))
+            }
+        }
+    })
+}

@@ -9,7 +9,7 @@
 //! never stops the server.
 
 use crate::control::{Controller, TickInput, TickOutput};
-use crate::protocol::{finite_array, only_keys, optional_number, parse_object, LineError};
+use crate::protocol::{finite_array, numbered_lines, only_keys, optional_number, parse_object, LineError};
 use nalgebra::Matrix3;
 use pushrec_codegen::Kernels;
 use serde_json::{json, Value};
@@ -72,12 +72,12 @@ pub fn serve<K: Kernels>(
 ) -> std::io::Result<usize> {
     let mut target: Option<[f64; 6]> = None;
     let mut answered = 0;
-    for (i, line) in input.lines().enumerate() {
-        let line = line?;
-        if line.trim().is_empty() {
+    for item in numbered_lines(input) {
+        let (number, line) = item?;
+        if line.as_ref().is_ok_and(|l| l.trim().is_empty()) {
             continue;
         }
-        let reply = match parse_request(&line, i + 1) {
+        let reply = match line.and_then(|l| parse_request(&l, number)) {
             Err(e) => json!({"ok": false, "error": e.to_string()}),
             Ok(r) => {
                 let desired =

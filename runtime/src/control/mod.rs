@@ -276,7 +276,8 @@ fn check_legs(k: &KernelOutputs) -> Result<(), TickError> {
     for leg in 0..4 {
         let jl = Matrix3::from_fn(|r, c| k.foot_jacobian[3 * leg + r][6 + 3 * leg + c]);
         let scale = jl.norm().powi(3).max(1e-300);
-        if (jl.determinant() / scale).abs() < 1e-6 || !k.stance_map.iter().flatten().all(|v| v.is_finite()) {
+        let rows_finite = k.stance_map[6 + 3 * leg..9 + 3 * leg].iter().flatten().all(|v| v.is_finite());
+        if (jl.determinant() / scale).abs() < 1e-6 || !rows_finite {
             return Err(TickError::SingularLeg(leg));
         }
     }
@@ -401,7 +402,7 @@ fn solve_law<const N: usize, A: AsAffine<N>>(
     let mut tau_v = torques.at(&xv);
     if fallback == Fallback::Hold {
         for (t, limit) in tau_v.iter_mut().zip(&s.torque_limits) {
-            *t = t.clamp(-limit, *limit);
+            *t = t.clamp(-limit.abs(), limit.abs());
         }
     }
     Solved {

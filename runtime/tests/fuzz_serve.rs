@@ -1,0 +1,103 @@
+//! The `serve` request parser through `pushrec::serve::serve` on in-memory
+//! input: every non-blank line gets exactly one JSON answer; a bad line gets
+//! `ok: false`, an error naming its line number, and never stops the server.
+
+use proptest::prelude::*;
+use pushrec::control::{Controller, ControllerSettings};
+use pushrec::scenario::Scenario;
+use pushrec::terrain::Ground;
+use pushrec_generated::Generated;
+use serde_json::Value;
+
+const CASE_A: &str = include_str!("../../scenarios/case_a.toml");
+
+fn serve(input: &[u8]) -> std::io::Result<Vec<Value>> {
+    let scenario = Scenario::parse(CASE_A).expect("case A");
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let settings = ControllerSettings::from_scenario(&scenario, &robot).expect("settings");
+    let ground = Ground::new(&scenario.terrain);
+    let mut controller = Controller::new(settings, Generated, [0.5; 12]);
+    let mut out = Vec::new();
+    pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), input, &mut out)?;
+    let text = String::from_utf8(out).expect("serve writes UTF-8");
+    Ok(text.lines().map(|l| serde_json::from_str(l).expect("every answer is JSON")).collect())
+}
+
+fn standing_line() -> String {
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
+    format!("{{\"t\": 0.0, \"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18])
+}
+
+/// The answers to the lines of `text` that are not blank, with their 1-based numbers.
+fn numbered(text: &str) -> Vec<usize> {
+    text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()).map(|(i, _)| i + 1).collect()
+}
+
+fn check_answers(text: &str, answers: &[Value]) -> Result<(), TestCaseError> {
+    let lines = numbered(text);
+    prop_assert_eq!(answers.len(), lines.len());
+    for (a, n) in answers.iter().zip(lines) {
+        let tau = a["tau"].as_array().map(|t| t.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)));
+        if a["ok"] == false && a.get("qp_status").is_none() {
+            let error = a["error"].as_str().unwrap_or("");
+            let prefix = format!("line {n}: ");
+            prop_assert!(error.starts_with(&prefix), "{}", error);
+        } else {
+            prop_assert_eq!(tau, Some(true), "finite torques in {}", a);
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_lines_are_each_answered(lines in proptest::collection::vec(any::<String>(), 0..6)) {
+        let text = lines.join("\n").replace('\r', "");
+        let answers = serve(text.as_bytes()).expect("valid UTF-8 never stops the server");
+        check_answers(&text, &answers)?;
+    }
+
+    #[test]
+    fn bad_lines_between_good_ones_are_answered(
+        junk in proptest::collection::vec(prop_oneof![
+            "[ -~]{0,40}",
+            Just("{\"q\": [1]}".to_string()),
+            Just("{\"t\": \"now\", \"q\": [], \"qd\": []}".to_string()),
+            Just("{\"extra\": 1}".to_string()),
+            Just("[1, 2, 3]".to_string()),
+        ], 1..4),
+    ) {
+        let good = standing_line();
+        let text = std::iter::once(good.clone()).chain(junk).chain(std::iter::once(good)).collect::<Vec<_>>().join("\n");
+        let answers = serve(text.as_bytes()).expect("serve");
+        check_answers(&text, &answers)?;
+        prop_assert_eq!(&answers.last().expect("answers")["ok"], &Value::Bool(true), "the server went on");
+    }
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
+        match serve(&bytes) {
+            Ok(answers) => check_answers(&String::from_utf8_lossy(&bytes), &answers)?,
+            Err(e) => prop_assert_eq!(e.kind(), std::io::ErrorKind::InvalidData, "only invalid UTF-8 stops it: {}", e),
+        }
+    }
+}
+
+#[test]
+fn non_finite_and_singular_states_are_answered_with_safe_torques() {
+    let good = standing_line();
+    let nan = good.replacen("0.0,", "1e999,", 1);
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let mut q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
+    (q[7], q[8]) = (0.0, 0.0);
+    let straight = format!("{{\"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18]);
+    let answers = serve(format!("{good}\n{nan}\n{straight}\n").as_bytes()).expect("serve");
+    assert_eq!(answers.len(), 3);
+    assert!(answers[1]["error"].as_str().unwrap_or("").starts_with("line 2:"), "{}", answers[1]);
+    assert_eq!(answers[2]["ok"], false);
+    assert!(answers[2]["error"].as_str().unwrap_or("").contains("singular"), "{}", answers[2]);
+    assert_eq!(answers[2]["tau"], serde_json::json!(vec![0.5; 12]));
+}
