@@ -1,0 +1,109 @@
+//! Control-tick latency: 100 000 ticks on states recorded from a pushed run
+//! (case A, all three torque laws, both QP backends), with p50 / p99 / max,
+//! heap allocations per tick, and the split into kernels, assembly and QP.
+//!
+//! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
+
+use pushrec::control::{Controller, ControllerSettings, TickInput};
+use pushrec::scenario::{Backend, Scenario, TorqueLaw};
+use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_generated::Generated;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::fmt::Write as _;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const TICKS: usize = 100_000;
+
+fn recorded(s: &Scenario) -> Vec<TickInput> {
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
+    let frame = nalgebra::Matrix3::identity();
+    run.samples
+        .iter()
+        .map(|x| TickInput { q: x.q, qd: x.qd, base_desired: x.base_desired, base_rate_desired: [0.0; 6], contact_frames: [frame; 4] })
+        .collect()
+}
+
+fn percentile(sorted: &[u64], p: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize] as f64 * 1e-3
+}
+
+/// Latency of `TICKS` ticks (µs: p50, p99, max), allocations per tick, and median QP time (µs).
+fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f64, f64) {
+    let mut latency = Vec::with_capacity(TICKS);
+    let mut qp = Vec::with_capacity(TICKS);
+    c.tick(&inputs[0]);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for k in 0..TICKS {
+        let started = Instant::now();
+        let out = c.tick(&inputs[k % inputs.len()]);
+        latency.push(started.elapsed().as_nanos() as u64);
+        qp.push(out.diagnostics.qp_time_ns);
+    }
+    let allocations = (ALLOCATIONS.load(Ordering::Relaxed) - before) as f64 / TICKS as f64;
+    latency.sort_unstable();
+    qp.sort_unstable();
+    ([percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0)], allocations, percentile(&qp, 0.5))
+}
+
+fn kernels_median(inputs: &[TickInput]) -> f64 {
+    let mut out = Box::<KernelOutputs>::default();
+    let mut t = Vec::with_capacity(TICKS);
+    for k in 0..TICKS {
+        let x = &inputs[k % inputs.len()];
+        let started = Instant::now();
+        Generated.all(&x.q, &x.qd, &mut out);
+        std::hint::black_box(&out);
+        t.push(started.elapsed().as_nanos() as u64);
+    }
+    t.sort_unstable();
+    percentile(&t, 0.5)
+}
+
+fn main() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
+    let base = Scenario::load(std::path::Path::new(path)).expect("case A");
+    let robot = pushrec::robot::built_robot().expect("robot");
+    let mut md = String::from("# Control tick latency\n\n");
+    let _ = writeln!(md, "{TICKS} ticks on the 8000 states of a case A run (push 250 N), cycled. Times in µs; the machine is shared, so compare rows, not runs.\n");
+    let _ = writeln!(md, "| law | backend | p50 | p99 | max | allocations / tick | kernels (median) | QP (median) | assembly + torques (p50 − kernels − QP) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let mut s = base.clone();
+        s.control.torque_law = law;
+        let inputs = recorded(&s);
+        let kernels = kernels_median(&inputs);
+        for backend in [Backend::Dense, Backend::Clarabel] {
+            s.control.backend = backend;
+            let mut c = Controller::new(ControllerSettings::from_scenario(&s, &robot).expect("limits"), Generated, [0.0; 12]);
+            let ([p50, p99, max], allocations, qp) = measure(&mut c, &inputs);
+            let line = format!(
+                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {:.2} |",
+                (p50 - kernels - qp).max(0.0)
+            );
+            println!("{line}");
+            let _ = writeln!(md, "{line}");
+        }
+    }
+    let out = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/tick.md");
+    if let Err(e) = std::fs::write(out, md) {
+        eprintln!("cannot write {out}: {e}");
+    }
+}
