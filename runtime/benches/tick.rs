@@ -37,7 +37,13 @@ fn recorded(s: &Scenario) -> Vec<TickInput> {
     let frame = nalgebra::Matrix3::identity();
     run.samples
         .iter()
-        .map(|x| TickInput { q: x.q, qd: x.qd, base_desired: x.base_desired, base_rate_desired: [0.0; 6], contact_frames: [frame; 4] })
+        .map(|x| TickInput {
+            q: x.q,
+            qd: x.qd,
+            base_desired: x.base_desired,
+            base_rate_desired: [0.0; 6],
+            contact_frames: [frame; 4],
+        })
         .collect()
 }
 
@@ -60,7 +66,11 @@ fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f6
     let allocations = (ALLOCATIONS.load(Ordering::Relaxed) - before) as f64 / TICKS as f64;
     latency.sort_unstable();
     qp.sort_unstable();
-    ([percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0)], allocations, percentile(&qp, 0.5))
+    (
+        [percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0)],
+        allocations,
+        percentile(&qp, 0.5),
+    )
 }
 
 fn kernels_median(inputs: &[TickInput]) -> f64 {
@@ -92,7 +102,11 @@ fn main() {
         let kernels = kernels_median(&inputs);
         for backend in [Backend::Dense, Backend::Clarabel] {
             s.control.backend = backend;
-            let mut c = Controller::new(ControllerSettings::from_scenario(&s, &robot).expect("limits"), Generated, [0.0; 12]);
+            let mut c = Controller::new(
+                ControllerSettings::from_scenario(&s, &robot).expect("limits"),
+                Generated,
+                [0.0; 12],
+            );
             let ([p50, p99, max], allocations, qp) = measure(&mut c, &inputs);
             let line = format!(
                 "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {:.2} |",
