@@ -34,17 +34,7 @@ const TICKS: usize = 100_000;
 fn recorded(s: &Scenario) -> Vec<TickInput> {
     let robot = pushrec::robot::built_robot().expect("robot");
     let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
-    let frame = nalgebra::Matrix3::identity();
-    run.samples
-        .iter()
-        .map(|x| TickInput {
-            q: x.q,
-            qd: x.qd,
-            base_desired: x.base_desired,
-            base_rate_desired: [0.0; 6],
-            contact_frames: [frame; 4],
-        })
-        .collect()
+    pushrec::run::replay_inputs(s, &run)
 }
 
 fn percentile(sorted: &[u64], p: f64) -> f64 {

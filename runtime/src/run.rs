@@ -85,6 +85,13 @@ pub fn simulate(
     Ok(RunOutput { samples, violations: sim.violations(), ended_early })
 }
 
+/// The controller inputs of every tick of a run (true state, the run's
+/// target, the scenario's pyramid frames), for replaying it in tests and benchmarks.
+pub fn replay_inputs(scenario: &Scenario, run: &RunOutput) -> Vec<TickInput> {
+    let frames = scenario.pyramid_frames(&Ground::new(&scenario.terrain));
+    run.samples.iter().map(|x| tick_input(&x.q, &x.qd, &x.base_desired, &frames)).collect()
+}
+
 fn tick_input(q: &[f64; 18], qd: &[f64; 18], target: &[f64; 6], frames: &[Matrix3<f64>; 4]) -> TickInput {
     TickInput { q: *q, qd: *qd, base_desired: *target, base_rate_desired: [0.0; 6], contact_frames: *frames }
 }
