@@ -90,10 +90,7 @@ fn main() -> ExitCode {
         Command::Serve { stdio: _, scenario, law } => serve(&scenario, law.as_deref()),
         Command::Sweep { spec, out, shard } => sweep(&spec, &out, shard),
         Command::SweepMerge { dirs, out } => sweep_merge(&dirs, &out),
-        Command::Codegen { print } => {
-            codegen(print);
-            Ok(())
-        }
+        Command::Codegen { print } => codegen(print),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,24 +113,40 @@ fn kernels(generic: bool) -> Result<(), String> {
     result.map(|_| ()).map_err(|e| e.to_string())
 }
 
-fn codegen(print: bool) {
+fn codegen(print: bool) -> Result<(), String> {
     use pushrec_generated::kernels as k;
+    use std::fmt::Write as _;
+    let mut text = String::new();
     if print {
-        print!("{}", pushrec_generated::SOURCE);
-        return;
-    }
-    println!("robot {} ({}), generator {}", k::ROBOT_NAME, k::ROBOT_TOML_PATH, k::GENERATOR_VERSION);
-    println!(
-        "{:<14} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5} {:>6}",
-        "kernel", "adds", "muls", "divs", "negs", "trig", "sqrt", "lines"
-    );
-    for c in k::KERNEL_COSTS {
-        println!(
-            "{:<14} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5} {:>6}",
-            c.name, c.adds, c.muls, c.divs, c.negs, c.trig, c.sqrts, c.lines
+        text.push_str(pushrec_generated::SOURCE);
+    } else {
+        let row = |t: &mut String, cells: [&dyn std::fmt::Display; 8]| {
+            let [a, b, c, d, e, f, g, h] = cells;
+            let _ = writeln!(t, "{a:<14} {b:>6} {c:>6} {d:>5} {e:>5} {f:>5} {g:>5} {h:>6}");
+        };
+        let _ = writeln!(
+            text,
+            "robot {} ({}), generator {}",
+            k::ROBOT_NAME,
+            k::ROBOT_TOML_PATH,
+            k::GENERATOR_VERSION
         );
+        row(&mut text, [&"kernel", &"adds", &"muls", &"divs", &"negs", &"trig", &"sqrt", &"lines"]);
+        for c in k::KERNEL_COSTS {
+            row(&mut text, [&c.name, &c.adds, &c.muls, &c.divs, &c.negs, &c.trig, &c.sqrts, &c.lines]);
+        }
+        let _ = writeln!(text, "total lines: {}", pushrec_generated::SOURCE.lines().count());
     }
-    println!("total lines: {}", pushrec_generated::SOURCE.lines().count());
+    write_stdout(&text)
+}
+
+/// Writes to stdout; a closed pipe (`| head`) is not an error.
+fn write_stdout(text: &str) -> Result<(), String> {
+    use std::io::Write as _;
+    match stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.to_string()),
+        _ => Ok(()),
+    }
 }
 
 fn load_scenario(path: &Path, law: Option<&str>) -> Result<Scenario, String> {
@@ -157,22 +170,21 @@ fn simulate(path: &Path, out: &Path, law: Option<&str>) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     eprintln!();
     let m = &written.metrics;
-    println!(
-        "x RMS {:.4} m, max {:.4} m; z RMS {:.4} m, max {:.4} m; pitch RMS {:.4} rad, max {:.4} rad",
+    let mut text = format!(
+        "x RMS {:.4} m, max {:.4} m; z RMS {:.4} m, max {:.4} m; pitch RMS {:.4} rad, max {:.4} rad\n",
         m.x.rms, m.x.max, m.z.rms, m.z.max, m.pitch.rms, m.pitch.max
     );
     if let Some(why) = &written.output.ended_early {
-        println!("ended early: {why}");
+        text += &format!("ended early: {why}\n");
     }
-    println!("wrote {}", out.display());
-    Ok(())
+    text += &format!("wrote {}\n", out.display());
+    write_stdout(&text)
 }
 
 fn reproduce(scenarios: &Path, out: &Path) -> Result<(), String> {
     let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
     let report = pushrec::reproduce::reproduce(scenarios, out, &robot).map_err(|e| e.to_string())?;
-    println!("wrote {}", report.display());
-    Ok(())
+    write_stdout(&format!("wrote {}\n", report.display()))
 }
 
 fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
@@ -193,21 +205,20 @@ fn sweep(spec: &Path, out: &Path, shard: Option<pushrec::sweep::Shard>) -> Resul
     let options =
         pushrec::sweep::SweepOptions { shard: shard.unwrap_or(pushrec::sweep::Shard::ALL), progress: true };
     let outcome = pushrec::sweep::run_sweep(spec, out, &options).map_err(|e| e.to_string())?;
-    print_sweep(&outcome, out);
-    Ok(())
+    print_sweep(&outcome, out)
 }
 
 fn sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
     let outcome = pushrec::sweep::merge(dirs, out).map_err(|e| e.to_string())?;
-    print_sweep(&outcome, out);
-    Ok(())
+    print_sweep(&outcome, out)
 }
 
-fn print_sweep(outcome: &pushrec::sweep::SweepOutcome, out: &Path) {
+fn print_sweep(outcome: &pushrec::sweep::SweepOutcome, out: &Path) -> Result<(), String> {
     let runs: u64 = outcome.rows.iter().map(|r| u64::from(r.runs)).sum();
-    println!("{} bisections, {runs} simulations", outcome.rows.len());
+    let mut text = format!("{} bisections, {runs} simulations\n", outcome.rows.len());
     if !outcome.complete {
-        println!("partial (a shard): merge the shard folders with `pushrec sweep-merge`");
+        text += "partial (a shard): merge the shard folders with `pushrec sweep-merge`\n";
     }
-    println!("wrote {}", out.display());
+    text += &format!("wrote {}\n", out.display());
+    write_stdout(&text)
 }
