@@ -33,11 +33,24 @@ impl Verdict {
     }
 }
 
+/// Rounding allowance of the cone test, N. The inscribed pyramid's corners
+/// touch the circular cone, so a force the controller put on a corner must not
+/// count as a slip for the last bits of its rounding.
+pub const CONE_SLACK: f64 = 1e-6;
+
 /// Judges a force given in the contact frame `[f_t1, f_t2, f_n]` (N) against
-/// the friction coefficient `mu`.
+/// the friction coefficient `mu`, with [`CONE_SLACK`].
 pub fn judge(local: &[f64; 3], mu: f64) -> Verdict {
+    judge_with_slack(local, mu, CONE_SLACK)
+}
+
+/// [`judge`] with an explicit allowance `slack` (N): slip if
+/// `|f_t| > μ f_n + slack`; lift-off if `f_n < −slack`, or if `f_n` is exactly
+/// zero (a slack soft-ground spring: a held foot's constraint force is never
+/// exactly zero in floating point).
+pub fn judge_with_slack(local: &[f64; 3], mu: f64, slack: f64) -> Verdict {
     let tangential = local[0].hypot(local[1]);
-    Verdict { lift_off: local[2] <= 0.0, slip: tangential > mu * local[2] }
+    Verdict { lift_off: local[2] < -slack || local[2] == 0.0, slip: tangential > mu * local[2] + slack }
 }
 
 /// A change of a foot's contact verdict.

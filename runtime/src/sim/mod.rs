@@ -33,7 +33,9 @@ mod linalg;
 mod push;
 mod standing;
 
-pub use contact::{judge, ContactEvent, ContactModel, Verdict, ViolationInterval};
+pub use contact::{
+    judge, judge_with_slack, ContactEvent, ContactModel, Verdict, ViolationInterval, CONE_SLACK,
+};
 pub use dynamics::Evaluation;
 pub use energy::mechanical_energy;
 pub use error::SimError;

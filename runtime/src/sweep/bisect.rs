@@ -6,10 +6,10 @@ use super::SweepError;
 use crate::report::{compute_metrics, Tolerance};
 use crate::run::{simulate, RunOutput};
 use crate::scenario::{OnViolation, Push, Scenario};
+use crate::sim::{judge as judge_force, CONE_SLACK};
 use pushrec_codegen::Robot;
 
 /// Slack of the friction-cone test, N (as `Tolerance::default`).
-const CONE_SLACK: f64 = 1e-6;
 
 /// One bisection: a direction, a push duration, a terrain and a variant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,10 +198,11 @@ pub fn verdict(run: &RunOutput, criterion: &Criterion) -> Option<Failure> {
 fn first_cone_violation(run: &RunOutput) -> Option<(f64, Failure)> {
     let sampled = run.samples.iter().find_map(|s| {
         s.force_true_local.iter().find_map(|f| {
-            let (ft, fn_) = ((f[0] * f[0] + f[1] * f[1]).sqrt(), f[2]);
-            if fn_ < -CONE_SLACK {
+            let verdict = judge_force(f, s.mu);
+            let finite = f.iter().all(|v| v.is_finite());
+            if verdict.lift_off {
                 Some((s.t, Failure::LiftOff))
-            } else if ft > s.mu * fn_ + CONE_SLACK || !(ft.is_finite() && fn_.is_finite()) {
+            } else if verdict.slip || !finite {
                 Some((s.t, Failure::Slip))
             } else {
                 None
