@@ -9,8 +9,6 @@ use crate::scenario::{OnViolation, Push, Scenario};
 use crate::sim::{judge as judge_force, CONE_SLACK};
 use pushrec_codegen::Robot;
 
-/// Slack of the friction-cone test, N (as `Tolerance::default`).
-
 /// One bisection: a direction, a push duration, a terrain and a variant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Job {
