@@ -67,6 +67,16 @@ fn recorded_inputs(s: &Scenario) -> Vec<TickInput> {
     pushrec::run::replay_inputs(s, &run)
 }
 
+/// Allocations of one tick per input, after a first tick that finishes set-up.
+fn allocations_over(c: &mut Controller<Generated>, inputs: &[TickInput]) -> usize {
+    c.tick(&inputs[0]);
+    count_allocations(|| {
+        for input in inputs {
+            std::hint::black_box(c.tick(input));
+        }
+    })
+}
+
 fn controller(s: &Scenario) -> Controller<Generated> {
     let robot = pushrec::robot::built_robot().expect("robot");
     Controller::new(ControllerSettings::from_scenario(s, &robot).expect("limits"), Generated, [0.0; 12])
@@ -78,13 +88,7 @@ fn dense_tick_allocates_nothing_for_every_law() {
     for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
         let s = scenario(law, Backend::Dense);
         let inputs = recorded_inputs(&s);
-        let mut c = controller(&s);
-        c.tick(&inputs[0]);
-        let n = count_allocations(|| {
-            for input in &inputs {
-                std::hint::black_box(c.tick(input));
-            }
-        });
+        let n = allocations_over(&mut controller(&s), &inputs);
         assert_eq!(n, 0, "{law:?}: {n} allocations over {} ticks", inputs.len());
     }
 }
@@ -112,13 +116,7 @@ fn clarabel_tick_allocations_are_reported() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let s = scenario(TorqueLaw::Paper, Backend::Clarabel);
     let inputs = recorded_inputs(&s);
-    let mut c = controller(&s);
-    c.tick(&inputs[0]);
-    let n = count_allocations(|| {
-        for input in &inputs {
-            std::hint::black_box(c.tick(input));
-        }
-    });
+    let n = allocations_over(&mut controller(&s), &inputs);
     let per_tick = n as f64 / inputs.len() as f64;
     println!("clarabel backend: {per_tick:.2} heap allocations per tick over {} ticks", inputs.len());
     assert!(per_tick > 0.0, "Clarabel was expected to allocate inside solve");

@@ -199,36 +199,21 @@ impl<K: Kernels> Controller<K> {
         check_legs(&self.outputs)?;
         let reduced = Reduced::new(&self.outputs);
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
-        let torques =
-            reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
+        let context = QpContext { settings: &self.settings, input, acc_desired: &acc_desired, edges: &edges };
         let started = Instant::now();
         let solved = match &mut self.solvers {
-            Solvers::Base(solver, problem) => solve_law(
-                solver.as_mut(),
-                problem,
-                &self.settings,
-                input,
-                &acc_desired,
-                &edges,
-                &forces,
-                &torques,
-            ),
+            Solvers::Base(solver, problem) => {
+                let torques =
+                    reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
+                solve_law(solver.as_mut(), problem, &context, &forces, &torques)
+            }
             Solvers::Internal(solver, problem) => {
                 let basis = reduced.internal_force_basis().ok_or(TickError::DegenerateSupport)?;
                 let forces = with_internal(&forces, &basis);
                 let torques = reduced.torques_realising(&forces);
-                solve_law(
-                    solver.as_mut(),
-                    problem,
-                    &self.settings,
-                    input,
-                    &acc_desired,
-                    &edges,
-                    &forces,
-                    &torques,
-                )
+                solve_law(solver.as_mut(), problem, &context, &forces, &torques)
             }
         };
         let qp_time_ns = started.elapsed().as_nanos() as u64;
@@ -360,18 +345,23 @@ fn fallback_tiers(s: &ControllerSettings) -> [(RowGroups, Fallback); 3] {
     ]
 }
 
+/// What every law's QP is built from, besides its force and torque maps.
+struct QpContext<'a> {
+    settings: &'a ControllerSettings,
+    input: &'a TickInput,
+    acc_desired: &'a [f64; 6],
+    edges: &'a ([[f64; 6]; 4], [f64; 4]),
+}
+
 /// Builds and solves the QP, with the fallbacks, and maps x back to β̈, F and τ.
-#[allow(clippy::too_many_arguments)]
 fn solve_law<const N: usize, A: AsAffine<N>>(
     solver: &mut dyn QpSolver<N, ROWS>,
     problem: &mut QpProblem<N, ROWS>,
-    s: &ControllerSettings,
-    input: &TickInput,
-    acc_desired: &[f64; 6],
-    edges: &([[f64; 6]; 4], [f64; 4]),
+    context: &QpContext,
     forces: &A,
     torques: &A,
 ) -> Solved {
+    let QpContext { settings: s, input, acc_desired, edges } = *context;
     let (forces, torques) = (forces.as_n(), torques.as_n());
     let data = RowData {
         edges: (&edges.0, &edges.1),
