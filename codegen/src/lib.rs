@@ -3,7 +3,8 @@
 //! The robot model and its rigid-body algorithms, and (feature `emit`) the
 //! generator that turns them into straight-line Rust kernels.
 //!
-//! - [`robot`] reads `robot.toml` + URDF, folds fixed joints, validates.
+//! - [`robot`] is a loaded robot; `load` (feature `load`) reads `robot.toml` +
+//!   URDF, folds fixed joints and validates.
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
 //!   the edge-moment rows, written once over a [`Scalar`].
 //! - With `f64` they are the generic reference ([`mod@reference`]); with
@@ -15,11 +16,14 @@ pub mod algo;
 pub mod error;
 pub mod kernels;
 pub mod linalg;
+#[cfg(feature = "load")]
+pub mod load;
 pub mod model;
 pub mod reference;
 pub mod robot;
 pub mod scalar;
 pub mod spatial;
+#[cfg(feature = "load")]
 pub mod urdf;
 
 #[cfg(feature = "emit")]

@@ -21,6 +21,19 @@ pub mod kernels {
 /// The generated source, for `pushrec codegen --print`.
 pub const SOURCE: &str = include_str!(concat!(env!("OUT_DIR"), "/kernels.rs"));
 
+/// The robot the kernels were generated from, read from the robot.toml and
+/// URDF texts embedded in the binary (so it works wherever the binary runs).
+#[cfg(feature = "load")]
+pub fn built_robot() -> Result<pushrec_codegen::Robot, pushrec_codegen::RobotError> {
+    use std::path::Path;
+    pushrec_codegen::Robot::from_texts(
+        kernels::ROBOT_TOML,
+        Path::new(kernels::ROBOT_TOML_PATH),
+        kernels::URDF,
+        Path::new(kernels::URDF_PATH),
+    )
+}
+
 /// The generated kernels as a [`Kernels`] implementation (zero-sized).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Generated;

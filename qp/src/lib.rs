@@ -47,10 +47,12 @@
 
 #![warn(missing_docs)]
 
+#[cfg(feature = "clarabel")]
 mod clarabel_qp;
 mod dense;
 mod problem;
 
+#[cfg(feature = "clarabel")]
 pub use clarabel_qp::{ClarabelQp, ClarabelQpSettings};
 pub use dense::{DenseQp, DenseQpSettings};
 pub use problem::{QpInfo, QpProblem, QpSolver, QpStatus};

@@ -4,9 +4,10 @@
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
-use pushrec::control::{Controller, ControllerSettings, TickInput};
-use pushrec::scenario::{Backend, Scenario, TorqueLaw};
+use pushrec::scenario::Scenario;
 use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_control::{Backend, TorqueLaw};
+use pushrec_control::{Controller, TickInput};
 use pushrec_generated::Generated;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::fmt::Write as _;
@@ -32,7 +33,7 @@ static GLOBAL: Counting = Counting;
 const TICKS: usize = 100_000;
 
 fn recorded(s: &Scenario) -> Vec<TickInput> {
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
     pushrec::run::replay_inputs(s, &run)
 }
@@ -80,7 +81,7 @@ fn kernels_median(inputs: &[TickInput]) -> f64 {
 fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
     let base = Scenario::load(std::path::Path::new(path)).expect("case A");
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let mut md = String::from("# Control tick latency\n\n");
     let _ = writeln!(md, "{TICKS} ticks on the 8000 states of a case A run (push 250 N), cycled. Times in µs; the machine is shared, so compare rows, not runs.\n");
     let _ = writeln!(md, "| law | backend | p50 | p99 | max | allocations / tick | kernels (median) | QP (median) | assembly + torques (p50 − kernels − QP) |");
@@ -92,11 +93,7 @@ fn main() {
         let kernels = kernels_median(&inputs);
         for backend in [Backend::Dense, Backend::Clarabel] {
             s.control.backend = backend;
-            let mut c = Controller::new(
-                ControllerSettings::from_scenario(&s, &robot).expect("limits"),
-                Generated,
-                [0.0; 12],
-            );
+            let mut c = Controller::new(s.controller_settings(&robot).expect("limits"), Generated, [0.0; 12]);
             let ([p50, p99, max], allocations, qp) = measure(&mut c, &inputs);
             let line = format!(
                 "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {:.2} |",

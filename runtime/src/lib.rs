@@ -1,22 +1,19 @@
 //! # pushrec
 //!
-//! The runtime of pushrec: the push-recovery controller, the floating-base
-//! simulator, and the command-line tools, all over the generated kernels of
-//! the robot the crate was built for (`PUSHREC_ROBOT`).
+//! The `pushrec` application: scenario files, closed-loop runs of the
+//! controller (`pushrec-control`) on the simulator (`pushrec-sim`), the
+//! report, the envelope sweeps and the line protocols, for the robot the
+//! kernels were built for (`PUSHREC_ROBOT`).
 
 #![warn(missing_docs)]
 
-pub mod control;
 pub mod kernels_cli;
 pub mod outputs;
 pub mod protocol;
 pub mod record;
 pub mod report;
 pub mod reproduce;
-pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod serve;
-pub mod sim;
 pub mod sweep;
-pub mod terrain;

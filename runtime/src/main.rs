@@ -1,7 +1,8 @@
 //! The `pushrec` command line.
 
 use clap::{Parser, Subcommand};
-use pushrec::scenario::{Scenario, TorqueLaw};
+use pushrec::scenario::Scenario;
+use pushrec_control::TorqueLaw;
 use std::io::{stdin, stdout};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -105,7 +106,9 @@ fn kernels(generic: bool) -> Result<(), String> {
     let input = stdin().lock();
     let output = std::io::BufWriter::new(stdout().lock());
     let result = if generic {
-        let reference = pushrec::robot::generic_kernels().map_err(|e| e.to_string())?;
+        let reference = pushrec_generated::built_robot()
+            .map(|r| pushrec_codegen::reference::GenericKernels::new(&r))
+            .map_err(|e| e.to_string())?;
         pushrec::kernels_cli::run(&reference, input, output)
     } else {
         pushrec::kernels_cli::run(&pushrec_generated::Generated, input, output)
@@ -163,7 +166,7 @@ fn load_scenario(path: &Path, law: Option<&str>) -> Result<Scenario, String> {
 
 fn simulate(path: &Path, out: &Path, law: Option<&str>) -> Result<(), String> {
     let scenario = load_scenario(path, law)?;
-    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
+    let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
     let written = pushrec::outputs::simulate_to_dir(&scenario, &robot, out, &mut |f| {
         eprint!("\r{}: {:>3.0}%", scenario.name, 100.0 * f)
     })
@@ -182,20 +185,19 @@ fn simulate(path: &Path, out: &Path, law: Option<&str>) -> Result<(), String> {
 }
 
 fn reproduce(scenarios: &Path, out: &Path) -> Result<(), String> {
-    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
+    let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
     let report = pushrec::reproduce::reproduce(scenarios, out, &robot).map_err(|e| e.to_string())?;
     write_stdout(&format!("wrote {}\n", report.display()))
 }
 
 fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     let scenario = load_scenario(path, law)?;
-    let robot = pushrec::robot::built_robot().map_err(|e| e.to_string())?;
-    let settings =
-        pushrec::control::ControllerSettings::from_scenario(&scenario, &robot).map_err(|e| e.to_string())?;
-    let ground = pushrec::terrain::Ground::new(&scenario.terrain);
-    let standing = pushrec::sim::standing_state(&robot, &ground);
-    let safe = pushrec::sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
-    let mut controller = pushrec::control::Controller::new(settings, pushrec_generated::Generated, safe);
+    let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
+    let settings = scenario.controller_settings(&robot).map_err(|e| e.to_string())?;
+    let ground = pushrec_sim::Ground::new(&scenario.terrain);
+    let standing = pushrec_sim::standing_state(&robot, &ground);
+    let safe = pushrec_sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
+    let mut controller = pushrec_control::Controller::new(settings, pushrec_generated::Generated, safe);
     pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), stdin().lock(), stdout().lock())
         .map_err(|e| e.to_string())?;
     Ok(())

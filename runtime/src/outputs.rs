@@ -3,9 +3,10 @@
 
 use crate::report::{self, Metrics, ReportError, RunInfo, SnapshotParams, Tolerance};
 use crate::run::{simulate, RunError, RunOutput};
-use crate::scenario::{Scenario, TerrainKind};
+use crate::scenario::Scenario;
 use pushrec_codegen::algo::{forward_kinematics, point_position};
 use pushrec_codegen::Robot;
+use pushrec_sim::TerrainKind;
 use std::path::Path;
 
 /// Why a simulate command failed.

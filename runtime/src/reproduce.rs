@@ -4,8 +4,9 @@
 
 use crate::outputs::{simulate_to_dir, OutputError, WrittenRun};
 use crate::report::{self, Metrics};
-use crate::scenario::{Backend, Scenario, ScenarioError, TorqueLaw};
+use crate::scenario::{Scenario, ScenarioError};
 use pushrec_codegen::Robot;
+use pushrec_control::{Backend, TorqueLaw};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -128,7 +129,7 @@ fn case_section(md: &mut String, s: &Scenario, entries: &[Entry], out: &Path) {
     }
     laws_table(md, entries);
     let _ = writeln!(md);
-    if s.terrain.kind == crate::scenario::TerrainKind::Incline {
+    if s.terrain.kind == pushrec_sim::TerrainKind::Incline {
         friction_budget(md, s);
     }
     findings(md, s, entries);

@@ -2,14 +2,14 @@
 //! noisy) state, the simulator integrates with the torques held for one
 //! control period. The push is known only to the simulator.
 
-use crate::control::{Controller, ControllerSettings, Fallback, MissingTorqueLimit, TickInput};
 use crate::record::Sample;
 use crate::scenario::Scenario;
-use crate::sim::{standing_state, SimError, Simulator, ViolationInterval};
-use crate::terrain::Ground;
 use nalgebra::{Matrix3, Vector3};
 use pushrec_codegen::Robot;
+use pushrec_control::{Controller, Fallback, MissingTorqueLimit, TickInput};
 use pushrec_generated::Generated;
+use pushrec_sim::Ground;
+use pushrec_sim::{standing_state, SimError, Simulator, ViolationInterval};
 
 /// Base height loss (m) or tilt (rad) beyond which the robot has fallen.
 pub const FALL_HEIGHT: f64 = 0.15;
@@ -47,7 +47,7 @@ pub fn simulate(
     let ground = Ground::new(&scenario.terrain);
     let q0 = standing_state(robot, &ground);
     let mut sim = Simulator::new(robot, ground.clone(), &scenario.sim, scenario.push.clone(), q0, [0.0; 18])?;
-    let settings = ControllerSettings::from_scenario(scenario, robot)?;
+    let settings = scenario.controller_settings(robot)?;
     let limits = settings.torque_limits;
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
     let frames = scenario.pyramid_frames(&ground);
@@ -107,7 +107,7 @@ fn fallen(q: &[f64; 18], q0: &[f64; 18]) -> Option<String> {
 #[allow(clippy::too_many_arguments)]
 fn sample(
     sim: &Simulator,
-    out: &crate::control::TickOutput,
+    out: &pushrec_control::TickOutput,
     q: &[f64; 18],
     qd: &[f64; 18],
     target: &[f64; 6],

@@ -1,7 +1,12 @@
 //! Scenario files (`scenarios/*.toml`): terrain, push, controller settings and
-//! simulation timing. Unknown keys are rejected; every bad value is reported
+//! simulation timing, mapped onto the controller's and the simulator's own types. Unknown keys are rejected; every bad value is reported
 //! with its field name and allowed range.
 
+use pushrec_codegen::Robot;
+use pushrec_control::{
+    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, TorqueLaw,
+};
+use pushrec_sim::{Ground, Push, SimSettings, Terrain, TerrainKind};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -32,40 +37,6 @@ pub struct Scenario {
     /// Paper figures to compare with in the report (optional).
     #[serde(default)]
     pub paper: Option<PaperFigures>,
-}
-
-/// How joint torques are derived from the admissible base accelerations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TorqueLaw {
-    /// `τ = (S_aᵀ)^# (M_β β̈ + V_β + G_β)`, the paper's Eq. 21 minimum-norm torques.
-    Paper,
-    /// The torques that realise exactly the minimum-norm contact forces of Eq. 23.
-    Consistent,
-    /// The QP also chooses the contact forces (18 variables, 6 equalities).
-    Optimal,
-}
-
-/// Which tumbling condition the QP enforces.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StabilityModel {
-    /// The paper's edge moments with leg masses (L¹, L²).
-    Full,
-    /// Point-mass ZMP: all mass at the base origin moving with the base.
-    Zmp,
-    /// No stability rows.
-    None,
-}
-
-/// QP backend.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
-    /// Fixed-size Goldfarb–Idnani dual active set, allocation-free, warm-started.
-    Dense,
-    /// Clarabel interior point, set up once and updated in place.
-    Clarabel,
 }
 
 /// Controller settings.
@@ -113,103 +84,6 @@ pub struct ControlSettings {
     pub pyramid_rotation_deg: f64,
 }
 
-/// The ground.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Terrain {
-    /// Its shape and compliance.
-    pub kind: TerrainKind,
-    /// Slope angle, degrees, rising along +x (`incline` only).
-    #[serde(default)]
-    pub incline_deg: f64,
-    /// Coulomb friction coefficient μ.
-    pub mu: f64,
-    /// Vertical stiffness per foot, N/m (`soft` only).
-    #[serde(default = "default_stiffness")]
-    pub stiffness: f64,
-    /// Vertical damping per foot, N·s/m (`soft` only).
-    #[serde(default = "default_damping")]
-    pub damping: f64,
-}
-
-/// Terrain kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TerrainKind {
-    /// Rigid level ground.
-    Flat,
-    /// Rigid plane rising along +x by `incline_deg`.
-    Incline,
-    /// Level ground with a vertical spring-damper under each foot.
-    Soft,
-}
-
-/// A push on the body.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Push {
-    /// Magnitude, N.
-    pub force: f64,
-    /// Direction, world frame (normalised on load).
-    pub direction: [f64; 3],
-    /// Point of application in the base frame, m.
-    #[serde(default)]
-    pub point: [f64; 3],
-    /// Start time, s.
-    pub start: f64,
-    /// Duration, s.
-    pub duration: f64,
-}
-
-/// Integration settings.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimSettings {
-    /// Integration steps per control tick.
-    #[serde(default = "default_substeps")]
-    pub substeps: u32,
-    /// Baumgarte natural frequency of the held feet, Hz (ω = 2π·this).
-    #[serde(default = "default_baumgarte")]
-    pub baumgarte_hz: f64,
-    /// Standard deviation of noise added to measured q (rad or m).
-    #[serde(default)]
-    pub noise_q: f64,
-    /// Standard deviation of noise added to measured qd (rad/s or m/s).
-    #[serde(default)]
-    pub noise_qd: f64,
-    /// Seed of the noise.
-    #[serde(default)]
-    pub seed: u64,
-    /// What the simulator does when a held foot pulls on the ground or leaves
-    /// its friction cone: keep holding it (default, as the paper) or stop the run.
-    #[serde(default)]
-    pub on_violation: OnViolation,
-}
-
-/// The simulator's response to a contact violation (lift-off or slip).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum OnViolation {
-    /// Keep the feet held; the violation is only recorded.
-    #[default]
-    Hold,
-    /// Record the violation and report the run as failed; `step` refuses to go on.
-    Stop,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        SimSettings {
-            substeps: 1,
-            baumgarte_hz: default_baumgarte(),
-            noise_q: 0.0,
-            noise_qd: 0.0,
-            seed: 0,
-            on_violation: OnViolation::Hold,
-        }
-    }
-}
-
 /// The paper's Table II-style figures, for side-by-side reporting.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
@@ -246,18 +120,6 @@ fn yes() -> bool {
 fn default_regularization() -> f64 {
     1e-6
 }
-fn default_stiffness() -> f64 {
-    1e5
-}
-fn default_damping() -> f64 {
-    50.0
-}
-fn default_substeps() -> u32 {
-    1
-}
-fn default_baumgarte() -> f64 {
-    20.0
-}
 
 /// A scenario that cannot be used: the file, the field and the problem.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -291,12 +153,32 @@ impl Scenario {
 
     /// The contact frames the controller's friction pyramid uses: the ground's,
     /// turned by `control.pyramid_rotation_deg` about the normal.
-    pub fn pyramid_frames(&self, ground: &crate::terrain::Ground) -> [nalgebra::Matrix3<f64>; 4] {
+    pub fn pyramid_frames(&self, ground: &Ground) -> [nalgebra::Matrix3<f64>; 4] {
         let turn = nalgebra::Rotation3::from_axis_angle(
             &nalgebra::Vector3::z_axis(),
             self.control.pyramid_rotation_deg.to_radians(),
         );
         [ground.frame * turn.matrix(); 4]
+    }
+
+    /// The controller settings this scenario asks for, with the robot's torque limits and mass.
+    pub fn controller_settings(&self, robot: &Robot) -> Result<ControllerSettings, MissingTorqueLimit> {
+        let c = &self.control;
+        Ok(ControllerSettings {
+            kp: c.kp,
+            kv: c.kv,
+            weights: c.weights,
+            torque_law: c.torque_law,
+            stability: c.stability,
+            friction_rows: c.friction_rows,
+            backend: c.backend,
+            min_edge_moment: c.min_edge_moment,
+            min_normal_force: c.min_normal_force,
+            force_regularization: c.force_regularization,
+            mu: self.controller_mu(),
+            torque_limits: torque_limits(robot)?,
+            total_mass: robot.model.total_mass(),
+        })
     }
 
     /// The friction coefficient the controller uses.

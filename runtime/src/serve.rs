@@ -8,10 +8,10 @@
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
 //! never stops the server.
 
-use crate::control::{Controller, TickInput, TickOutput};
 use crate::protocol::{finite_array, numbered_lines, only_keys, optional_number, parse_object, LineError};
 use nalgebra::Matrix3;
 use pushrec_codegen::Kernels;
+use pushrec_control::{Controller, TickInput, TickOutput};
 use serde_json::{json, Value};
 use std::io::{BufRead, Write};
 

@@ -2,9 +2,10 @@
 //! set-up: counted with a global allocator over ticks on states recorded
 //! from a pushed-robot simulation.
 
-use pushrec::control::{Controller, ControllerSettings, TickInput};
-use pushrec::scenario::{Backend, Scenario, TorqueLaw};
+use pushrec::scenario::Scenario;
 use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_control::{Backend, TorqueLaw};
+use pushrec_control::{Controller, TickInput};
 use pushrec_generated::Generated;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -62,7 +63,7 @@ fn scenario(law: TorqueLaw, backend: Backend) -> Scenario {
 
 /// Tick inputs recorded from a pushed run (the push acts from 0.5 s to 0.6 s).
 fn recorded_inputs(s: &Scenario) -> Vec<TickInput> {
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
     pushrec::run::replay_inputs(s, &run)
 }
@@ -78,8 +79,8 @@ fn allocations_over(c: &mut Controller<Generated>, inputs: &[TickInput]) -> usiz
 }
 
 fn controller(s: &Scenario) -> Controller<Generated> {
-    let robot = pushrec::robot::built_robot().expect("robot");
-    Controller::new(ControllerSettings::from_scenario(s, &robot).expect("limits"), Generated, [0.0; 12])
+    let robot = pushrec_generated::built_robot().expect("robot");
+    Controller::new(s.controller_settings(&robot).expect("limits"), Generated, [0.0; 12])
 }
 
 #[test]
@@ -96,7 +97,7 @@ fn dense_tick_allocates_nothing_for_every_law() {
 #[test]
 fn generated_kernels_allocate_nothing() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let q = robot.stance_q([0.0, 0.0, 0.4, 0.1, -0.1, 0.2]);
     let qd = [0.3; 18];
     let mut out = Box::<KernelOutputs>::default();

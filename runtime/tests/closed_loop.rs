@@ -1,6 +1,7 @@
 //! Closed-loop properties of controller + simulator on the paper's case A.
 
-use pushrec::scenario::{Scenario, TorqueLaw};
+use pushrec::scenario::Scenario;
+use pushrec_control::TorqueLaw;
 
 fn case_a() -> Scenario {
     Scenario::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml")))
@@ -8,7 +9,7 @@ fn case_a() -> Scenario {
 }
 
 fn robot() -> pushrec_codegen::Robot {
-    pushrec::robot::built_robot().expect("robot")
+    pushrec_generated::built_robot().expect("robot")
 }
 
 #[test]

@@ -3,11 +3,12 @@
 
 use nalgebra::Matrix3;
 use proptest::prelude::*;
-use pushrec::control::{Controller, ControllerSettings, Fallback, TickError, TickInput};
-use pushrec::scenario::{Scenario, TorqueLaw};
+use pushrec::scenario::Scenario;
 use pushrec::sweep::bisect::{Job, Plan};
 use pushrec::sweep::spec::SweepSpec;
 use pushrec_codegen::{Kernels, Robot};
+use pushrec_control::TorqueLaw;
+use pushrec_control::{Controller, ControllerSettings, Fallback, TickError, TickInput};
 use pushrec_generated::Generated;
 use std::path::Path;
 
@@ -15,13 +16,13 @@ const CASE_A: &str = include_str!("../../scenarios/case_a.toml");
 const SAFE: [f64; 12] = [1.25; 12];
 
 fn robot() -> Robot {
-    pushrec::robot::built_robot().expect("the built robot loads")
+    pushrec_generated::built_robot().expect("the built robot loads")
 }
 
 fn controller(law: TorqueLaw, edit: impl FnOnce(&mut ControllerSettings)) -> Controller<Generated> {
     let mut scenario = Scenario::parse(CASE_A).expect("case A");
     scenario.control.torque_law = law;
-    let mut settings = ControllerSettings::from_scenario(&scenario, &robot()).expect("settings");
+    let mut settings = scenario.controller_settings(&robot()).expect("settings");
     edit(&mut settings);
     Controller::new(settings, Generated, SAFE)
 }

@@ -218,3 +218,18 @@ fn the_shipped_specs_parse() {
     assert_eq!(envelope.variant_list().len(), 36, "3 laws × 3 stability × ± friction rows × 2 gain sets");
     assert_eq!(envelope.terrains.len(), 3);
 }
+
+#[test]
+fn on_violation_is_read_from_the_scenario() {
+    let text = |extra: &str| {
+        format!(
+            "name = \"t\"\nduration = 3.0\n[control]\nkp = [1,1,1,1,1,1]\nkv = [1,1,1,1,1,1]\n\
+             [terrain]\nkind = \"flat\"\nmu = 0.8\n[sim]\nsubsteps = 2\n{extra}"
+        )
+    };
+    let default = pushrec::scenario::Scenario::parse(&text("")).unwrap();
+    assert_eq!(default.sim.on_violation, pushrec_sim::OnViolation::Hold);
+    let stop = pushrec::scenario::Scenario::parse(&text("on_violation = \"stop\"")).unwrap();
+    assert_eq!(stop.sim.on_violation, pushrec_sim::OnViolation::Stop);
+    assert!(pushrec::scenario::Scenario::parse(&text("on_violation = \"maybe\"")).is_err());
+}

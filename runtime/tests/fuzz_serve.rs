@@ -3,18 +3,18 @@
 //! `ok: false`, an error naming its line number, and never stops the server.
 
 use proptest::prelude::*;
-use pushrec::control::{Controller, ControllerSettings};
 use pushrec::scenario::Scenario;
-use pushrec::terrain::Ground;
+use pushrec_control::Controller;
 use pushrec_generated::Generated;
+use pushrec_sim::Ground;
 use serde_json::Value;
 
 const CASE_A: &str = include_str!("../../scenarios/case_a.toml");
 
 fn serve(input: &[u8]) -> std::io::Result<Vec<Value>> {
     let scenario = Scenario::parse(CASE_A).expect("case A");
-    let robot = pushrec::robot::built_robot().expect("robot");
-    let settings = ControllerSettings::from_scenario(&scenario, &robot).expect("settings");
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let settings = scenario.controller_settings(&robot).expect("settings");
     let ground = Ground::new(&scenario.terrain);
     let mut controller = Controller::new(settings, Generated, [0.5; 12]);
     let mut out = Vec::new();
@@ -24,7 +24,7 @@ fn serve(input: &[u8]) -> std::io::Result<Vec<Value>> {
 }
 
 fn standing_line() -> String {
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
     format!("{{\"t\": 0.0, \"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18])
 }
@@ -90,7 +90,7 @@ proptest! {
 fn non_finite_and_singular_states_are_answered_with_safe_torques() {
     let good = standing_line();
     let nan = good.replacen("0.0,", "1e999,", 1);
-    let robot = pushrec::robot::built_robot().expect("robot");
+    let robot = pushrec_generated::built_robot().expect("robot");
     let mut q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
     (q[7], q[8]) = (0.0, 0.0);
     let straight = format!("{{\"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18]);

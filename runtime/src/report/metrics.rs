@@ -37,7 +37,7 @@ pub struct Tolerance {
 impl Default for Tolerance {
     /// 1 cm, 0.01 rad, 1e-6 N.
     fn default() -> Self {
-        Tolerance { position: 0.01, angle: 0.01, cone_slack: crate::sim::CONE_SLACK }
+        Tolerance { position: 0.01, angle: 0.01, cone_slack: pushrec_sim::CONE_SLACK }
     }
 }
 
@@ -327,7 +327,7 @@ fn cone_stats(
             let r = ft / fn_;
             stats.peak_ratio = Some(stats.peak_ratio.map_or(r, |p: f64| p.max(r)));
         }
-        let violated = crate::sim::judge_with_slack(&f, s.mu, tol.cone_slack).violated() || !ft.is_finite();
+        let violated = pushrec_sim::judge_with_slack(&f, s.mu, tol.cone_slack).violated() || !ft.is_finite();
         if violated {
             stats.violations += 1;
             open = Some(open.map_or(Interval { start: s.t, end: s.t }, |i| Interval { end: s.t, ..i }));

@@ -5,9 +5,10 @@ use super::spec::{Criterion, ResolvedTerrain, ResolvedVariant, SweepSpec};
 use super::SweepError;
 use crate::report::{compute_metrics, Tolerance};
 use crate::run::{simulate, RunOutput};
-use crate::scenario::{OnViolation, Push, Scenario};
-use crate::sim::{judge as judge_force, CONE_SLACK};
+use crate::scenario::Scenario;
 use pushrec_codegen::Robot;
+use pushrec_sim::{judge as judge_force, CONE_SLACK};
+use pushrec_sim::{OnViolation, Push};
 
 /// One bisection: a direction, a push duration, a terrain and a variant.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -150,7 +150,7 @@ pub fn run_sweep(spec_path: &Path, out: &Path, options: &SweepOptions) -> Result
     let terrains = spec.resolve_terrains(&base, spec_path)?;
     let variants = spec.resolve_variants(&base);
     let plan = Plan { spec: &spec, base: &base, terrains: &terrains, variants: &variants };
-    let robot = crate::robot::built_robot().map_err(|e| SweepError::Robot(e.to_string()))?;
+    let robot = pushrec_generated::built_robot().map_err(|e| SweepError::Robot(e.to_string()))?;
     let jobs: Vec<_> = plan.jobs().into_iter().filter(|j| options.shard.holds(j.index)).collect();
     let bar = progress_bar(jobs.len(), options.progress);
     let results: Result<Vec<JobResult>, SweepError> = jobs

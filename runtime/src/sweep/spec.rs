@@ -4,7 +4,9 @@
 //! with its field name and allowed range.
 
 use super::SweepError;
-use crate::scenario::{Scenario, StabilityModel, Terrain, TerrainKind, TorqueLaw};
+use crate::scenario::Scenario;
+use pushrec_control::{StabilityModel, TorqueLaw};
+use pushrec_sim::{Terrain, TerrainKind};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

@@ -10,7 +10,7 @@
 use super::contact::ContactModel;
 use super::linalg::{cholesky, dot, solve};
 use super::SimError;
-use crate::terrain::Ground;
+use crate::ground::Ground;
 use nalgebra::Vector3;
 use pushrec_generated::{Generated, Kernels};
 

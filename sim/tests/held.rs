@@ -2,12 +2,12 @@
 //! determinism, and the violation bookkeeping.
 
 use nalgebra::Vector3;
-use pushrec::robot::built_robot;
-use pushrec::scenario::{OnViolation, Push, SimSettings, Terrain, TerrainKind};
-use pushrec::sim::{holding_torques, point_force, standing_state, SimError, Simulator};
-use pushrec::terrain::Ground;
 use pushrec_codegen::Robot;
+use pushrec_generated::built_robot;
 use pushrec_generated::{Generated, Kernels};
+use pushrec_sim::Ground;
+use pushrec_sim::{holding_torques, point_force, standing_state, SimError, Simulator};
+use pushrec_sim::{OnViolation, Push, SimSettings, Terrain, TerrainKind};
 
 fn noise(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -229,19 +229,4 @@ fn bad_input_is_an_error_not_a_panic() {
     let mut sim = Simulator::new(&robot, g, &SimSettings::default(), None, q0, [0.0; 18]).unwrap();
     assert!(sim.step(&[0.0; 12], -1.0).is_err());
     assert!(sim.step(&[f64::INFINITY; 12], 1e-3).is_err());
-}
-
-#[test]
-fn on_violation_is_read_from_the_scenario() {
-    let text = |extra: &str| {
-        format!(
-            "name = \"t\"\nduration = 3.0\n[control]\nkp = [1,1,1,1,1,1]\nkv = [1,1,1,1,1,1]\n\
-             [terrain]\nkind = \"flat\"\nmu = 0.8\n[sim]\nsubsteps = 2\n{extra}"
-        )
-    };
-    let default = pushrec::scenario::Scenario::parse(&text("")).unwrap();
-    assert_eq!(default.sim.on_violation, OnViolation::Hold);
-    let stop = pushrec::scenario::Scenario::parse(&text("on_violation = \"stop\"")).unwrap();
-    assert_eq!(stop.sim.on_violation, OnViolation::Stop);
-    assert!(pushrec::scenario::Scenario::parse(&text("on_violation = \"maybe\"")).is_err());
 }

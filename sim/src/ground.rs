@@ -1,6 +1,6 @@
 //! Ground geometry shared by the controller (contact frames) and the simulator.
 
-use crate::scenario::{Terrain, TerrainKind};
+use crate::settings::{Terrain, TerrainKind};
 use nalgebra::{Matrix3, Vector3};
 
 /// The ground plane through the origin and its contact properties.

@@ -6,7 +6,7 @@
 //! `h = M c + V + G`. Its base rows fix the net contact wrench, its leg rows
 //! give the torques.
 
-use crate::scenario::TorqueLaw;
+use crate::TorqueLaw;
 use nalgebra::{SMatrix, SVector};
 use pushrec_codegen::KernelOutputs;
 

@@ -1,5 +1,8 @@
+//! # pushrec-sim
+//!
 //! The floating-base simulator: the 18-DOF robot on rigid or soft ground,
-//! pushed, integrated on the generated kernels.
+//! pushed, integrated on the generated kernels. It owns the contact model and
+//! the truth (true forces, the push); a controller sees only the state.
 //!
 //! - **Dynamics**: `M q̈ + V + G = [0₆; τ] + Jᵀ F + Q_push` in the conventions'
 //!   coordinates (Euler rates for the base).
@@ -25,12 +28,16 @@
 //!   [`ViolationInterval`]s. With `on_violation = "stop"` the first violation
 //!   ends the run.
 
+#![warn(missing_docs)]
+
 mod contact;
 mod dynamics;
 mod energy;
 mod error;
+mod ground;
 mod linalg;
 mod push;
+mod settings;
 mod standing;
 
 pub use contact::{
@@ -39,11 +46,11 @@ pub use contact::{
 pub use dynamics::Evaluation;
 pub use energy::mechanical_energy;
 pub use error::SimError;
+pub use ground::Ground;
 pub use push::{base_point, base_rotation, euler_rate_matrix, point_force};
+pub use settings::{OnViolation, Push, SimSettings, Terrain, TerrainKind};
 pub use standing::{feet_of, holding_torques, standing_state, static_share};
 
-use crate::scenario::{OnViolation, Push, SimSettings, TerrainKind};
-use crate::terrain::Ground;
 use contact::Monitor;
 use dynamics::Contacts;
 use nalgebra::Vector3;

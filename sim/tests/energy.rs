@@ -1,10 +1,10 @@
 //! Free flight (no contact, τ = 0): RK4 conserves T + U to integration error,
 //! and the error falls like h⁴.
 
-use pushrec::robot::built_robot;
-use pushrec::scenario::{SimSettings, Terrain, TerrainKind};
-use pushrec::sim::{mechanical_energy, ContactModel, Simulator};
-use pushrec::terrain::Ground;
+use pushrec_generated::built_robot;
+use pushrec_sim::Ground;
+use pushrec_sim::{mechanical_energy, ContactModel, Simulator};
+use pushrec_sim::{SimSettings, Terrain, TerrainKind};
 
 /// Deterministic uniform numbers in [-1, 1) (64-bit LCG).
 fn noise(seed: &mut u64) -> f64 {

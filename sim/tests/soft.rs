@@ -1,11 +1,11 @@
 //! Soft ground: unilateral normal spring-dampers, tangential directions held.
 
 use nalgebra::Vector3;
-use pushrec::robot::built_robot;
-use pushrec::scenario::{SimSettings, Terrain, TerrainKind};
-use pushrec::sim::{holding_torques, standing_state, static_share, ContactModel, Simulator};
-use pushrec::terrain::Ground;
+use pushrec_generated::built_robot;
 use pushrec_generated::{Generated, Kernels};
+use pushrec_sim::Ground;
+use pushrec_sim::{holding_torques, standing_state, static_share, ContactModel, Simulator};
+use pushrec_sim::{SimSettings, Terrain, TerrainKind};
 
 fn soft() -> Ground {
     Ground::new(&Terrain {

@@ -1,6 +1,6 @@
 //! The one cone test every verdict uses (simulator, report, sweeps).
 
-use pushrec::sim::{judge, CONE_SLACK};
+use pushrec_sim::{judge, CONE_SLACK};
 
 #[test]
 fn a_force_on_a_pyramid_corner_is_on_the_cone_not_past_it() {

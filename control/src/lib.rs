@@ -1,54 +1,33 @@
+//! # pushrec-control
+//!
 //! The push-recovery controller (paper Section 3–4): PD law on the base,
 //! a QP for the largest admissible base accelerations under tumbling,
 //! friction and torque constraints, and inverse dynamics to joint torques.
 //!
+//! It runs on any [`Kernels`] implementation (the generated kernels of
+//! `pushrec-generated`, or the generic reference) and knows nothing of files,
+//! simulators or threads: what a robot's control computer needs, and no more.
 //! A tick works in preallocated state only: after [`Controller::new`] it
 //! makes no heap allocation with the `dense` backend.
 
+#![warn(missing_docs)]
+
 pub mod qp_rows;
 pub mod reduced;
+mod settings;
 
-use crate::scenario::{Backend, StabilityModel, TorqueLaw};
 use nalgebra::{Matrix3, SVector, Vector3};
 use pushrec_codegen::model::EDGES;
 use pushrec_codegen::{KernelOutputs, Kernels};
-use pushrec_qp::{
-    ClarabelQp, ClarabelQpSettings, DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus,
-};
+#[cfg(feature = "clarabel")]
+use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
+use pushrec_qp::{DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus};
 use qp_rows::{RowData, RowGroups, ROWS};
 use reduced::{Affine12, Reduced};
+pub use settings::{
+    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, TorqueLaw,
+};
 use std::time::Instant;
-
-/// Controller settings (gains in the order x, y, z, roll, pitch, yaw).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ControllerSettings {
-    /// `K_p`, 1/s².
-    pub kp: [f64; 6],
-    /// `K_v`, 1/s.
-    pub kv: [f64; 6],
-    /// Diagonal of `W`.
-    pub weights: [f64; 6],
-    /// Torque law.
-    pub torque_law: TorqueLaw,
-    /// Stability model.
-    pub stability: StabilityModel,
-    /// Whether the friction rows take part.
-    pub friction_rows: bool,
-    /// QP backend.
-    pub backend: Backend,
-    /// `m_min`, N·m.
-    pub min_edge_moment: f64,
-    /// `f_min`, N.
-    pub min_normal_force: f64,
-    /// Regularisation of the internal forces (`optimal` law), per N².
-    pub force_regularization: f64,
-    /// Friction coefficient μ (the pyramid uses μ/√2).
-    pub mu: f64,
-    /// Symmetric joint torque limits, N·m.
-    pub torque_limits: [f64; 12],
-    /// Total mass for the point-mass (ZMP) model, kg.
-    pub total_mass: f64,
-}
 
 /// The measured state and the targets of one tick.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,7 +45,8 @@ pub struct TickInput {
 }
 
 /// What the controller did when the QP gave no answer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Fallback {
     /// No fallback: the full QP was solved.
     None,
@@ -81,7 +61,8 @@ pub enum Fallback {
 }
 
 /// A state the controller refuses to act on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum TickError {
     /// NaN or ±∞ in `q` or `q̇`.
     #[error("the state contains NaN or infinity")]
@@ -245,6 +226,7 @@ impl<K: Kernels> Controller<K> {
 fn solver<const N: usize>(backend: Backend) -> Box<dyn QpSolver<N, ROWS> + Send> {
     match backend {
         Backend::Dense => Box::new(DenseQp::<N, ROWS>::new(DenseQpSettings::default())),
+        #[cfg(feature = "clarabel")]
         Backend::Clarabel => Box::new(ClarabelQp::<N, ROWS>::new(ClarabelQpSettings::default())),
     }
 }
@@ -401,43 +383,5 @@ fn solve_law<const N: usize, A: AsAffine<N>>(
         tau: std::array::from_fn(|i| tau_v[i]),
         info,
         fallback,
-    }
-}
-
-/// A robot description the controller cannot run on.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("joint {joint}: the URDF gives no effort limit (<limit effort>), which the torque rows need")]
-pub struct MissingTorqueLimit {
-    /// Joint name.
-    pub joint: String,
-}
-
-impl ControllerSettings {
-    /// The settings a scenario asks for, with the robot's torque limits and mass.
-    pub fn from_scenario(
-        scenario: &crate::scenario::Scenario,
-        robot: &pushrec_codegen::Robot,
-    ) -> Result<ControllerSettings, MissingTorqueLimit> {
-        let c = &scenario.control;
-        let mut torque_limits = [0.0; 12];
-        for (i, limit) in robot.torque_limits.iter().enumerate() {
-            let joint = || robot.model.legs[i / 3].joints[i % 3].clone();
-            torque_limits[i] = limit.ok_or_else(|| MissingTorqueLimit { joint: joint() })?;
-        }
-        Ok(ControllerSettings {
-            kp: c.kp,
-            kv: c.kv,
-            weights: c.weights,
-            torque_law: c.torque_law,
-            stability: c.stability,
-            friction_rows: c.friction_rows,
-            backend: c.backend,
-            min_edge_moment: c.min_edge_moment,
-            min_normal_force: c.min_normal_force,
-            force_regularization: c.force_regularization,
-            mu: scenario.controller_mu(),
-            torque_limits,
-            total_mass: robot.model.total_mass(),
-        })
     }
 }

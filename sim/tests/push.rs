@@ -2,11 +2,11 @@
 //! of the point position, and the momentum it delivers in flight.
 
 use nalgebra::Vector3;
-use pushrec::robot::built_robot;
-use pushrec::scenario::{Push, SimSettings, Terrain, TerrainKind};
-use pushrec::sim::{base_point, point_force, ContactModel, Simulator};
-use pushrec::terrain::Ground;
+use pushrec_generated::built_robot;
 use pushrec_generated::{Generated, Kernels};
+use pushrec_sim::Ground;
+use pushrec_sim::{base_point, point_force, ContactModel, Simulator};
+use pushrec_sim::{Push, SimSettings, Terrain, TerrainKind};
 
 fn noise(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);

@@ -2,13 +2,13 @@
 //! and in random stance states.
 
 use nalgebra::{Matrix3, SMatrix, SVector};
-use pushrec::control::{Controller, ControllerSettings, Fallback, TickInput};
-use pushrec::scenario::{Backend, StabilityModel, TorqueLaw};
 use pushrec_codegen::{KernelOutputs, Kernels, Robot};
+use pushrec_control::{Backend, StabilityModel, TorqueLaw};
+use pushrec_control::{Controller, ControllerSettings, Fallback, TickInput};
 use pushrec_generated::Generated;
 
 fn robot() -> Robot {
-    pushrec::robot::built_robot().expect("the built robot loads")
+    pushrec_generated::built_robot().expect("the built robot loads")
 }
 
 /// The nominal stance with the base at rest, feet on z = 0.

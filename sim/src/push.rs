@@ -1,7 +1,7 @@
 //! The external push as a generalized force in the conventions' coordinates.
 
 use super::SimError;
-use crate::scenario::Push;
+use crate::settings::Push;
 use nalgebra::{Matrix3, Vector3};
 
 /// Base rotation `R = Rz(yaw)·Ry(pitch)·Rx(roll)` of `q` (world from base).

@@ -1,8 +1,8 @@
 //! The nominal standing state and the torques that hold it.
 
 use super::SimError;
-use crate::scenario::TerrainKind;
-use crate::terrain::Ground;
+use crate::ground::Ground;
+use crate::settings::TerrainKind;
 use nalgebra::{SMatrix, SVector, Vector3};
 use pushrec_codegen::algo::{forward_kinematics, point_position};
 use pushrec_codegen::model::GRAVITY;
