@@ -10,7 +10,7 @@ fn main() {
         Some(p) => PathBuf::from(p),
         None => workspace.join("robots/starleth18/robot.toml"),
     };
-    let sources = match pushrec_codegen::robot::Sources::read(&toml_path) {
+    let sources = match pushrec_codegen::load::Sources::read(&toml_path) {
         Ok(s) => s,
         Err(e) => fail(&e.to_string()),
     };

@@ -436,7 +436,7 @@ fn header(robot: &Robot, toml_text: &str, urdf_text: &str, kernels: &[KernelRepo
 
 /// Loads `robot.toml` and generates its kernels; the error names the file at fault.
 pub fn generate_from_file(toml_path: &Path) -> Result<Generated, crate::RobotError> {
-    let sources = crate::robot::Sources::read(toml_path)?;
+    let sources = crate::load::Sources::read(toml_path)?;
     let robot = sources.robot()?;
     Ok(generate(&robot, &sources.toml_text, &sources.urdf_text))
 }

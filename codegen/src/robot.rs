@@ -5,9 +5,6 @@
 use crate::model::{Model, NV};
 use std::path::PathBuf;
 
-#[cfg(feature = "load")]
-pub use crate::load::{LegToml, RobotToml, Sources};
-
 /// A loaded robot: the algorithm model plus what the controller needs to know.
 #[derive(Debug, Clone)]
 pub struct Robot {
