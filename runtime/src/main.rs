@@ -63,6 +63,10 @@ enum Command {
         /// Run only shard i of n (jobs i, i+n, i+2n, ...), e.g. 0/4.
         #[arg(long)]
         shard: Option<pushrec::sweep::Shard>,
+        /// Reuse the finished bisections in OUT/journal.csv of an interrupted run
+        /// of the same spec and shard; run only the rest.
+        #[arg(long)]
+        resume: bool,
     },
     /// Join sweep shard folders into one results.csv, polar plots and sweep.md.
     SweepMerge {
@@ -88,7 +92,7 @@ fn main() -> ExitCode {
         Command::Simulate { scenario, out, law } => simulate(&scenario, &out, law.as_deref()),
         Command::Reproduce { out, scenarios } => reproduce(&scenarios, &out),
         Command::Serve { stdio: _, scenario, law } => serve(&scenario, law.as_deref()),
-        Command::Sweep { spec, out, shard } => sweep(&spec, &out, shard),
+        Command::Sweep { spec, out, shard, resume } => sweep(&spec, &out, shard, resume),
         Command::SweepMerge { dirs, out } => sweep_merge(&dirs, &out),
         Command::Codegen { print } => codegen(print),
     };
@@ -201,9 +205,9 @@ fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     Ok(())
 }
 
-fn sweep(spec: &Path, out: &Path, shard: Option<pushrec::sweep::Shard>) -> Result<(), String> {
-    let options =
-        pushrec::sweep::SweepOptions { shard: shard.unwrap_or(pushrec::sweep::Shard::ALL), progress: true };
+fn sweep(spec: &Path, out: &Path, shard: Option<pushrec::sweep::Shard>, resume: bool) -> Result<(), String> {
+    let shard = shard.unwrap_or(pushrec::sweep::Shard::ALL);
+    let options = pushrec::sweep::SweepOptions { shard, progress: true, resume };
     let outcome = pushrec::sweep::run_sweep(spec, out, &options).map_err(|e| e.to_string())?;
     print_sweep(&outcome, out)
 }
@@ -216,6 +220,9 @@ fn sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
 fn print_sweep(outcome: &pushrec::sweep::SweepOutcome, out: &Path) -> Result<(), String> {
     let runs: u64 = outcome.rows.iter().map(|r| u64::from(r.runs)).sum();
     let mut text = format!("{} bisections, {runs} simulations\n", outcome.rows.len());
+    if outcome.resumed > 0 {
+        text += &format!("{} of them resumed from {}\n", outcome.resumed, pushrec::sweep::journal::FILE);
+    }
     if !outcome.complete {
         text += "partial (a shard): merge the shard folders with `pushrec sweep-merge`\n";
     }

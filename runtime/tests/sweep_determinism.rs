@@ -50,7 +50,7 @@ fn out(name: &str) -> PathBuf {
 
 fn run(spec: &Path, name: &str, shard: Shard) -> PathBuf {
     let dir = out(name);
-    run_sweep(spec, &dir, &SweepOptions { shard, progress: false }).expect("sweep runs");
+    run_sweep(spec, &dir, &SweepOptions { shard, progress: false, resume: false }).expect("sweep runs");
     dir
 }
 

@@ -8,8 +8,14 @@
 //! Every job is deterministic (the simulator and the noise are), and the rows
 //! are written in job order, so a shard's `results.csv` is byte-identical on
 //! every run and merged shards equal the unsharded sweep.
+//!
+//! Each bisection is appended to `journal.csv` ([`journal`]) the moment it
+//! finishes; `--resume` reads it back (refusing one of another spec, robot or
+//! shard) and runs only the jobs it lacks, so a killed sweep or a retried
+//! Slurm task loses at most the bisections that were in flight.
 
 pub mod bisect;
+pub mod journal;
 pub mod plot;
 pub mod spec;
 pub mod summary;
@@ -130,6 +136,9 @@ pub struct SweepOptions {
     pub shard: Shard,
     /// Show a progress bar with ETA on stderr (only drawn on a terminal).
     pub progress: bool,
+    /// Reuse the bisections in `journal.csv` of an earlier run of the same
+    /// spec and shard into the same folder (none there: start afresh).
+    pub resume: bool,
 }
 
 /// What a sweep or merge wrote.
@@ -141,6 +150,8 @@ pub struct SweepOutcome {
     pub files: Vec<PathBuf>,
     /// Whether the rows cover every job of the spec (then plots and sweep.md are written).
     pub complete: bool,
+    /// Bisections taken from an earlier run's journal instead of being run.
+    pub resumed: usize,
 }
 
 /// Runs the spec at `spec_path` (its shard) and writes the outputs into `out`.
@@ -151,18 +162,39 @@ pub fn run_sweep(spec_path: &Path, out: &Path, options: &SweepOptions) -> Result
     let variants = spec.resolve_variants(&base);
     let plan = Plan { spec: &spec, base: &base, terrains: &terrains, variants: &variants };
     let robot = crate::robot::built_robot().map_err(|e| SweepError::Robot(e.to_string()))?;
-    let jobs: Vec<_> = plan.jobs().into_iter().filter(|j| options.shard.holds(j.index)).collect();
-    let bar = progress_bar(jobs.len(), options.progress);
-    let results: Result<Vec<JobResult>, SweepError> = jobs
+    let header = journal::Header {
+        fingerprint: journal::fingerprint(&[&spec, &base, &terrains, &variants]),
+        shard: options.shard,
+        jobs_total: spec.job_count(),
+    };
+    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    let journal_path = out.join(journal::FILE);
+    let resumed = match options.resume {
+        true => journal::read(&journal_path, &header)?,
+        false => journal::Resumed::default(),
+    };
+    if resumed.dropped > 0 {
+        eprintln!("{}: dropped {} torn or damaged line(s); their jobs run again", journal_path.display(), resumed.dropped);
+    }
+    let journal = journal::Journal::create(&journal_path, &header, &resumed.rows)?;
+    let done = |job: usize| resumed.rows.binary_search_by_key(&job, |r| r.job).is_ok();
+    let jobs: Vec<_> = plan.jobs().into_iter().filter(|j| options.shard.holds(j.index) && !done(j.index)).collect();
+    let bar = progress_bar(jobs.len() + resumed.rows.len(), options.progress);
+    bar.set_position(resumed.rows.len() as u64);
+    let fresh: Result<Vec<Row>, SweepError> = jobs
         .par_iter()
         .map(|job| {
-            let r = bisect(&plan, job, &robot);
+            let r = row(&plan, &bisect(&plan, job, &robot)?);
+            journal.append(&r)?;
             bar.inc(1);
-            r
+            Ok(r)
         })
         .collect();
     bar.finish_and_clear();
-    let rows: Vec<Row> = results?.iter().map(|r| row(&plan, r)).collect();
+    let resumed_count = resumed.rows.len();
+    let mut rows = resumed.rows;
+    rows.extend(fresh?);
+    rows.sort_by_key(|r| r.job);
     let meta = Meta {
         spec: serde_json::to_value(&spec).map_err(|e| SweepError::Spec {
             file: spec_path.display().to_string(),
@@ -171,8 +203,10 @@ pub fn run_sweep(spec_path: &Path, out: &Path, options: &SweepOptions) -> Result
         criterion: spec.criterion.describe(),
         jobs_total: spec.job_count(),
         shard: options.shard.to_string(),
+        fingerprint: header.fingerprint,
     };
-    write_outputs(rows, &meta, out)
+    let outcome = write_outputs(rows, &meta, out)?;
+    Ok(SweepOutcome { resumed: resumed_count, ..outcome })
 }
 
 /// A progress bar over `len` jobs with ETA, drawn on stderr if it is a terminal.
@@ -217,7 +251,7 @@ fn write_outputs(rows: Vec<Row>, meta: &Meta, out: &Path) -> Result<SweepOutcome
         std::fs::write(&md, summary::markdown(&rows, meta)).map_err(|e| SweepError::io(&md, e))?;
         files.push(md);
     }
-    Ok(SweepOutcome { rows, files, complete })
+    Ok(SweepOutcome { rows, files, complete, resumed: 0 })
 }
 
 /// Joins shard folders (each with results.csv and sweep.json of the same
@@ -228,12 +262,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         file: out.to_path_buf(),
         message: "no shard folders given".into(),
     })?;
+    refuse_unfinished(first)?;
     let meta0 = table::read_meta(&first.join("sweep.json"))?;
     let mut rows: Vec<Row> = vec![];
     for dir in dirs {
+        refuse_unfinished(dir)?;
         let meta = table::read_meta(&dir.join("sweep.json"))?;
-        if meta.spec != meta0.spec || meta.jobs_total != meta0.jobs_total {
-            let message = format!("ran a different spec than {}", first.display());
+        if meta.spec != meta0.spec || meta.jobs_total != meta0.jobs_total || meta.fingerprint != meta0.fingerprint {
+            let message = format!("ran a different spec or robot than {}", first.display());
             return Err(SweepError::Data { file: dir.join("sweep.json"), message });
         }
         rows.extend(table::read_csv(&dir.join("results.csv"))?);
@@ -241,6 +277,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     let rows = dedup(rows, meta0.jobs_total, out)?;
     let meta = Meta { shard: Shard::ALL.to_string(), ..meta0 };
     write_outputs(rows, &meta, out)
+}
+
+/// An error naming a shard folder whose run was interrupted: a journal but no sweep.json yet.
+fn refuse_unfinished(dir: &Path) -> Result<(), SweepError> {
+    let journal = dir.join(journal::FILE);
+    if dir.join("sweep.json").exists() || !journal.exists() {
+        return Ok(());
+    }
+    let lines = std::fs::read_to_string(&journal).map_err(|e| SweepError::io(&journal, e))?.lines().count();
+    let message = format!(
+        "unfinished shard: its run was interrupted after {} bisection(s); rerun it with `pushrec sweep … --resume`",
+        lines.saturating_sub(1)
+    );
+    Err(SweepError::Data { file: dir.to_path_buf(), message })
 }
 
 /// Sorts rows by job, drops identical duplicates and checks that all jobs are there.

@@ -49,6 +49,10 @@ pub struct Meta {
     pub jobs_total: usize,
     /// The shard this folder holds, `i/n`.
     pub shard: String,
+    /// Fingerprint of the spec, scenarios and robot that were run (see
+    /// [`super::journal::fingerprint`]); merge refuses shards that differ.
+    #[serde(default)]
+    pub fingerprint: String,
 }
 
 impl Row {
@@ -116,7 +120,7 @@ impl Row {
     }
 }
 
-/// Writes `results.csv`.
+/// Writes `results.csv` (atomically: a temporary file, then a rename).
 pub fn write_csv(rows: &[Row], path: &Path) -> Result<(), SweepError> {
     let mut text = String::from(HEADER);
     text.push('\n');
@@ -124,7 +128,7 @@ pub fn write_csv(rows: &[Row], path: &Path) -> Result<(), SweepError> {
         text.push_str(&r.to_csv());
         text.push('\n');
     }
-    std::fs::write(path, text).map_err(|e| SweepError::io(path, e))
+    super::journal::write_atomic(path, text.as_bytes())
 }
 
 /// Reads a `results.csv` written by [`write_csv`].
@@ -143,11 +147,11 @@ pub fn parse_csv(text: &str) -> Result<Vec<Row>, String> {
     lines.enumerate().filter(|(_, l)| !l.trim().is_empty()).map(|(i, l)| Row::parse(l, i + 2)).collect()
 }
 
-/// Writes `sweep.json`.
+/// Writes `sweep.json` (atomically).
 pub fn write_meta(meta: &Meta, path: &Path) -> Result<(), SweepError> {
     let text = serde_json::to_string_pretty(meta)
         .map_err(|e| SweepError::Data { file: path.to_path_buf(), message: e.to_string() })?;
-    std::fs::write(path, text + "\n").map_err(|e| SweepError::io(path, e))
+    super::journal::write_atomic(path, (text + "\n").as_bytes())
 }
 
 /// Reads `sweep.json`.
