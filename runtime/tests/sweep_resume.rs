@@ -111,14 +111,22 @@ fn a_killed_sweep_resumes_to_the_bytes_of_an_uninterrupted_one() {
 
     let merged = fresh("merged");
     let refused = run(&["sweep-merge", killed_arg, "--out", merged.to_str().expect("utf-8")]);
-    assert!(text(&refused.stderr).contains("unfinished shard"), "merge of a killed run: {}", text(&refused.stderr));
+    assert!(
+        text(&refused.stderr).contains("unfinished shard"),
+        "merge of a killed run: {}",
+        text(&refused.stderr)
+    );
 
     let other = spec(&specs, "other.toml", 100.0);
     let refused = run(&["sweep", other.to_str().expect("utf-8"), "--out", killed_arg, "--resume"]);
     assert!(!refused.status.success(), "another spec must not resume this journal");
     assert!(text(&refused.stderr).contains("belongs to another run"), "{}", text(&refused.stderr));
     let refused = run(&["sweep", spec_arg, "--out", killed_arg, "--resume", "--shard", "0/2"]);
-    assert!(text(&refused.stderr).contains("belongs to another run"), "another shard: {}", text(&refused.stderr));
+    assert!(
+        text(&refused.stderr).contains("belongs to another run"),
+        "another shard: {}",
+        text(&refused.stderr)
+    );
 
     let resumed = run(&["sweep", spec_arg, "--out", killed_arg, "--resume"]);
     assert!(resumed.status.success(), "{}", text(&resumed.stderr));

@@ -113,7 +113,12 @@ pub fn read(path: &Path, header: &Header) -> Result<Resumed, SweepError> {
     for (i, line) in lines.enumerate() {
         match parse_record(line, i + 2) {
             Some(row) if row.job >= header.jobs_total || !header.shard.holds(row.job) => {
-                return Err(data_err(format!("line {}: job {} is not in shard {}", i + 2, row.job, header.shard)))
+                return Err(data_err(format!(
+                    "line {}: job {} is not in shard {}",
+                    i + 2,
+                    row.job,
+                    header.shard
+                )))
             }
             Some(row) => resumed.rows.push(row),
             None => resumed.dropped += 1,
@@ -182,7 +187,11 @@ mod tests {
         let line = record(&row(3));
         assert_eq!(parse_record(&line, 2), Some(row(3)));
         assert_eq!(parse_record(line.trim_end(), 2), None, "a line without its newline is torn");
-        assert_eq!(parse_record(&line.replacen("412.5", "413.5", 1), 2), None, "checksum catches a changed digit");
+        assert_eq!(
+            parse_record(&line.replacen("412.5", "413.5", 1), 2),
+            None,
+            "checksum catches a changed digit"
+        );
         assert_eq!(parse_record(&line[..line.len() / 2], 2), None);
     }
 

@@ -174,11 +174,16 @@ pub fn run_sweep(spec_path: &Path, out: &Path, options: &SweepOptions) -> Result
         false => journal::Resumed::default(),
     };
     if resumed.dropped > 0 {
-        eprintln!("{}: dropped {} torn or damaged line(s); their jobs run again", journal_path.display(), resumed.dropped);
+        eprintln!(
+            "{}: dropped {} torn or damaged line(s); their jobs run again",
+            journal_path.display(),
+            resumed.dropped
+        );
     }
     let journal = journal::Journal::create(&journal_path, &header, &resumed.rows)?;
     let done = |job: usize| resumed.rows.binary_search_by_key(&job, |r| r.job).is_ok();
-    let jobs: Vec<_> = plan.jobs().into_iter().filter(|j| options.shard.holds(j.index) && !done(j.index)).collect();
+    let jobs: Vec<_> =
+        plan.jobs().into_iter().filter(|j| options.shard.holds(j.index) && !done(j.index)).collect();
     let bar = progress_bar(jobs.len() + resumed.rows.len(), options.progress);
     bar.set_position(resumed.rows.len() as u64);
     let fresh: Result<Vec<Row>, SweepError> = jobs
@@ -268,7 +273,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     for dir in dirs {
         refuse_unfinished(dir)?;
         let meta = table::read_meta(&dir.join("sweep.json"))?;
-        if meta.spec != meta0.spec || meta.jobs_total != meta0.jobs_total || meta.fingerprint != meta0.fingerprint {
+        if meta.spec != meta0.spec
+            || meta.jobs_total != meta0.jobs_total
+            || meta.fingerprint != meta0.fingerprint
+        {
             let message = format!("ran a different spec or robot than {}", first.display());
             return Err(SweepError::Data { file: dir.join("sweep.json"), message });
         }
