@@ -30,7 +30,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// Fingerprint of everything that decides a sweep's results: the parsed spec,
 /// its resolved base scenario, terrains and variants, the robot texts and
 /// generated kernels of this binary, and the pushrec version. Two runs with
-/// the same fingerprint compute the same rows.
+/// the same fingerprint compute the same rows. The parts are hashed through
+/// their `Debug` text, which is the same in every process as long as none
+/// holds a hash map (none does; `sweep_resume` would catch one).
 pub fn fingerprint(parts: &[&dyn std::fmt::Debug]) -> String {
     use pushrec_generated::kernels as k;
     let mut text = format!("pushrec {}\n", env!("CARGO_PKG_VERSION"));
