@@ -9,6 +9,7 @@
 
 pub mod kernels_cli;
 pub mod outputs;
+pub mod progress;
 pub mod protocol;
 pub mod record;
 pub mod report;

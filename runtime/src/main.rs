@@ -171,11 +171,10 @@ fn load_scenario(path: &Path, law: Option<&str>) -> Result<Scenario, String> {
 fn simulate(path: &Path, out: &Path, law: Option<&str>) -> Result<(), String> {
     let scenario = load_scenario(path, law)?;
     let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
-    let written = pushrec::outputs::simulate_to_dir(&scenario, &robot, out, &mut |f| {
-        eprint!("\r{}: {:>3.0}%", scenario.name, 100.0 * f)
-    })
-    .map_err(|e| e.to_string())?;
-    eprintln!();
+    let mut progress = pushrec::progress::RunProgress::new(&scenario.name);
+    let written = pushrec::outputs::simulate_to_dir(&scenario, &robot, out, &mut |f| progress.update(f))
+        .map_err(|e| e.to_string())?;
+    progress.finish(written.output.ended_early.as_deref().unwrap_or("done"));
     let m = &written.metrics;
     let mut text = format!(
         "x RMS {:.4} m, max {:.4} m; z RMS {:.4} m, max {:.4} m; pitch RMS {:.4} rad, max {:.4} rad\n",

@@ -49,6 +49,13 @@ pub fn run_info(scenario: &Scenario, robot: &Robot) -> RunInfo {
     }
 }
 
+/// The report's tolerances for `scenario`: lift-off at the controller's
+/// `f_min`, or at [`report::LIFT_OFF_FORCE`] if that is larger.
+pub fn report_tolerance(scenario: &Scenario) -> Tolerance {
+    let lift_off_force = scenario.control.min_normal_force.max(report::LIFT_OFF_FORCE);
+    Tolerance { lift_off_force, ..Tolerance::default() }
+}
+
 /// Runs `scenario` and writes `log.csv`, `summary.json`, the figures and the
 /// snapshot strip into `dir`.
 pub fn simulate_to_dir(
@@ -61,8 +68,13 @@ pub fn simulate_to_dir(
         .map_err(|source| OutputError::Io { path: dir.display().to_string(), source })?;
     let output = simulate(scenario, robot, progress)?;
     let info = run_info(scenario, robot);
-    let metrics =
-        report::write_report(&output.samples, &info, scenario.paper.as_ref(), &Tolerance::default(), dir)?;
+    let metrics = report::write_report(
+        &output.samples,
+        &info,
+        scenario.paper.as_ref(),
+        &report_tolerance(scenario),
+        dir,
+    )?;
     write_snapshots(scenario, robot, &output, dir)?;
     append_to_summary(&dir.join("summary.json"), &output)?;
     Ok(WrittenRun { output, metrics })

@@ -3,7 +3,8 @@
 //! paper's numbers.
 
 use crate::outputs::{simulate_to_dir, OutputError, WrittenRun};
-use crate::report::{self, Metrics};
+use crate::progress::RunProgress;
+use crate::report::{self, ConeStats, Interval, Metrics};
 use crate::scenario::{Scenario, ScenarioError};
 use pushrec_codegen::Robot;
 use pushrec_control::{Backend, TorqueLaw};
@@ -73,14 +74,9 @@ fn run_laws(base: &Scenario, robot: &Robot, out: &Path) -> Result<Vec<Entry>, Re
 
 fn run_one(s: &Scenario, robot: &Robot, dir: &Path) -> Result<WrittenRun, ReproduceError> {
     let label = format!("{} ({}, {})", s.name, name(s.control.torque_law), backend_name(s.control.backend));
-    let mut last = -1.0;
-    let run = simulate_to_dir(s, robot, dir, &mut |f| {
-        if f - last >= 0.25 || f >= 1.0 {
-            eprint!("\r  {label:<36} {:>3.0}%", 100.0 * f);
-            last = f;
-        }
-    })?;
-    eprintln!("  {}", run.output.ended_early.as_deref().unwrap_or("done"));
+    let mut progress = RunProgress::new(label);
+    let run = simulate_to_dir(s, robot, dir, &mut |f| progress.update(f))?;
+    progress.finish(run.output.ended_early.as_deref().unwrap_or("done"));
     Ok(run)
 }
 
@@ -185,23 +181,45 @@ fn friction_budget(md: &mut String, s: &Scenario) {
     );
 }
 
-fn cone_summary(m: &Metrics) -> (usize, f64) {
-    let ticks = m.cone_true.iter().map(|c| c.violations).sum();
-    let peak = m.cone_true.iter().filter_map(|c| c.peak_ratio).fold(0.0, f64::max);
-    (ticks, peak)
+/// The true forces' slip and lift-off over all feet.
+struct ContactSummary {
+    /// Slipping ticks (f_n > f_min, outside the cone), summed over the feet.
+    slip: usize,
+    /// Largest |f_t|/f_n over the loaded ticks.
+    peak: f64,
+    /// Lift-off ticks (f_n ≤ f_min), summed over the feet.
+    lift_off: usize,
+}
+
+fn contact_summary(m: &Metrics) -> ContactSummary {
+    ContactSummary {
+        slip: m.cone_true.iter().map(|c| c.slip).sum(),
+        peak: m.cone_true.iter().filter_map(|c| c.peak_ratio).fold(0.0, f64::max),
+        lift_off: m.cone_true.iter().map(|c| c.lift_off).sum(),
+    }
+}
+
+/// `LH 0.78–1.91 s, RH 0.78–1.91 s` for the feet with intervals.
+fn foot_intervals(m: &Metrics, intervals: impl Fn(&ConeStats) -> &[Interval]) -> String {
+    let feet = m.cone_true.iter().filter(|c| !intervals(c).is_empty()).map(|c| {
+        let spans: Vec<String> =
+            intervals(c).iter().map(|i| format!("{:.2}–{:.2} s", i.start, i.end)).collect();
+        format!("{} {}", c.leg, spans.join(", "))
+    });
+    feet.collect::<Vec<_>>().join("; ")
 }
 
 fn laws_table(md: &mut String, entries: &[Entry]) {
     let _ = writeln!(md, "### The three torque laws\n");
     let _ = writeln!(
         md,
-        "| law | x RMS / max (m) | z RMS / max (m) | pitch RMS / max (rad) | true-force cone violations (ticks, peak \\|f_t\\|/f_n) | peak \\|τ\\|/τ_max | min edge moment (N·m) | recovery time (s) | outcome | QP dense p50 / p99 (µs) | QP Clarabel p50 / p99 (µs) |"
+        "| law | x RMS / max (m) | z RMS / max (m) | pitch RMS / max (rad) | true-force slip ticks (peak \\|f_t\\|/f_n) | lift-off ticks | peak \\|τ\\|/τ_max | min edge moment (N·m) | recovery time (s) | outcome | QP dense p50 / p99 (µs) | QP Clarabel p50 / p99 (µs) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for law in LAWS {
         let Some(e) = dense(entries, law) else { continue };
         let m = &e.run.metrics;
-        let (ticks, peak) = cone_summary(m);
+        let contact = contact_summary(m);
         let recovery = m.recovery_time.map_or("not recovered".to_string(), |t| format!("{t:.2}"));
         let outcome = e.run.output.ended_early.as_deref().unwrap_or("completed");
         let clar = clarabel(entries, law).map_or("–".into(), |c| {
@@ -209,7 +227,7 @@ fn laws_table(md: &mut String, entries: &[Entry]) {
         });
         let _ = writeln!(
             md,
-            "| {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {} ({}) | {:.2} | {:.1} | {} | {} | {:.1} / {:.1} | {} |",
+            "| {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {} ({}) | {} | {:.2} | {:.1} | {} | {} | {:.1} / {:.1} | {} |",
             name(law),
             m.x.rms,
             m.x.max,
@@ -217,8 +235,9 @@ fn laws_table(md: &mut String, entries: &[Entry]) {
             m.z.max,
             m.pitch.rms,
             m.pitch.max,
-            ticks,
-            if ticks > 0 { format!("{peak:.2}") } else { "–".into() },
+            contact.slip,
+            if contact.slip > 0 { format!("{:.2}", contact.peak) } else { "–".into() },
+            contact.lift_off,
             m.torque.ratio,
             m.stability.min,
             recovery,
@@ -235,18 +254,27 @@ fn findings(md: &mut String, s: &Scenario, entries: &[Entry]) {
     for law in LAWS {
         let Some(e) = dense(entries, law) else { continue };
         let m = &e.run.metrics;
-        let (ticks, peak) = cone_summary(m);
-        let legs: Vec<&str> =
-            m.cone_true.iter().filter(|c| c.violations > 0).map(|c| c.leg.as_str()).collect();
-        let forces = if ticks == 0 {
-            "its true contact forces stay inside the friction cone of μ throughout".to_string()
+        let contact = contact_summary(m);
+        let mut forces = if contact.slip == 0 {
+            "its true contact forces stay inside the friction cone of μ wherever a foot carries load"
+                .to_string()
         } else {
             format!(
-                "its true contact forces leave the cone of μ = {} on {} for {ticks} ticks (peak |f_t|/f_n = {peak:.2}), although the forces it predicted satisfy the pyramid",
+                "its true contact forces leave the cone of μ = {} for {} ticks ({}; peak |f_t|/f_n = {:.2}), although the forces it predicted satisfy the pyramid",
                 s.terrain.mu,
-                legs.join(", ")
+                contact.slip,
+                foot_intervals(m, |c| &c.slip_intervals),
+                contact.peak
             )
         };
+        if contact.lift_off > 0 {
+            let _ = write!(
+                forces,
+                "; feet lift off (f_n ≤ f_min) for {} ticks ({})",
+                contact.lift_off,
+                foot_intervals(m, |c| &c.lift_off_intervals)
+            );
+        }
         let end = match (&e.run.output.ended_early, m.recovery_time) {
             (Some(why), _) => format!("the run ended early: {why}"),
             (None, Some(t)) => format!("the base is back within 1 cm and 0.01 rad from t = {t:.2} s"),

@@ -118,6 +118,39 @@ fn cone_violations_are_counted_with_their_intervals() {
 }
 
 #[test]
+fn lift_off_is_counted_apart_from_slip_and_no_ratio_is_taken_over_it() {
+    let mut run = quiet_run(1000);
+    for s in &mut run[100..=199] {
+        s.force_true_local[1] = [14.0, 0.0, 6e-4]; // unloaded foot: |f_t|/f_n would be 23 333
+    }
+    for s in &mut run[300..=309] {
+        s.force_true_local[1] = [30.0, 0.0, 100.0]; // loaded and outside the cone: a slip
+    }
+    for s in &mut run[500..=549] {
+        s.force_true_local[2] = [0.0, 0.0, 0.5]; // unloaded but inside the cone
+    }
+    let tol = Tolerance { lift_off_force: 1.0, ..Tolerance::default() };
+    let m = compute_metrics(&run, &tol).unwrap();
+
+    let lh = &m.cone_true[1];
+    assert_eq!((lh.lift_off, lh.slip, lh.violations), (100, 10, 110));
+    assert!(
+        close(lh.lift_off_intervals[0].start, 0.1, 1e-12)
+            && close(lh.lift_off_intervals[0].end, 0.199, 1e-12)
+    );
+    assert!(close(lh.slip_intervals[0].start, 0.3, 1e-12) && close(lh.slip_intervals[0].end, 0.309, 1e-12));
+    assert!(close(lh.peak_ratio.unwrap(), 0.3, 1e-12), "ratio over loaded ticks only: {:?}", lh.peak_ratio);
+
+    let rh = &m.cone_true[2];
+    assert_eq!((rh.lift_off, rh.slip, rh.violations), (50, 0, 0));
+    assert_eq!((m.cone_true[0].lift_off, m.cone_true[3].lift_off), (0, 0));
+
+    let strict = compute_metrics(&run, &Tolerance { lift_off_force: 0.0, ..tol }).unwrap();
+    assert_eq!((strict.cone_true[1].lift_off, strict.cone_true[1].slip), (0, 110));
+    assert!(strict.cone_true[1].peak_ratio.unwrap() > 2e4);
+}
+
+#[test]
 fn margin_torque_and_qp_statistics() {
     let mut run = quiet_run(1000);
     run[800].edge_moments[2] = -3.0;

@@ -32,12 +32,25 @@ pub struct Tolerance {
     /// Slack of the friction-cone test, N: a violation is
     /// `|f_t| > μ f_n + slack` or `f_n < -slack`.
     pub cone_slack: f64,
+    /// `f_min` of the report, N: a foot whose normal force is at or below it
+    /// has lifted off (it carries no load worth the name), and no `|f_t|/f_n`
+    /// is taken over it.
+    pub lift_off_force: f64,
 }
 
+/// Default [`Tolerance::lift_off_force`], N: under 1 % of one foot's share of
+/// the paper robot's weight.
+pub const LIFT_OFF_FORCE: f64 = 1.0;
+
 impl Default for Tolerance {
-    /// 1 cm, 0.01 rad, 1e-6 N.
+    /// 1 cm, 0.01 rad, 1e-6 N, lift-off at 1 N.
     fn default() -> Self {
-        Tolerance { position: 0.01, angle: 0.01, cone_slack: pushrec_sim::CONE_SLACK }
+        Tolerance {
+            position: 0.01,
+            angle: 0.01,
+            cone_slack: pushrec_sim::CONE_SLACK,
+            lift_off_force: LIFT_OFF_FORCE,
+        }
     }
 }
 
@@ -84,18 +97,31 @@ pub struct Interval {
 }
 
 /// Friction-cone statistics of one foot's forces (contact frame).
+///
+/// Every tick that fails the cone test is a lift-off or a slip: a lift-off when
+/// `f_n ≤ f_min` ([`Tolerance::lift_off_force`]), a slip when `f_n > f_min` and
+/// `|f_t| > μ f_n`. A lift-off tick whose force is still inside the cone is
+/// counted as lift-off but not as a violation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConeStats {
     /// Leg name.
     pub leg: String,
-    /// Ticks with `|f_t| > μ f_n` or `f_n < 0` (up to the slack).
+    /// Ticks failing the simulator's cone test: `|f_t| > μ f_n` or `f_n < 0` (up to the slack).
     pub violations: usize,
-    /// Maximum of `|f_t| / f_n` over the ticks with `f_n > 0` (None: none).
+    /// The runs of consecutive violating ticks.
+    pub intervals: Vec<Interval>,
+    /// Ticks with `f_n ≤ f_min`: the foot has lifted off.
+    pub lift_off: usize,
+    /// The runs of consecutive lift-off ticks.
+    pub lift_off_intervals: Vec<Interval>,
+    /// Ticks with `f_n > f_min` and `|f_t| > μ f_n` (up to the slack): the foot slips.
+    pub slip: usize,
+    /// The runs of consecutive slipping ticks.
+    pub slip_intervals: Vec<Interval>,
+    /// Maximum of `|f_t| / f_n` over the ticks with `f_n > f_min` (None: none).
     pub peak_ratio: Option<f64>,
     /// Least normal force, N.
     pub min_normal: f64,
-    /// The runs of consecutive violating ticks.
-    pub intervals: Vec<Interval>,
 }
 
 /// QP effort of the run.
@@ -220,7 +246,13 @@ pub fn compute_metrics(samples: &[Sample], tolerance: &Tolerance) -> Result<Metr
 }
 
 fn check_tolerance(tol: &Tolerance) -> Result<(), MetricsError> {
-    for (name, v) in [("position", tol.position), ("angle", tol.angle), ("cone_slack", tol.cone_slack)] {
+    let values = [
+        ("position", tol.position),
+        ("angle", tol.angle),
+        ("cone_slack", tol.cone_slack),
+        ("lift_off_force", tol.lift_off_force),
+    ];
+    for (name, v) in values {
         if !(v.is_finite() && v >= 0.0) {
             return Err(MetricsError::BadTolerance(format!("{name} = {v} must be finite and >= 0")));
         }
@@ -311,32 +343,56 @@ fn cone_stats(
     force: impl Fn(&Sample) -> [f64; 3],
     tol: &Tolerance,
 ) -> ConeStats {
-    let mut stats = ConeStats {
-        leg: LEGS[leg].into(),
-        violations: 0,
-        peak_ratio: None,
-        min_normal: f64::INFINITY,
-        intervals: Vec::new(),
-    };
-    let mut open: Option<Interval> = None;
+    let (mut violations, mut lift_off, mut slip) = (Runs::default(), Runs::default(), Runs::default());
+    let (mut peak_ratio, mut min_normal) = (None, f64::INFINITY);
     for s in samples {
         let f = force(s);
         let (ft, fn_) = ((f[0] * f[0] + f[1] * f[1]).sqrt(), f[2]);
-        stats.min_normal = stats.min_normal.min(fn_);
-        if fn_ > 0.0 && ft.is_finite() {
-            let r = ft / fn_;
-            stats.peak_ratio = Some(stats.peak_ratio.map_or(r, |p: f64| p.max(r)));
+        min_normal = min_normal.min(fn_);
+        let loaded = fn_ > tol.lift_off_force;
+        if loaded && ft.is_finite() {
+            peak_ratio = Some(peak_ratio.map_or(ft / fn_, |p: f64| p.max(ft / fn_)));
         }
         let violated = pushrec_sim::judge_with_slack(&f, s.mu, tol.cone_slack).violated() || !ft.is_finite();
-        if violated {
-            stats.violations += 1;
-            open = Some(open.map_or(Interval { start: s.t, end: s.t }, |i| Interval { end: s.t, ..i }));
-        } else if let Some(i) = open.take() {
-            stats.intervals.push(i);
+        violations.record(s.t, violated);
+        lift_off.record(s.t, !loaded);
+        slip.record(s.t, loaded && violated);
+    }
+    ConeStats {
+        leg: LEGS[leg].into(),
+        violations: violations.ticks,
+        intervals: violations.finish(),
+        lift_off: lift_off.ticks,
+        lift_off_intervals: lift_off.finish(),
+        slip: slip.ticks,
+        slip_intervals: slip.finish(),
+        peak_ratio,
+        min_normal,
+    }
+}
+
+/// Counts the ticks a condition holds and collects its runs of consecutive ticks.
+#[derive(Default)]
+struct Runs {
+    ticks: usize,
+    closed: Vec<Interval>,
+    open: Option<Interval>,
+}
+
+impl Runs {
+    fn record(&mut self, t: f64, holds: bool) {
+        if holds {
+            self.ticks += 1;
+            self.open = Some(self.open.map_or(Interval { start: t, end: t }, |i| Interval { end: t, ..i }));
+        } else if let Some(i) = self.open.take() {
+            self.closed.push(i);
         }
     }
-    stats.intervals.extend(open);
-    stats
+
+    fn finish(mut self) -> Vec<Interval> {
+        self.closed.extend(self.open);
+        self.closed
+    }
 }
 
 fn qp_stats(samples: &[Sample]) -> QpStats {

@@ -18,7 +18,7 @@ pub use csv::{csv_header, write_csv};
 pub use figures::{write_figures, FIGURE_STEMS};
 pub use metrics::{
     compute_metrics, write_summary, ConeStats, ErrorStats, Interval, Metrics, MetricsError, QpStats, RunInfo,
-    StabilityMargin, Summary, Tolerance, TorquePeak,
+    StabilityMargin, Summary, Tolerance, TorquePeak, LIFT_OFF_FORCE,
 };
 pub use overlay::plot_overlay;
 pub use snapshots::{plot_snapshots, snapshot_poses, LegPoints, SnapshotParams, SnapshotPose};

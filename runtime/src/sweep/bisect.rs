@@ -171,8 +171,12 @@ pub fn judge(scenario: &Scenario, robot: &Robot, criterion: &Criterion) -> Resul
 
 /// The survival verdict of a finished run (see [`Criterion::describe`]).
 pub fn verdict(run: &RunOutput, criterion: &Criterion) -> Option<Failure> {
-    let tolerance =
-        Tolerance { position: criterion.position, angle: criterion.angle, cone_slack: CONE_SLACK };
+    let tolerance = Tolerance {
+        position: criterion.position,
+        angle: criterion.angle,
+        cone_slack: CONE_SLACK,
+        ..Tolerance::default()
+    };
     let metrics = match compute_metrics(&run.samples, &tolerance) {
         Ok(m) => m,
         Err(_) => return Some(Failure::Fall),
