@@ -4,7 +4,11 @@
   venv (headers and libraries under ``site-packages/cmeel.prefix``; Eigen and
   urdfdom headers from Debian's libeigen3-dev and liburdfdom-headers-dev,
   installed with apt-get when missing and running as root);
-* ``casadi_bench_<robot>`` from CasADi-generated C (verify/model_casadi.py).
+* ``casadi_bench_<robot>`` from CasADi-generated C (verify/model_casadi.py);
+* ``cg_<robot>/pinocchio_codegen_bench``: Pinocchio's code generation
+  (``pinocchio_codegen.cpp`` against the pin wheel's ``pinocchio/codegen/``
+  headers and the cmeel-cppad / cmeel-cppadcodegen wheels) writes C for the
+  robot, which is compiled with gcc -O3 into ``pinocchio_codegen_bench.c``.
 
 Outputs go to ``target/bench/`` of the workspace.  Run as a script to build
 the Pinocchio harness only:  ``.venv/bin/python verify/bench/bench_build.py``.
@@ -17,6 +21,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import time
 from pathlib import Path
 
 BENCH_DIR = Path(__file__).resolve().parent
@@ -76,34 +81,110 @@ def _stale(target: Path, sources: list[Path]) -> bool:
     return not target.exists() or any(s.stat().st_mtime > target.stat().st_mtime for s in sources)
 
 
-def build_pinocchio(force: bool = False) -> Path:
-    """Compile pinocchio_bench (about a minute); returns the binary path."""
+PIN_LIBS = ["pinocchio_parsers", "pinocchio_default", "urdfdom_model", "boost_filesystem",
+            "boost_serialization", "boost_system", "console_bridge"]
+
+
+def _pin_cxx(src: Path, binary: Path, opt: str, extra_libs: list[str], force: bool) -> Path:
+    """Compile and link one C++ file against the pin wheel (skipped when up to date)."""
     gxx = compiler("g++")
-    src = BENCH_DIR / "pinocchio_bench.cpp"
-    binary = OUT_DIR / "pinocchio_bench"
     prefix = cmeel_prefix()
     lib = prefix / "lib"
     # No -march=native: the wheel is built for baseline x86-64, and a different
     # Eigen alignment/vectorization ABI crashes the URDF-built Model.
-    cmd = [gxx, "-O3", "-std=c++17", *[f"-D{d}" for d in PIN_DEFINES],
+    cmd = [gxx, opt, "-std=c++17", *[f"-D{d}" for d in PIN_DEFINES],
            "-isystem", str(prefix / "include"), "-isystem", str(EIGEN_DIR),
-           str(src), "-o", str(binary),
-           f"-L{lib}", f"-Wl,-rpath,{lib}",
-           "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
-           "-lboost_filesystem", "-lboost_serialization", "-lboost_system", "-lconsole_bridge"]
-    cmd = [c for c in cmd if not c.startswith("-l") or _has_lib(lib, c[2:])]
-    stamp = OUT_DIR / "pinocchio_bench.cmd"   # rebuild when the command changes
+           str(src), "-o", str(binary), f"-L{lib}", f"-Wl,-rpath,{lib}",
+           *[f"-l{name}" for name in PIN_LIBS + extra_libs]]
+    cmd = [c for c in cmd if not c.startswith("-l") or _has_lib(lib, c[2:]) or c == "-ldl"]
+    stamp = binary.with_suffix(".cmd")   # rebuild when the command changes
     if (not force and not _stale(binary, [src]) and stamp.exists()
             and stamp.read_text() == " ".join(cmd)):
         return binary
     ensure_system_headers()
     OUT_DIR.mkdir(parents=True, exist_ok=True)
     print("[build] " + " ".join(cmd), flush=True)
+    t0 = time.monotonic()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError("g++ failed:\n" + proc.stderr[-4000:])
+        raise RuntimeError(f"g++ failed on {src.name}:\n" + proc.stderr[-4000:])
+    print(f"[build] {binary.name}: {time.monotonic() - t0:.0f} s", flush=True)
     stamp.write_text(" ".join(cmd))
     return binary
+
+
+def build_pinocchio(force: bool = False) -> Path:
+    """Compile pinocchio_bench (one to five minutes); returns the binary path."""
+    return _pin_cxx(BENCH_DIR / "pinocchio_bench.cpp", OUT_DIR / "pinocchio_bench", "-O3", [],
+                    force)
+
+
+def build_cpu_clock() -> Path:
+    """Compile cpu_clock.c (the calibrated clock loop)."""
+    src, binary = BENCH_DIR / "cpu_clock.c", OUT_DIR / "cpu_clock"
+    if _stale(binary, [src]):
+        OUT_DIR.mkdir(parents=True, exist_ok=True)
+        proc = subprocess.run([compiler("gcc"), "-O2", str(src), "-o", str(binary)],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("gcc failed on cpu_clock.c:\n" + proc.stderr[-4000:])
+    return binary
+
+
+# --------------------------------------------------------------------------
+# Pinocchio code generation
+# --------------------------------------------------------------------------
+
+CODEGEN_MODELS = ["composite", "freeflyer"]
+CODEGEN_KERNELS = ["mass_matrix", "coriolis", "coriolis_rnea", "gravity", "foot_jacobian",
+                   "foot_bias"]
+
+
+def build_codegen_generator(force: bool = False) -> Path:
+    """Compile pinocchio_codegen (the C source generator; a few minutes of heavy templates)."""
+    return _pin_cxx(BENCH_DIR / "pinocchio_codegen.cpp", OUT_DIR / "pinocchio_codegen", "-O1",
+                    ["cppad_lib", "dl"], force)
+
+
+def build_codegen(robot, force: bool = False) -> tuple[Path, Path]:
+    """Generate Pinocchio's C for robot and compile the harness (gcc -O3).
+
+    Returns (binary, layout file).  Timings of each step are printed."""
+    generator = build_codegen_generator(force)
+    gcc = compiler("gcc")
+    out_dir = OUT_DIR / f"cg_{robot.name}"
+    layout = out_dir / "layout.txt"
+    binary = out_dir / "pinocchio_codegen_bench"
+    if force or _stale(layout, [generator, robot.urdf_path, robot.toml_path]):
+        shutil.rmtree(out_dir, ignore_errors=True)
+        cmd = [str(generator), str(robot.urdf_path), ",".join(robot.foot_names),
+               ",".join(robot.joint_names), str(out_dir)]
+        print("[build] " + " ".join(cmd), flush=True)
+        t0 = time.monotonic()
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("pinocchio_codegen failed:\n" + proc.stderr[-4000:])
+        print(f"[build] Pinocchio codegen for {robot.name}: {time.monotonic() - t0:.1f} s", flush=True)
+    sources = [out_dir / f"{m}_{k}" / f"{m}_{k}_forward_zero.c"
+               for m in CODEGEN_MODELS for k in CODEGEN_KERNELS]
+    harness = BENCH_DIR / "pinocchio_codegen_bench.c"
+    if force or _stale(binary, sources + [harness]):
+        t0 = time.monotonic()
+        objects = []
+        for src in sources:
+            obj = src.with_suffix(".o")
+            proc = subprocess.run([gcc, "-O3", "-c", str(src), "-o", str(obj)],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"gcc failed on {src}:\n" + proc.stderr[-4000:])
+            objects.append(str(obj))
+        cmd = [gcc, "-O3", str(harness), *objects, "-o", str(binary), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("gcc failed:\n" + proc.stderr[-4000:])
+        print(f"[build] gcc -O3 of {len(sources)} generated files + harness: "
+              f"{time.monotonic() - t0:.1f} s", flush=True)
+    return binary, layout
 
 
 def _has_lib(lib: Path, name: str) -> bool:

@@ -18,8 +18,23 @@ Implementations (all evaluate the same pre-drawn random states, cycling):
 * Pinocchio 4.1.0 (pin wheel, C++, g++ -O3), model with a composite root joint
   PX,PY,PZ,RZ,RY,RX (our coordinates) and with a JointModelFreeFlyer
   (``verify/bench/pinocchio_bench.cpp``);
+* Pinocchio code generation (``pinocchio/codegen/`` of the pin wheel with the
+  cmeel-cppad / cmeel-cppadcodegen wheels): C written by
+  ``verify/bench/pinocchio_codegen.cpp`` (CodeGenCRBA, CodeGenRNEA and small
+  CodeGenBase subclasses) for both roots, gcc -O3, called directly from
+  ``verify/bench/pinocchio_codegen_bench.c``;
 * CasADi 3.8.2: C generated from ``verify/model_casadi.py`` (``cse`` on),
   gcc -O3 (``verify/bench/casadi_bench.c``).
+
+Before timing, both Pinocchio harnesses run once with ``--dump`` on the
+benchmark states and every output is compared with Python Pinocchio
+(``verify/bench/check_outputs.py``: ``model_pin.py`` for the composite root, a
+free-flyer model for the free-flyer root) to 1e-9 relative; a column whose
+check fails, or whose harness does not build, is left out of the table with
+the reason.  The limit table gives, for each of our generated kernels, its
+floating-point operation count (the generated file's KERNEL_COSTS), ns per
+call and operations per cycle at the clock measured by
+``verify/bench/cpu_clock.c`` (a chain of dependent integer adds).
 
 Rounds alternate the implementations (order rotated every round); the table
 gives the median over rounds of each round's median.  Also reports the cost
@@ -62,6 +77,13 @@ SEED = 20240611
 N_STATES = 256
 KERNELS = ["mass_matrix", "coriolis", "gravity", "foot_jacobian", "foot_bias",
            "stance_map", "edge_rows", "all"]
+# Extra table rows: row -> (label, our kernel it is compared with).
+EXTRA_ROWS = {
+    "coriolis_rnea": ("coriolis (Pinocchio codegen: CodeGenRNEA, a = 0 as input)", "coriolis"),
+    "all_computeAllTerms": ("all (Pinocchio computeAllTerms)", "all"),
+}
+ROW_ORDER = ["mass_matrix", "coriolis", "coriolis_rnea", "gravity", "foot_jacobian", "foot_bias",
+             "stance_map", "edge_rows", "all", "all_computeAllTerms"]
 # Column key -> header.
 COLUMNS = {
     "generated": "ours generated",
@@ -69,6 +91,8 @@ COLUMNS = {
     "algo": "ours generic (bare algo)",
     "composite": "Pinocchio composite",
     "freeflyer": "Pinocchio free-flyer",
+    "cg_composite": "Pinocchio codegen composite",
+    "cg_freeflyer": "Pinocchio codegen free-flyer",
     "casadi": "CasADi C",
 }
 NOTES = {
@@ -80,6 +104,16 @@ NOTES = {
     "stance_map": "Pinocchio: kinematics + 4 foot J, Jdot qd + 3x3 solves (C++, Eigen); CasADi: S only",
     "edge_rows": "Pinocchio: stance map + CoM frames + L1, L2 (C++, Eigen)",
     "all": "Pinocchio: crba + gravity + nle + edge_rows path; CasADi: all nine outputs",
+}
+CODEGEN_NOTES = {
+    "mass_matrix": "CodeGenCRBA (171 upper-triangle entries)",
+    "coriolis": "CodeGenBase subclass: nonLinearEffects(q, v), q̈ = 0 fixed in the tape",
+    "coriolis_rnea": "CodeGenRNEA (rnea(q, v, a), a an input), called with a = 0",
+    "gravity": "CodeGenBase subclass: computeGeneralizedGravity(q)",
+    "foot_jacobian": "CodeGenBase subclass: computeJointJacobians + 4 getFrameJacobian "
+                     "(LOCAL_WORLD_ALIGNED), translation rows",
+    "foot_bias": "CodeGenBase subclass: forwardKinematics(q, v, 0) + 4 "
+                 "getFrameClassicalAcceleration (LOCAL_WORLD_ALIGNED), linear part",
 }
 
 
@@ -132,14 +166,15 @@ def write_states(robot: Robot, path: Path) -> None:
 # Runners: each returns {(column, kernel): ns}
 # --------------------------------------------------------------------------
 
-def build_criterion(robot: Robot) -> Path:
-    """``cargo bench --no-run`` for robot; returns the bench executable.
+def build_criterion(robot: Robot) -> tuple[Path, dict]:
+    """``cargo bench --no-run`` for robot; returns the bench executable and the
+    operation counts of the generated kernels (their KERNEL_COSTS).
 
     The rounds run this executable directly, so every round times the same
     build even if the workspace changes meanwhile."""
     proc = run(["cargo", "bench", "-p", "pushrec-generated", "--bench", "kernels", "--no-run",
                 "--message-format=json"], env=cargo_env(robot))
-    exe = None
+    exe, out_dir = None, None
     for line in proc.stdout.splitlines():
         try:
             msg = json.loads(line)
@@ -148,12 +183,29 @@ def build_criterion(robot: Robot) -> Path:
         if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
                 and msg.get("target", {}).get("name") == "kernels":
             exe = Path(msg["executable"])
+        if msg.get("reason") == "build-script-executed" and "pushrec-generated" in \
+                msg.get("package_id", "") and msg.get("out_dir"):
+            out_dir = Path(msg["out_dir"])
     if exe is None:
         raise RuntimeError("cargo bench --no-run: no executable for bench 'kernels'")
     # Keep a copy per robot: a later build for another robot replaces the original.
     copy = build.OUT_DIR / f"criterion_kernels_{robot.name}"
     shutil.copy2(exe, copy)
-    return copy
+    costs = kernel_costs(out_dir / "kernels.rs", robot) if out_dir else {}
+    return copy, costs
+
+
+def kernel_costs(source: Path, robot: Robot) -> dict:
+    """KERNEL_COSTS of a generated kernels.rs: {kernel: {adds, muls, divs, negs, trig, sqrts}}."""
+    text = source.read_text()
+    name = re.search(r'ROBOT_NAME: &str = "([^"]*)"', text)
+    if not name or name.group(1) != robot.name:
+        raise RuntimeError(f"{source}: generated for {name and name.group(1)!r}, not {robot.name!r}")
+    costs = {}
+    for block in re.findall(r"KernelCost \{(.*?)\}", text, flags=re.S):
+        fields = dict(re.findall(r'(\w+): "?([\w]+?)"?(?:usize)?,', block))
+        costs[fields.pop("name")] = {k: int(v) for k, v in fields.items() if v.isdigit()}
+    return costs
 
 
 def run_criterion(exe: Path, states: Path, quick: bool) -> dict:
@@ -183,6 +235,11 @@ def parse_results(text: str) -> dict:
 def run_pinocchio(binary: Path, robot: Robot, states: Path, quick: bool) -> dict:
     cmd = [str(binary), str(robot.urdf_path), str(states), ",".join(robot.foot_names),
            ",".join(robot.joint_names), "0.2" if quick else "0.6", "11" if quick else "21"]
+    return parse_results(run(cmd, timeout=1200).stdout)
+
+
+def run_codegen(binary: Path, layout: Path, states: Path, quick: bool) -> dict:
+    cmd = [str(binary), str(layout), str(states), "0.2" if quick else "0.6", "11" if quick else "21"]
     return parse_results(run(cmd, timeout=1200).stdout)
 
 
@@ -246,9 +303,10 @@ def table(results: dict) -> list[list[str]]:
     """Rows of cells: kernel, then 'ns (ratio)' per column."""
     header = ["kernel"] + [COLUMNS[c] + " ns" for c in COLUMNS]
     rows = [header]
-    for kernel in KERNELS + ["all_computeAllTerms"]:
-        ours = results.get(("generated", "all" if kernel == "all_computeAllTerms" else kernel))
-        cells = ["all (Pinocchio computeAllTerms)" if kernel == "all_computeAllTerms" else kernel]
+    for kernel in ROW_ORDER:
+        label, ours_kernel = EXTRA_ROWS.get(kernel, (kernel, kernel))
+        ours = results.get(("generated", ours_kernel))
+        cells = [label]
         any_value = False
         for column in COLUMNS:
             ns = results.get((column, kernel))
@@ -261,6 +319,127 @@ def table(results: dict) -> list[list[str]]:
         if any_value:
             rows.append(cells)
     return rows
+
+
+def limit_rows(results: dict, costs: dict, ghz: float) -> list[list[str]]:
+    """Our generated kernels against the hardware: operations, ns, operations per cycle."""
+    rows = [["kernel", "adds", "muls", "divs", "negs", "flops (a+m+d+n)", "trig", "sqrt",
+             "ns per call", "cycles", "flops per cycle"]]
+    for kernel in KERNELS:
+        c, ns = costs.get(kernel), results.get(("generated", kernel))
+        if not c or ns is None:
+            continue
+        flops = c["adds"] + c["muls"] + c["divs"] + c["negs"]
+        cycles = ns * ghz
+        rows.append([kernel, str(c["adds"]), str(c["muls"]), str(c["divs"]), str(c["negs"]),
+                     str(flops), str(c["trig"]), str(c["sqrts"]), fmt_ns(ns), f"{cycles:,.0f}",
+                     f"{flops / cycles:.2f}"])
+    return rows
+
+
+def cpu_flags() -> set[str]:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("flags"):
+                return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def cpuinfo_mhz() -> float | None:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("cpu MHz"):
+                return float(line.split(":", 1)[1])
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+def peak_lines(ghz: float) -> list[str]:
+    """The machine's double-precision peaks, from its CPU flags."""
+    flags = cpu_flags()
+    fma = "fma" in flags
+    per_fma = 2 if fma else 1
+    lines = [f"- CPU flags: FMA {'yes' if fma else 'no'}, AVX2 {'yes' if 'avx2' in flags else 'no'}, "
+             f"AVX-512F {'yes' if 'avx512f' in flags else 'no'}.",
+             "- Peaks in double-precision flop per cycle, assuming two FP/FMA ports "
+             "(Intel since Haswell; two 512-bit FMA units on server Xeons), one operation per "
+             "lane per port and cycle, an FMA counting 2:",
+             f"  - scalar: 2 (add or mul), {2 * per_fma} with FMA",
+             f"  - AVX2 (4 doubles): 8, {8 * per_fma} with FMA" if "avx2" in flags else
+             "  - AVX2: not available"]
+    if "avx512f" in flags:
+        lines.append(f"  - AVX-512 (8 doubles): 16, {16 * per_fma} with FMA")
+    lines.append(f"- at {ghz:.2f} GHz, the scalar peak without FMA is {2 * ghz:.1f} Gflop/s. "
+                 "Our kernels are scalar code without FMA (sin and cos calls and "
+                 "the dependency chains of the recursion besides), so 2 flop per cycle is their roof.")
+    return lines
+
+
+def measure_clock() -> tuple[float, str]:
+    """Core clock in GHz and how it was obtained."""
+    try:
+        binary = build.build_cpu_clock()
+        out = run([str(binary)]).stdout.split()
+        return float(out[1]), ("measured with verify/bench/cpu_clock.c (a chain of dependent "
+                               "integer adds, one per cycle), median of 21 runs")
+    except (RuntimeError, build.ToolchainMissing, IndexError, ValueError) as exc:
+        mhz = cpuinfo_mhz()
+        if mhz is None:
+            raise RuntimeError(f"cannot read the clock: {exc}") from exc
+        return mhz / 1000, f"/proc/cpuinfo 'cpu MHz' (calibrated loop failed: {exc})"
+
+
+# --------------------------------------------------------------------------
+# Output checks
+# --------------------------------------------------------------------------
+
+def read_states(path: Path):
+    import numpy as np
+    lines = path.read_text().split("\n")[1:]
+    x = np.array([[float(v) for v in line.split()] for line in lines if line.strip()])
+    return x[:, :18], x[:, 18:]
+
+
+def check_columns(robot: Robot, states: Path, pin_bin: Path | None,
+                  cg: tuple[Path, Path] | None) -> tuple[dict, list[str]]:
+    """Run the Pinocchio harnesses with --dump and compare with Python Pinocchio.
+
+    Returns ({column: reason} for columns that failed, report lines)."""
+    import check_outputs as co
+    Q, QD = read_states(states)
+    refs = co.references(robot, Q, QD)
+    failed, lines = {}, []
+    dumps = []
+    if pin_bin is not None:
+        dump = build.OUT_DIR / f"pinocchio_dump_{robot.name}.txt"
+        run([str(pin_bin), str(robot.urdf_path), str(states), ",".join(robot.foot_names),
+             ",".join(robot.joint_names), "--dump", str(dump)], timeout=1200)
+        dumps.append(("", co.parse_pinocchio_dump(dump)))
+    if cg is not None:
+        dump = build.OUT_DIR / f"codegen_dump_{robot.name}.txt"
+        run([str(cg[0]), str(cg[1]), str(states), "--dump", str(dump)], timeout=1200)
+        dumps.append(("cg_", co.parse_codegen_dump(dump)))
+    for prefix, dump in dumps:
+        rows, failures = co.compare(dump, refs, len(Q))
+        for model in ("composite", "freeflyer"):
+            column = prefix + model
+            mine = [r for r in rows if r[0] == model]
+            bad = [f for f in failures if f.model == model]
+            if not mine:
+                bad = [co.Failure(model, "-", "no outputs", float("inf"))]
+            worst = max((r[3] for r in mine), default=float("nan"))
+            if bad:
+                failed[column] = "; ".join(f"{f.kernel} {f.output}: rel. error {f.rel:.1e}"
+                                           for f in bad)
+                lines.append(f"- {COLUMNS[column]}: FAILED ({failed[column]}) - column left out")
+            else:
+                lines.append(f"- {COLUMNS[column]}: {len(mine)} outputs of "
+                             f"{len({r[1] for r in mine})} kernels on {len(Q)} states, worst "
+                             f"relative error {worst:.1e} (<= {co.TOL:g}): passed")
+    return failed, lines
 
 
 def render_text(rows) -> str:
@@ -308,13 +487,30 @@ def main(argv=None) -> int:
     log(f"[bench] {robot.name}: {N_STATES} states (seed {SEED}) -> {states}")
     write_states(robot, states)
 
-    log("[build] Pinocchio harness (about a minute when stale)")
-    pin_bin = build.build_pinocchio()
-    log("[build] CasADi C (a few minutes when stale)")
-    cas_bin = build.build_casadi(robot)
+    failed: dict[str, str] = {}   # column -> why it is not in the table
+    build_times: dict[str, float] = {}
+
+    def try_build(column_names, what, fn):
+        log(f"[build] {what}")
+        t0 = time.monotonic()
+        try:
+            result = fn()
+        except (RuntimeError, build.ToolchainMissing, FileNotFoundError) as exc:
+            for c in column_names:
+                failed[c] = f"{what} did not build: {exc}"
+            log(f"[build] FAILED: {what}: {exc}")
+            return None
+        build_times[what] = time.monotonic() - t0
+        return result
+
+    pin_bin = try_build(["composite", "freeflyer"], "Pinocchio C++ harness",
+                        build.build_pinocchio)
+    cg = try_build(["cg_composite", "cg_freeflyer"], "Pinocchio codegen harness",
+                   lambda: build.build_codegen(robot))
+    cas_bin = try_build(["casadi"], "CasADi C", lambda: build.build_casadi(robot))
     log(f"[build] cargo bench --no-run -p pushrec-generated ({robot.name})")
     try:
-        crit_exe = build_criterion(robot)
+        crit_exe, costs = build_criterion(robot)
     finally:
         if robot.name != PAPER_ROBOT:
             log("[build] restoring the default robot: cargo bench --no-run -p pushrec-generated")
@@ -322,29 +518,44 @@ def main(argv=None) -> int:
     # Clear previous criterion estimates so a missing benchmark cannot reuse old numbers.
     shutil.rmtree(build.OUT_DIR / "criterion", ignore_errors=True)
 
-    runners = [
-        ("rust (criterion)", lambda: run_criterion(crit_exe, states, args.quick)),
-        ("pinocchio", lambda: run_pinocchio(pin_bin, robot, states, args.quick)),
-        ("casadi", lambda: run_casadi(cas_bin, states, args.quick)),
-    ]
+    log("[check] Pinocchio harness outputs against Python Pinocchio")
+    check_failed, check_lines = check_columns(robot, states, pin_bin, cg)
+    for line in check_lines:
+        log("[check] " + line[2:])
+    failed.update(check_failed)
+    ghz, clock_how = measure_clock()
+    log(f"[clock] {ghz:.2f} GHz ({clock_how})")
+
+    runners = [("rust (criterion)", lambda: run_criterion(crit_exe, states, args.quick))]
+    if pin_bin and not {"composite", "freeflyer"} <= set(failed):
+        runners.append(("pinocchio", lambda: run_pinocchio(pin_bin, robot, states, args.quick)))
+    if cg and not {"cg_composite", "cg_freeflyer"} <= set(failed):
+        runners.append(("pinocchio codegen", lambda: run_codegen(*cg, states, args.quick)))
+    if cas_bin:
+        runners.append(("casadi", lambda: run_casadi(cas_bin, states, args.quick)))
     rounds = []
     for r in range(rounds_n):
         merged = {}
         order = runners[r % len(runners):] + runners[:r % len(runners)]
         for name, fn in order:
             log(f"[round {r + 1}/{rounds_n}] {name}")
-            merged.update(fn())
+            merged.update({k: v for k, v in fn().items() if k[0] not in failed})
         rounds.append(merged)
     results = combine(rounds)
     cost = None if args.no_build_cost else build_cost(robot)
     load_end = os.getloadavg()
 
     rows = table(results)
-    text = render_text(rows)
+    limits = limit_rows(results, costs, ghz)
     print()
     print(f"{robot.name}: median ns per call (ratio to ours generated), {N_STATES} states, "
           f"{rounds_n} rounds{' (quick)' if args.quick else ''}")
-    print(text)
+    print(render_text(rows))
+    for column, why in failed.items():
+        print(f"not reported: {COLUMNS[column]}: {why}")
+    print()
+    print(f"limit: our generated kernels at {ghz:.2f} GHz ({clock_how})")
+    print(render_text(limits))
     if cost:
         print(f"build: clean {cost['clean_s']:.1f} s, incremental after touching the URDF "
               f"{cost['incremental_s']:.1f} s, generated kernels.rs {cost['lines']} lines")
@@ -360,10 +571,32 @@ def main(argv=None) -> int:
                f"- {N_STATES} random states (seed {SEED}, verify/check_kernels.py draw_states), one "
                f"state per call, cycling; {rounds_n} rounds alternating the implementations; "
                "median over rounds of each round's median ns per call; (Nx) = ratio to ours generated.",
-               "", render_md(rows), "", "What each Pinocchio / CasADi entry times:", ""]
+               "", render_md(rows), ""]
+    if failed:
+        section += ["Columns not reported:", ""]
+        section += [f"- {COLUMNS[c]}: {why}" for c, why in failed.items()] + [""]
+    section += ["Outputs checked before timing (verify/bench/check_outputs.py, every output of "
+                "every kernel on the benchmark states; free-flyer in Pinocchio's coordinates "
+                "against Python Pinocchio with the same free-flyer model):", ""]
+    section += check_lines + [""]
+    section += [f"Limit: our generated kernels at {ghz:.2f} GHz ({clock_how}; /proc/cpuinfo says "
+                f"{cpuinfo_mhz() or float('nan'):.0f} MHz). Operation counts from the generated "
+                "kernels.rs (KERNEL_COSTS, as `pushrec codegen` prints them); flops = adds + muls "
+                "+ divs + negs, sin/cos and sqrt counted apart (trig = sin and cos calls).", "",
+                render_md(limits), ""]
+    section += peak_lines(ghz) + [""]
+    section += ["What each Pinocchio / CasADi entry times:", ""]
     section += [f"- {k}: {v}" for k, v in NOTES.items()]
     section += ["- all (Pinocchio computeAllTerms): computeAllTerms (also centroidal terms, energy) "
                 "+ the edge_rows post-processing", ""]
+    section += ["Pinocchio codegen (pinocchio/codegen/ of pin 4.1.0, CppADCodeGen 2.4.3, CppAD "
+                "20250000.2; C compiled with gcc -O3, the generated <name>_forward_zero called "
+                "directly; inputs and outputs in Pinocchio's layout):", ""]
+    section += [f"- {k}: {v}" for k, v in CODEGEN_NOTES.items()]
+    section += ["- stance_map, edge_rows, all: no codegen entry (no Pinocchio algorithm computes "
+                "them; they would need their own CodeGenBase subclass)", ""]
+    section += ["Harness build times this run (0 s when up to date): " + ", ".join(
+        f"{k} {v:.0f} s" for k, v in build_times.items()), ""]
     if cost:
         section += ["Build cost:", "",
                     f"- clean `cargo build --release -p pushrec-generated` (all dependencies, separate "

@@ -1,6 +1,7 @@
 // Timing harness for Pinocchio on the kernels pushrec generates.
 //
 //   pinocchio_bench URDF STATES FEET JOINTS [MIN_SECONDS [MIN_BATCHES]]
+//   pinocchio_bench URDF STATES FEET JOINTS --dump OUT
 //
 // URDF    robot description;
 // STATES  text file: first line N, then N lines of 36 numbers q[18] qd[18] in
@@ -30,6 +31,12 @@
 //                 edge_rows computation above (kinematics, feet, S, c, CoM terms, L1, L2)
 //   all_computeAllTerms  computeAllTerms (M, nle, g, J, bias accelerations, and
 //                 centroidal terms and energy besides) + the edge_rows post-processing
+// With --dump, no timing: each kernel is called once per state and what it
+// computed is written as "<model> <kernel> <state> <output>=v,v,... ..." (outputs
+// in Pinocchio's layout: M upper triangle row by row, nle, g, J 12 x nv
+// row-major, bias 12; S 18 x 6 row-major and c with rows in coordinate order
+// (base in the model's order, then the legs), L1 4 x 6, L2 4), for
+// verify/bench/check_outputs.py to compare with Python Pinocchio.
 #include <pinocchio/algorithm/compute-all-terms.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -271,6 +278,30 @@ struct Bench {
       };
     throw std::runtime_error("unknown kernel " + name);
   }
+
+  // What kernel `name` computed, as "output=v,v,..." fields.
+  std::string outputs(const std::string &name) {
+    std::ostringstream os;
+    os.precision(17);
+    auto put = [&os](const char *label, const auto &m, bool upper = false) {
+      os << " " << label << "=";
+      bool first = true;
+      for (Eigen::Index i = 0; i < m.rows(); ++i)
+        for (Eigen::Index j = upper ? i : 0; j < m.cols(); ++j) {
+          os << (first ? "" : ",") << m(i, j);
+          first = false;
+        }
+    };
+    const bool all = name == "all" || name == "all_computeAllTerms";
+    if (name == "mass_matrix" || all) put("M", data.M, true);
+    if (name == "coriolis" || all) put("nle", data.nle);
+    if (name == "gravity" || all) put("g", data.g);
+    if (name == "foot_jacobian" || name == "stance_map" || name == "edge_rows" || all) put("J", J);
+    if (name == "foot_bias" || name == "stance_map" || name == "edge_rows" || all) put("bias", bias);
+    if (name == "stance_map" || name == "edge_rows" || all) put("S", S), put("c", c);
+    if (name == "edge_rows" || all) put("L1", L1), put("L2", L2);
+    return os.str();
+  }
 };
 
 static std::vector<std::pair<VectorXd, VectorXd>> read_states(const std::string &path) {
@@ -304,6 +335,7 @@ int main(int argc, char **argv) {
     return 2;
   }
   const std::string urdf = argv[1];
+  const bool dump = argc > 6 && std::string(argv[5]) == "--dump";
   const double min_seconds = argc > 5 ? std::atof(argv[5]) : 0.5;
   const int min_batches = argc > 6 ? std::atoi(argv[6]) : 15;
   const auto foot_names = split(argv[3]), joint_names = split(argv[4]);
@@ -341,7 +373,7 @@ int main(int argc, char **argv) {
         if (b->label == "composite") {
           s.q(3) = yaw, s.q(4) = pitch, s.q(5) = roll;
           s.v(3) = r.second(5), s.v(4) = r.second(4), s.v(5) = r.second(3);
-        } else {  // quaternion of Rz(yaw) Ry(pitch) Rx(roll); v: any (timing only)
+        } else {  // quaternion of Rz(yaw) Ry(pitch) Rx(roll); v = qd as given (local base velocity)
           Eigen::Quaterniond quat = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()) *
                                     Eigen::AngleAxisd(pitch, Vector3d::UnitY()) *
                                     Eigen::AngleAxisd(roll, Vector3d::UnitX());
@@ -353,6 +385,19 @@ int main(int argc, char **argv) {
     }
     const char *names[] = {"mass_matrix", "coriolis", "gravity", "foot_jacobian",
                            "foot_bias", "stance_map", "edge_rows", "all", "all_computeAllTerms"};
+    if (dump) {
+      std::ofstream out(argv[6]);
+      if (!out) throw std::runtime_error(std::string("cannot write ") + argv[6]);
+      for (const char *name : names)
+        for (Bench *b : benches) {
+          auto f = b->kernel(name);
+          for (size_t i = 0; i < b->states.size(); ++i) {
+            f(b->states[i]);
+            out << b->label << " " << name << " " << i << b->outputs(name) << "\n";
+          }
+        }
+      return 0;
+    }
     using clock = std::chrono::steady_clock;
     for (const char *name : names) {
       for (Bench *b : benches) {
