@@ -361,20 +361,23 @@ def peak_lines(ghz: float) -> list[str]:
     """The machine's double-precision peaks, from its CPU flags."""
     flags = cpu_flags()
     fma = "fma" in flags
-    per_fma = 2 if fma else 1
+    f = 2 if fma else 1
     lines = [f"- CPU flags: FMA {'yes' if fma else 'no'}, AVX2 {'yes' if 'avx2' in flags else 'no'}, "
              f"AVX-512F {'yes' if 'avx512f' in flags else 'no'}.",
-             "- Peaks in double-precision flop per cycle, assuming two FP/FMA ports "
-             "(Intel since Haswell; two 512-bit FMA units on server Xeons), one operation per "
-             "lane per port and cycle, an FMA counting 2:",
-             f"  - scalar: 2 (add or mul), {2 * per_fma} with FMA",
-             f"  - AVX2 (4 doubles): 8, {8 * per_fma} with FMA" if "avx2" in flags else
-             "  - AVX2: not available"]
+             "- Peaks in double-precision operations per cycle, assuming two FP/FMA ports "
+             "(Intel since Haswell; two 512-bit FMA units on server Xeons), one add or mul per "
+             "lane, port and cycle (an FMA counts 2):",
+             f"  - scalar: 2 (add or mul){f', {2 * f} with FMA' if fma else ''}",
+             f"  - SSE2 (2 doubles, baseline x86-64): 4{f', {4 * f} with FMA' if fma else ''}"]
+    if "avx2" in flags:
+        lines.append(f"  - AVX2 (4 doubles): 8{f', {8 * f} with FMA' if fma else ''}")
     if "avx512f" in flags:
-        lines.append(f"  - AVX-512 (8 doubles): 16, {16 * per_fma} with FMA")
-    lines.append(f"- at {ghz:.2f} GHz, the scalar peak without FMA is {2 * ghz:.1f} Gflop/s. "
-                 "Our kernels are scalar code without FMA (sin and cos calls and "
-                 "the dependency chains of the recursion besides), so 2 flop per cycle is their roof.")
+        lines.append(f"  - AVX-512 (8 doubles): 16{f', {16 * f} with FMA' if fma else ''}")
+    lines.append(f"- at {ghz:.2f} GHz, 1 operation per cycle is {ghz:.2f} Gflop/s. Our kernels are "
+                 "built for baseline x86-64 (no FMA, no AVX): straight-line scalar code in which "
+                 "LLVM's SLP vectoriser packs some pairs into SSE2 (2-lane) instructions, hence "
+                 "values above 2 are possible; the roof for that build is 4. Negations are "
+                 "counted although most fold into subtractions.")
     return lines
 
 
@@ -413,15 +416,26 @@ def check_columns(robot: Robot, states: Path, pin_bin: Path | None,
     refs = co.references(robot, Q, QD)
     failed, lines = {}, []
     dumps = []
+    harnesses = []
     if pin_bin is not None:
         dump = build.OUT_DIR / f"pinocchio_dump_{robot.name}.txt"
-        run([str(pin_bin), str(robot.urdf_path), str(states), ",".join(robot.foot_names),
-             ",".join(robot.joint_names), "--dump", str(dump)], timeout=1200)
-        dumps.append(("", co.parse_pinocchio_dump(dump)))
+        harnesses.append(("", dump, co.parse_pinocchio_dump,
+                          [str(pin_bin), str(robot.urdf_path), str(states),
+                           ",".join(robot.foot_names), ",".join(robot.joint_names), "--dump",
+                           str(dump)]))
     if cg is not None:
         dump = build.OUT_DIR / f"codegen_dump_{robot.name}.txt"
-        run([str(cg[0]), str(cg[1]), str(states), "--dump", str(dump)], timeout=1200)
-        dumps.append(("cg_", co.parse_codegen_dump(dump)))
+        harnesses.append(("cg_", dump, co.parse_codegen_dump,
+                          [str(cg[0]), str(cg[1]), str(states), "--dump", str(dump)]))
+    for prefix, dump, parse, cmd in harnesses:
+        try:
+            run(cmd, timeout=1200)
+            dumps.append((prefix, parse(dump)))
+        except (RuntimeError, ValueError, KeyError, subprocess.TimeoutExpired) as exc:
+            for model in ("composite", "freeflyer"):
+                failed[prefix + model] = f"--dump run failed: {exc}"
+                lines.append(f"- {COLUMNS[prefix + model]}: FAILED (--dump run failed: {exc}) "
+                             "- column left out")
     for prefix, dump in dumps:
         rows, failures = co.compare(dump, refs, len(Q))
         for model in ("composite", "freeflyer"):
