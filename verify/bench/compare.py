@@ -43,7 +43,7 @@ in a separate target dir, an incremental rebuild after touching the URDF, and
 the generated line count.
 
     .venv/bin/python verify/bench/compare.py [--robot starleth18|anymal_b|solo12|hyq]
-        [--quick] [--rounds 3] [--no-build-cost] [--out bench/results.md]
+        [--quick] [--rounds 3] [--no-build-cost] [--no-casadi] [--out bench/results.md]
 
 For a robot other than starleth18 the crate is built with PUSHREC_ROBOT (as
 verify/check_kernels.py does) and rebuilt for starleth18 afterwards.
@@ -490,6 +490,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="shorter timings (development)")
     parser.add_argument("--rounds", type=int, default=None, help="rounds (default 3, quick 2)")
     parser.add_argument("--no-build-cost", action="store_true", help="skip the build-time measurement")
+    parser.add_argument("--no-casadi", action="store_true",
+                        help="leave CasADi out (its C takes minutes to tens of minutes to compile)")
     parser.add_argument("--out", default=str(REPO_DIR / "bench" / "results.md"))
     args = parser.parse_args(argv)
     rounds_n = args.rounds or (2 if args.quick else 3)
@@ -521,7 +523,11 @@ def main(argv=None) -> int:
                         build.build_pinocchio)
     cg = try_build(["cg_composite", "cg_freeflyer"], "Pinocchio codegen harness",
                    lambda: build.build_codegen(robot))
-    cas_bin = try_build(["casadi"], "CasADi C", lambda: build.build_casadi(robot))
+    cas_bin = None
+    if args.no_casadi:
+        failed["casadi"] = "left out with --no-casadi"
+    else:
+        cas_bin = try_build(["casadi"], "CasADi C", lambda: build.build_casadi(robot))
     log(f"[build] cargo bench --no-run -p pushrec-generated ({robot.name})")
     try:
         crit_exe, costs = build_criterion(robot)
@@ -581,7 +587,8 @@ def main(argv=None) -> int:
                f"- CPU: {cpu_model()} ({os.cpu_count()} logical CPUs); load average "
                f"{load_start[0]:.1f} at start, {load_end[0]:.1f} at end (shared machine)",
                f"- command: `.venv/bin/python verify/bench/compare.py --robot {robot.name}"
-               f"{' --quick' if args.quick else ''}{' --no-build-cost' if args.no_build_cost else ''}`",
+               f"{' --quick' if args.quick else ''}{' --no-build-cost' if args.no_build_cost else ''}"
+               f"{' --no-casadi' if args.no_casadi else ''}`",
                f"- {N_STATES} random states (seed {SEED}, verify/check_kernels.py draw_states), one "
                f"state per call, cycling; {rounds_n} rounds alternating the implementations; "
                "median over rounds of each round's median ns per call; (Nx) = ratio to ours generated.",
