@@ -198,9 +198,10 @@ def build_criterion(robot: Robot) -> tuple[Path, dict]:
 def kernel_costs(source: Path, robot: Robot) -> dict:
     """KERNEL_COSTS of a generated kernels.rs: {kernel: {adds, muls, divs, negs, trig, sqrts}}."""
     text = source.read_text()
-    name = re.search(r'ROBOT_NAME: &str = "([^"]*)"', text)
-    if not name or name.group(1) != robot.name:
-        raise RuntimeError(f"{source}: generated for {name and name.group(1)!r}, not {robot.name!r}")
+    toml = re.search(r'ROBOT_TOML_PATH: &str = "([^"]*)"', text)
+    if not toml or Path(toml.group(1)).resolve() != robot.toml_path.resolve():
+        raise RuntimeError(f"{source}: generated for {toml and toml.group(1)!r}, "
+                           f"not {robot.toml_path}")
     costs = {}
     for block in re.findall(r"KernelCost \{(.*?)\}", text, flags=re.S):
         fields = dict(re.findall(r'(\w+): "?([\w]+?)"?(?:usize)?,', block))
