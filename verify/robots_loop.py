@@ -36,9 +36,11 @@ def scenario_path(robot: Robot, scenario: str) -> Path:
     return SCENARIO_DIR / robot.name / f"{scenario}.toml"
 
 
-def build(robot: Robot) -> Path:
-    """Build pushrec for robot in its own target dir; the binary's path."""
+def build(robot: Robot, skip: bool = False) -> Path:
+    """Build pushrec for robot in its own target dir (unless ``skip``); the binary's path."""
     target = REPO_DIR / "target" / "robots" / robot.name
+    if skip:
+        return target / "release" / "pushrec"
     env = dict(os.environ, PUSHREC_ROBOT=str(robot.toml_path), CARGO_TARGET_DIR=str(target))
     print(f"[build] {robot.name}: PUSHREC_ROBOT={robot.toml_path} CARGO_TARGET_DIR={target}", flush=True)
     subprocess.run(["cargo", "build", "--release", "-p", "pushrec"], cwd=REPO_DIR, env=env, check=True)
@@ -115,7 +117,7 @@ def robot_section(robot: Robot, results: dict[str, dict], out: Path) -> str:
     return "\n".join(md) + "\n"
 
 
-def run(names: list[str] | None, out: Path) -> Path:
+def run(names: list[str] | None, out: Path, skip_build: bool = False) -> Path:
     robots = check_kernels.select_robots(names)
     out.mkdir(parents=True, exist_ok=True)
     md = ["# pushrec: every verified robot in the loop\n",
@@ -124,7 +126,7 @@ def run(names: list[str] | None, out: Path) -> Path:
           "for 0.1 s from 0.5 s; 4 s per run. Recovery: back within 1 cm and 0.01 rad. "
           "True-cone violations are judged against the circular cone of μ = 0.5.\n"]
     for robot in robots:
-        binary = build(robot)
+        binary = build(robot, skip_build)
         results = {}
         for name in SCENARIOS:
             started = time.monotonic()
@@ -141,8 +143,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("robots", nargs="*", help="robot names (default: all)")
     parser.add_argument("--out", type=Path, default=REPO_DIR / "out" / "robots")
+    parser.add_argument("--no-build", action="store_true",
+                        help="use the binaries already in target/robots/<name>/release")
     args = parser.parse_args(argv)
-    print(f"wrote {run(args.robots or None, args.out)}")
+    print(f"wrote {run(args.robots or None, args.out, args.no_build)}")
     return 0
 
 

@@ -56,7 +56,8 @@ def test_short_push_episode(robot, tmp_path):
     summary = robots_loop.simulate(binary_for(model), short_scenario(model, tmp_path), out)
     m = summary["metrics"]
     assert summary["ended_early"] is None, summary["ended_early"]
-    assert summary["run"]["robot"] == robot
+    urdf_name = re.search(r'<robot[^>]*name="([^"]+)"', model.urdf_path.read_text()).group(1)
+    assert summary["run"]["robot"] == urdf_name, "the binary was built for another robot"
     assert robots_loop.cone_ticks(summary) == 0, m["cone_true"]
     assert m["qp"]["fallback_ticks"] == 0
     errors = x_errors(out / "log.csv")
