@@ -19,6 +19,9 @@ use std::path::{Path, PathBuf};
 pub struct RobotToml {
     /// Path of the URDF, relative to the folder of `robot.toml`.
     pub urdf: PathBuf,
+    /// Foot radius of every leg, m (optional; a leg's own `foot_radius` wins).
+    #[serde(default)]
+    pub foot_radius: Option<f64>,
     /// The four legs in the conventions' order LF, LH, RH, RF.
     pub legs: Vec<LegToml>,
 }
@@ -36,6 +39,23 @@ pub struct LegToml {
     /// Nominal standing joint angles, rad (optional; zeros if absent).
     #[serde(default)]
     pub stance: Option<[f64; 3]>,
+    /// Radius of this leg's spherical foot, m (optional; see [`foot_radius`]).
+    #[serde(default)]
+    pub foot_radius: Option<f64>,
+}
+
+/// Largest foot radius accepted, m.
+pub const MAX_FOOT_RADIUS: f64 = 0.2;
+
+/// The radius of a leg's spherical foot, m: the leg's `foot_radius`, else
+/// robot.toml's top-level `foot_radius`, else the radius of the foot link's
+/// first `<collision>` sphere if that sphere is centred on the foot link's
+/// origin (a sphere off the foot frame, as ANYmal B's, is not the foot point
+/// the kernels use and is not taken), else 0 (a point foot).
+pub fn foot_radius(config: &RobotToml, leg: &LegToml, foot_link: &crate::urdf::Link) -> Option<f64> {
+    let centred = |s: &&crate::urdf::Sphere| s.origin.xyz.iter().all(|x| x.abs() < 1e-12);
+    let from_urdf = foot_link.spheres.first().filter(centred).map(|s| s.radius);
+    leg.foot_radius.or(config.foot_radius).or(from_urdf)
 }
 
 impl Robot {
@@ -226,6 +246,7 @@ impl<'a> Builder<'a> {
         let mut torque_limits = [None; 12];
         let mut joint_ranges = [None; 12];
         let mut stance = [0.0; 12];
+        let mut foot_radii = [0.0; LEGS];
         let mut leg_joints: Vec<&str> = Vec::new();
         for (i, leg) in config.legs.iter().enumerate() {
             let element = format!("legs[{i}] ('{}')", leg.name);
@@ -267,6 +288,7 @@ impl<'a> Builder<'a> {
             }
             feet.push(self.foot(leg, &parent_frame_link, parent_body, toml_path, &element)?);
             stance[3 * i..3 * i + 3].copy_from_slice(&leg.stance.unwrap_or([0.0; 3]));
+            foot_radii[i] = self.checked_foot_radius(config, leg, toml_path, &element)?;
             legs.push(Leg { name: leg.name.clone(), joints: [0, 1, 2].map(|j| leg.joints[j].clone()) });
         }
         self.check_no_stray_joints(&leg_joints)?;
@@ -280,7 +302,27 @@ impl<'a> Builder<'a> {
             torque_limits,
             joint_ranges,
             stance,
+            foot_radius: foot_radii,
         })
+    }
+
+    fn checked_foot_radius(
+        &self,
+        config: &RobotToml,
+        leg: &LegToml,
+        toml_path: &Path,
+        element: &str,
+    ) -> Result<f64, RobotError> {
+        let radius = foot_radius(config, leg, &self.urdf.links[&leg.foot]).unwrap_or(0.0);
+        if radius.is_finite() && (0.0..=MAX_FOOT_RADIUS).contains(&radius) {
+            Ok(radius)
+        } else {
+            Err(RobotError::new(
+                toml_path,
+                element,
+                format!("foot_radius = {radius} is out of range [0, {MAX_FOOT_RADIUS}] m"),
+            ))
+        }
     }
 
     fn leg_joint(

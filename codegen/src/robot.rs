@@ -22,6 +22,10 @@ pub struct Robot {
     pub joint_ranges: [Option<[f64; 2]>; 12],
     /// Nominal standing joint angles, rad (12).
     pub stance: [f64; 12],
+    /// Radius of each leg's spherical foot, m (leg order; 0 = a point foot).
+    /// Read by [`crate::load`]; the kernels, controller and simulator still
+    /// take every foot as the point at the foot frame's origin.
+    pub foot_radius: [f64; crate::model::LEGS],
 }
 
 impl Robot {

@@ -1,5 +1,5 @@
-//! A minimal URDF reader: links with their inertials, joints with origin,
-//! axis and limits. Geometry and meshes are ignored.
+//! A minimal URDF reader: links with their inertials and collision spheres,
+//! joints with origin, axis and limits. Other geometry and meshes are ignored.
 
 use crate::error::RobotError;
 use std::collections::HashMap;
@@ -32,6 +32,17 @@ pub struct Link {
     pub name: String,
     /// Its inertial, absent for a massless link.
     pub inertial: Option<Inertial>,
+    /// Its `<collision>` spheres, in document order.
+    pub spheres: Vec<Sphere>,
+}
+
+/// A `<collision>` whose geometry is a `<sphere>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Pose of the sphere's centre in the link frame.
+    pub origin: Origin,
+    /// Radius, m (positive).
+    pub radius: f64,
 }
 
 /// The joint types of URDF.
@@ -131,7 +142,27 @@ fn parse_link(node: roxmltree::Node, file: &Path) -> Result<Link, RobotError> {
             Some(Inertial { origin, mass, inertia })
         }
     };
-    Ok(Link { name, inertial })
+    let spheres = collision_spheres(node, file, &element)?;
+    Ok(Link { name, inertial, spheres })
+}
+
+fn collision_spheres(link: roxmltree::Node, file: &Path, element: &str) -> Result<Vec<Sphere>, RobotError> {
+    let mut spheres = Vec::new();
+    for collision in link.children().filter(|n| n.has_tag_name("collision")) {
+        let Some(sphere) = child(collision, "geometry").and_then(|g| child(g, "sphere")) else {
+            continue;
+        };
+        let radius = number_attr(sphere, "radius", file, element)?;
+        if radius <= 0.0 {
+            return Err(RobotError::new(
+                file,
+                element,
+                format!("<sphere radius=\"{radius}\"> must be positive"),
+            ));
+        }
+        spheres.push(Sphere { origin: parse_origin(child(collision, "origin"), file, element)?, radius });
+    }
+    Ok(spheres)
 }
 
 fn parse_joint(node: roxmltree::Node, file: &Path) -> Result<Joint, RobotError> {
