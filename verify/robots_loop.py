@@ -28,6 +28,7 @@ from robot_toml import REPO_DIR, Robot  # noqa: E402
 import check_kernels  # noqa: E402
 
 SCENARIO_DIR = REPO_DIR / "scenarios" / "robots"
+SWEEP_DIR = REPO_DIR / "sweeps" / "robots"
 SCENARIOS = ("flat", "slope", "soft")
 G = 9.81
 
@@ -54,6 +55,22 @@ def simulate(binary: Path, scenario: Path, out: Path) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"{binary} simulate {scenario} failed:\n{proc.stderr[-2000:]}")
     return json.loads((out / "summary.json").read_text())
+
+
+def envelope(binary: Path, robot: Robot, out: Path) -> Path:
+    """The 16-direction flat envelope sweep of ``sweeps/robots/<name>.toml``; its folder."""
+    folder = out / "envelope" / robot.name
+    subprocess.run([str(binary), "sweep", str(SWEEP_DIR / f"{robot.name}.toml"), "--out", str(folder)],
+                   cwd=REPO_DIR, check=True)
+    return folder
+
+
+def envelope_section(names: list[str]) -> str:
+    """The robots' polar plots side by side."""
+    cells = " | ".join(f"![{n}: envelope](envelope/{n}/polar_flat_0.100s.png)" for n in names)
+    links = " | ".join(f"[{n}](envelope/{n}/sweep.md)" for n in names)
+    return ("## Envelope, flat ground, 0.1 s push (optimal law)\n\n"
+            f"| {links} |\n|{'---|' * len(names)}\n| {cells} |\n")
 
 
 def cone_ticks(summary: dict) -> int:
@@ -117,7 +134,7 @@ def robot_section(robot: Robot, results: dict[str, dict], out: Path) -> str:
     return "\n".join(md) + "\n"
 
 
-def run(names: list[str] | None, out: Path, skip_build: bool = False) -> Path:
+def run(names: list[str] | None, out: Path, skip_build: bool = False, with_envelope: bool = False) -> Path:
     robots = check_kernels.select_robots(names)
     out.mkdir(parents=True, exist_ok=True)
     md = ["# pushrec: every verified robot in the loop\n",
@@ -134,6 +151,10 @@ def run(names: list[str] | None, out: Path, skip_build: bool = False) -> Path:
             print(f"[run] {robot.name} {name}: {results[name]['ended_early'] or 'completed'} "
                   f"({time.monotonic() - started:.1f} s)", flush=True)
         md.append(robot_section(robot, results, out))
+        if with_envelope:
+            envelope(binary, robot, out)
+    if with_envelope:
+        md.append(envelope_section([r.name for r in robots]))
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path
@@ -145,8 +166,10 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=REPO_DIR / "out" / "robots")
     parser.add_argument("--no-build", action="store_true",
                         help="use the binaries already in target/robots/<name>/release")
+    parser.add_argument("--envelope", action="store_true",
+                        help="also run each robot's 16-direction flat envelope sweep (sweeps/robots/)")
     args = parser.parse_args(argv)
-    print(f"wrote {run(args.robots or None, args.out, args.no_build)}")
+    print(f"wrote {run(args.robots or None, args.out, args.no_build, args.envelope)}")
     return 0
 
 
