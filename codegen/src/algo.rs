@@ -365,11 +365,46 @@ pub fn stance_map<S: Scalar>(foot_jacobian: &[Vec<S>], foot_bias: &[S]) -> (Vec<
     (s, c)
 }
 
+/// Mass moments of a set of point masses (the segments' CoMs), world frame.
+#[derive(Clone, Copy, Debug)]
+struct MassMoments<S> {
+    /// `Σ m_k`, kg.
+    mass: f64,
+    /// `Σ m_k p_k`, kg·m.
+    first: Vec3<S>,
+    /// `Σ m_k (|p_k|² I − p_k p_kᵀ)`, kg·m²: the point masses' inertia about the world origin.
+    inertia: Mat3<S>,
+}
+
+impl<S: Scalar> MassMoments<S> {
+    fn zero() -> Self {
+        MassMoments { mass: 0.0, first: Vec3::zero(), inertia: Mat3([[S::zero(); 3]; 3]) }
+    }
+    fn point(mass: f64, p: &Vec3<S>) -> Self {
+        let mp = p.scale(S::from_f64(mass));
+        let [x, y, z] = p.0;
+        let [mx, my, mz] = mp.0;
+        let (xy, xz, yz) = (-(mx * y), -(mx * z), -(my * z));
+        let inertia = Mat3([[my * y + mz * z, xy, xz], [xy, mx * x + mz * z, yz], [xz, yz, mx * x + my * y]]);
+        MassMoments { mass, first: mp, inertia }
+    }
+    fn add(&self, o: &Self) -> Self {
+        MassMoments {
+            mass: self.mass + o.mass,
+            first: self.first.add(&o.first),
+            inertia: self.inertia.add(&o.inertia),
+        }
+    }
+}
+
 /// The edge-moment rows: `M_e = L¹_e β̈ + L²_e` for the edges 41, 34, 23, 12.
 ///
-/// With the segment CoM accelerations `a_k = A_k β̈ + d_k`, the sums
-/// `Σ m_k A_k`, `Σ m_k p_k × A_k`, `Σ m_k (g − d_k)` and `Σ m_k p_k × (g − d_k)`
-/// are formed once; each edge then takes moments about its start foot `P_j`.
+/// With the segment CoM accelerations `a_k = J_k q̈ + b_k = J_k (S β̈ + c) + b_k`,
+/// the mass-weighted Jacobians `Σ m_k J_k` and `Σ m_k p_k × J_k` come from the
+/// mass moments of each joint's subtree (one backward pass, like CRBA's
+/// composite inertias) and are multiplied by `S` and `c` once. That gives
+/// `Σ m_k A_k`, `Σ m_k p_k × A_k`, `Σ m_k (g − d_k)` and `Σ m_k p_k × (g − d_k)`;
+/// each edge then takes moments about its start foot `P_j`.
 pub fn edge_rows<S: Scalar>(
     model: &Model,
     kin: &Kinematics<S>,
@@ -379,27 +414,49 @@ pub fn edge_rows<S: Scalar>(
 ) -> ([[S; 6]; 4], [S; 4]) {
     let (vel, bias) = motion_pass(model, kin, qd, &[S::zero(); NV], [0.0; 3]);
     let (s, c) = stance;
-    let mut force_gain = [Vec3::<S>::zero(); 6];
-    let mut moment_gain = [Vec3::<S>::zero(); 6];
+    let mut subtree = vec![MassMoments::<S>::zero(); model.bodies.len()];
     let mut force_offset = Vec3::<S>::zero();
     let mut moment_offset = Vec3::<S>::zero();
     for &k in &model.segments {
         let com = model.bodies[k].mass.com;
-        let m = S::from_f64(model.bodies[k].mass.mass);
+        let m = model.bodies[k].mass.mass;
         let p = point_position(kin, k, com).label(&format!("com_{}", model.bodies[k].name));
-        let jac = point_jacobian(model, kin, k, com);
-        let row =
-            |r: usize, col: &dyn Fn(usize) -> S| (0..NV).fold(S::zero(), |acc, v| acc + jac[r][v] * col(v));
-        for b in 0..6 {
-            let a = Vec3([0, 1, 2].map(|r| row(r, &|v| s[v][b])));
-            force_gain[b] = force_gain[b].add(&a.scale(m));
-            moment_gain[b] = moment_gain[b].add(&p.cross(&a).scale(m));
-        }
-        let d = Vec3([0, 1, 2].map(|r| row(r, &|v| c[v]))).add(&point_bias(kin, &vel, &bias, k, com));
-        let net = Vec3::<S>::constant(GRAVITY).sub(&d).scale(m);
+        subtree[k] = MassMoments::point(m, &p);
+        let net =
+            Vec3::<S>::constant(GRAVITY).sub(&point_bias(kin, &vel, &bias, k, com)).scale(S::from_f64(m));
         force_offset = force_offset.add(&net);
         moment_offset = moment_offset.add(&p.cross(&net));
     }
+    for (i, body) in model.bodies.iter().enumerate().rev() {
+        if let Some(p) = body.parent {
+            subtree[p] = subtree[p].add(&subtree[i]);
+        }
+    }
+    let mut force_jac = [Vec3::<S>::zero(); NV];
+    let mut moment_jac = [Vec3::<S>::zero(); NV];
+    for (j, body) in model.bodies.iter().enumerate() {
+        let (v, sub, pose) = (body.v_index, &subtree[j], &kin.world[j]);
+        let m = S::from_f64(sub.mass);
+        (force_jac[v], moment_jac[v]) = match body.motion {
+            JointMotion::Revolute { axis } => {
+                let a = pose.rotation.mul_vec(&Vec3::constant(axis));
+                let o = &pose.translation;
+                let force = a.cross(&sub.first.sub(&o.scale(m)));
+                (force, sub.inertia.mul_vec(&a).sub(&sub.first.cross(&a.cross(o))))
+            }
+            JointMotion::Prismatic { axis } => {
+                let a = pose.rotation.mul_vec(&Vec3::constant(axis));
+                (a.scale(m), sub.first.cross(&a))
+            }
+        };
+    }
+    let times = |jac: &[Vec3<S>; NV], col: &dyn Fn(usize) -> S| {
+        (0..NV).fold(Vec3::<S>::zero(), |acc, v| acc.add(&jac[v].scale(col(v))))
+    };
+    let force_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(&force_jac, &|v| s[v][b]));
+    let moment_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(&moment_jac, &|v| s[v][b]));
+    let force_offset = force_offset.sub(&times(&force_jac, &|v| c[v]));
+    let moment_offset = moment_offset.sub(&times(&moment_jac, &|v| c[v]));
     let mut gain = [[S::zero(); 6]; 4];
     let mut offset = [S::zero(); 4];
     for (e, &(i, j)) in EDGES.iter().enumerate() {

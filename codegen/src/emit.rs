@@ -210,7 +210,15 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     let mut rendered: HashMap<Expr, Rendered> = HashMap::new();
     let mut inputs = Vec::new();
     let mut lets = Vec::new();
+    let live_set: HashSet<Expr> = live.iter().copied().collect();
     for &e in &live {
+        if rendered.contains_key(&e) {
+            continue;
+        }
+        if let Some(cos) = cosine_partner(graph, e, &live_set) {
+            lets.push(sin_cos(graph, e, cos, &mut names, &mut rendered));
+            continue;
+        }
         let r = render(graph, e, &rendered);
         let keep_inline = matches!(graph.node(e), Node::Const(_))
             || (!matches!(graph.node(e), Node::Input(_))
@@ -257,6 +265,40 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
         }
     };
     (tokens, ops)
+}
+
+/// For a live `sin a` whose `cos a` is live too: the cosine node.
+fn cosine_partner(graph: &Graph, e: Expr, live: &HashSet<Expr>) -> Option<Expr> {
+    match graph.node(e) {
+        Node::Sin(a) => graph.existing(Node::Cos(a)).filter(|c| live.contains(c)),
+        _ => None,
+    }
+}
+
+/// `let (s, c) = a.sin_cos();` for the nodes `sin a` and `cos a`, both named.
+fn sin_cos(
+    graph: &Graph,
+    sin: Expr,
+    cos: Expr,
+    names: &mut Names,
+    rendered: &mut HashMap<Expr, Rendered>,
+) -> TokenStream {
+    let Node::Sin(angle) = graph.node(sin) else { unreachable!("sin_cos of a sine node") };
+    let mut ident = |e: Expr| {
+        let name = graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0));
+        let ident = names.unique(&name);
+        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 });
+        ident
+    };
+    let (s, c) = (ident(sin), ident(cos));
+    let a = &rendered[&angle];
+    let a = if a.precedence < ATOM {
+        let t = &a.tokens;
+        quote!((#t))
+    } else {
+        a.tokens.clone()
+    };
+    quote!(let (#s, #c) = #a.sin_cos();)
 }
 
 /// Nodes reachable from `roots`, in topological (index) order.

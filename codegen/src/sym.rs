@@ -1,6 +1,11 @@
 //! A hash-consed symbolic expression graph: the [`Scalar`] that records what
 //! the algorithms compute. Identical subexpressions are one node; constants
 //! fold, and `x·0`, `x·1`, `x+0`, `x−x`, `−(−x)` simplify as nodes are made.
+//! Constants collect through sums (`k + (c − x) = (k + c) − x`) and products
+//! (`k·(c·x) = (kc)·x`), like terms merge (`a·x + b·x = (a+b)·x`), a cancelling
+//! term drops (`(x + y) − x = y`), and `y − x` is the negation of an existing
+//! `x − y`, whose sign its users absorb (`z + −w = z − w`, `(−u)·v = −(u·v)`).
+//! These rewrites reassociate, so results differ from the f64 algorithms by rounding.
 //!
 //! The graph lives in a thread-local arena: [`Graph::begin`] starts a fresh
 //! one, and [`Graph::take`] hands it to the emitter. Node indices are a
@@ -8,7 +13,7 @@
 
 use crate::scalar::Scalar;
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A handle to a node of the current thread's graph.
@@ -112,6 +117,11 @@ impl Graph {
         }
     }
 
+    /// The handle of `node` if the graph has it.
+    pub fn existing(&self, node: Node) -> Option<Expr> {
+        self.interned.get(&node).copied()
+    }
+
     fn intern(&mut self, node: Node) -> Expr {
         if let Some(&e) = self.interned.get(&node) {
             return e;
@@ -151,33 +161,126 @@ fn ordered(a: Expr, b: Expr) -> (Expr, Expr) {
     }
 }
 
+/// The node `n` if it already exists.
+fn existing(n: Node) -> Option<Expr> {
+    with(|g| g.existing(n))
+}
+
+/// `e` as `c · x` with `c` a constant: `(c, x)` for `Mul(c, x)` and `−(c·x)`,
+/// `(1, e)` otherwise. Like terms `a·x + b·x` merge through it.
+fn scaled(e: Expr) -> (f64, Expr) {
+    let split = |e: Expr| match node(e) {
+        Node::Mul(a, b) => match (value(a), value(b)) {
+            (Some(c), _) => (c, b),
+            (_, Some(c)) => (c, a),
+            _ => (1.0, e),
+        },
+        _ => (1.0, e),
+    };
+    match node(e) {
+        Node::Neg(x) => {
+            let (c, y) = split(x);
+            (-c, y)
+        }
+        _ => split(e),
+    }
+}
+
+/// `k + e` with the constant `k` collected into a constant term of `e`
+/// (`k + (c + x) = (k + c) + x`, `k + (c − x) = (k + c) − x`), if `e` has one.
+fn shift(k: f64, e: Expr) -> Option<Expr> {
+    match node(e) {
+        Node::Add(a, b) => match (value(a), value(b)) {
+            (Some(c), _) => Some(add(constant(k + c), b)),
+            (_, Some(c)) => Some(add(constant(k + c), a)),
+            _ => None,
+        },
+        Node::Sub(a, b) => value(a).map(|c| sub(constant(k + c), b)),
+        _ => None,
+    }
+}
+
 // Float comparisons read clearer as guards than as literal patterns.
 #[allow(clippy::redundant_guards)]
 fn add(a: Expr, b: Expr) -> Expr {
     match (value(a), value(b), node(a), node(b)) {
-        (Some(x), Some(y), ..) => constant(x + y),
-        (Some(x), ..) if x == 0.0 => b,
-        (_, Some(y), ..) if y == 0.0 => a,
-        (.., Node::Neg(y)) => sub(a, y),
-        (_, _, Node::Neg(x), _) => sub(b, x),
-        _ => {
-            let (a, b) = ordered(a, b);
-            make(Node::Add(a, b))
-        }
+        (Some(x), Some(y), ..) => return constant(x + y),
+        (Some(x), ..) if x == 0.0 => return b,
+        (_, Some(y), ..) if y == 0.0 => return a,
+        (.., Node::Neg(y)) => return sub(a, y),
+        (_, _, Node::Neg(x), _) => return sub(b, x),
+        _ => {}
+    }
+    let collected = match (value(a), value(b)) {
+        (Some(k), _) => shift(k, b),
+        (_, Some(k)) => shift(k, a),
+        _ => None,
+    };
+    if let Some(e) = collected {
+        return e;
+    }
+    match (node(a), node(b)) {
+        (Node::Sub(x, y), _) if y == b => return x,
+        (_, Node::Sub(x, y)) if y == a => return x,
+        _ => {}
+    }
+    let ((ca, x), (cb, y)) = (scaled(a), scaled(b));
+    if x == y {
+        return mul(constant(ca + cb), x);
+    }
+    let (a, b) = ordered(a, b);
+    make(Node::Add(a, b))
+}
+
+/// `a − b` when a term cancels: `(x + y) − x = y`, `(x − y) − x = −y`,
+/// `x − (x + y) = −y`, `x − (x − y) = y`.
+fn cancelled(a: Expr, b: Expr) -> Option<Expr> {
+    match (node(a), node(b)) {
+        (Node::Add(x, y), _) if x == b => Some(y),
+        (Node::Add(x, y), _) if y == b => Some(x),
+        (Node::Sub(x, y), _) if x == b => Some(neg(y)),
+        (_, Node::Add(x, y)) if x == a => Some(neg(y)),
+        (_, Node::Add(x, y)) if y == a => Some(neg(x)),
+        (_, Node::Sub(x, y)) if x == a => Some(y),
+        _ => None,
     }
 }
 
 // Float comparisons read clearer as guards than as literal patterns.
 #[allow(clippy::redundant_guards)]
 fn sub(a: Expr, b: Expr) -> Expr {
-    match (value(a), value(b), node(b)) {
-        (Some(x), Some(y), _) => constant(x - y),
-        (_, Some(y), _) if y == 0.0 => a,
-        (Some(x), ..) if x == 0.0 => neg(b),
-        _ if a == b => constant(0.0),
-        (.., Node::Neg(y)) => add(a, y),
-        _ => make(Node::Sub(a, b)),
+    match (value(a), value(b), node(a), node(b)) {
+        (Some(x), Some(y), ..) => return constant(x - y),
+        (_, Some(y), ..) => return add(a, constant(-y)),
+        (Some(x), ..) if x == 0.0 => return neg(b),
+        _ if a == b => return constant(0.0),
+        (.., Node::Neg(y)) => return add(a, y),
+        (_, _, Node::Neg(x), _) => return neg(add(x, b)),
+        (Some(k), _, _, Node::Add(p, q)) => match (value(p), value(q)) {
+            (Some(c), _) => return sub(constant(k - c), q),
+            (_, Some(c)) => return sub(constant(k - c), p),
+            _ => {}
+        },
+        (Some(k), _, _, Node::Sub(p, q)) => {
+            if let Some(c) = value(p) {
+                return add(constant(k - c), q);
+            }
+        }
+        _ => {}
     }
+    if let Some(e) = cancelled(a, b) {
+        return e;
+    }
+    let ((ca, x), (cb, y)) = (scaled(a), scaled(b));
+    if x == y {
+        return mul(constant(ca - cb), x);
+    }
+    if value(a).is_none() {
+        if let Some(e) = existing(Node::Sub(b, a)) {
+            return make(Node::Neg(e));
+        }
+    }
+    make(Node::Sub(a, b))
 }
 
 // Float comparisons read clearer as guards than as literal patterns.
@@ -188,10 +291,14 @@ fn mul(a: Expr, b: Expr) -> Expr {
         (Some(x), ..) | (_, Some(x), ..) if x == 0.0 => constant(0.0),
         (Some(x), ..) if x == 1.0 => b,
         (_, Some(y), ..) if y == 1.0 => a,
-        (Some(x), ..) if x == -1.0 => neg(b),
-        (_, Some(y), ..) if y == -1.0 => neg(a),
+        (_, Some(_), ..) => mul(b, a),
+        (Some(x), ..) if x < 0.0 => neg(mul(constant(-x), b)),
         (_, _, Node::Neg(x), _) => neg(mul(x, b)),
         (.., Node::Neg(y)) => neg(mul(a, y)),
+        (Some(k), ..) if scaled(b).0 != 1.0 => {
+            let (c, x) = scaled(b);
+            mul(constant(k * c), x)
+        }
         _ => {
             let (a, b) = ordered(a, b);
             make(Node::Mul(a, b))
@@ -202,10 +309,12 @@ fn mul(a: Expr, b: Expr) -> Expr {
 // Float comparisons read clearer as guards than as literal patterns.
 #[allow(clippy::redundant_guards)]
 fn div(a: Expr, b: Expr) -> Expr {
-    match (value(a), value(b)) {
-        (Some(x), Some(y)) => constant(x / y),
-        (Some(x), _) if x == 0.0 => constant(0.0),
-        (_, Some(y)) if y == 1.0 => a,
+    match (value(a), value(b), node(a), node(b)) {
+        (Some(x), Some(y), ..) => constant(x / y),
+        (Some(x), ..) if x == 0.0 => constant(0.0),
+        (_, Some(y), ..) if y == 1.0 => a,
+        (_, _, Node::Neg(x), _) => neg(div(x, b)),
+        (.., Node::Neg(y)) => neg(div(a, y)),
         _ => make(Node::Div(a, b)),
     }
 }
@@ -214,7 +323,7 @@ fn neg(a: Expr) -> Expr {
     match (value(a), node(a)) {
         (Some(x), _) => constant(-x),
         (_, Node::Neg(x)) => x,
-        (_, Node::Sub(x, y)) => sub(y, x),
+        (_, Node::Sub(x, y)) => existing(Node::Sub(y, x)).unwrap_or_else(|| make(Node::Neg(a))),
         _ => make(Node::Neg(a)),
     }
 }
@@ -291,18 +400,21 @@ pub struct OpCounts {
     pub divs: usize,
     /// Negations.
     pub negs: usize,
-    /// Sines and cosines.
+    /// Sine and cosine evaluations (a `sin_cos` pair counts once).
     pub trig: usize,
     /// Square roots.
     pub sqrts: usize,
 }
 
 impl OpCounts {
-    /// Counts the operation nodes among `nodes`.
+    /// Counts the operation nodes among `nodes`; `sin a` and `cos a` together
+    /// are one `sin_cos` call, counted once.
     pub fn of(graph: &Graph, nodes: impl IntoIterator<Item = Expr>) -> OpCounts {
+        let nodes: HashSet<Expr> = nodes.into_iter().collect();
         let mut c = OpCounts::default();
-        for e in nodes {
+        for &e in &nodes {
             match graph.node(e) {
+                Node::Cos(a) if graph.existing(Node::Sin(a)).is_some_and(|s| nodes.contains(&s)) => {}
                 Node::Add(..) | Node::Sub(..) => c.adds += 1,
                 Node::Mul(..) => c.muls += 1,
                 Node::Div(..) => c.divs += 1,
