@@ -49,6 +49,8 @@ struct KernelSpec {
     name: &'static str,
     doc: String,
     params: TokenStream,
+    /// The parameter names, to pass them on.
+    args: TokenStream,
     outputs: Vec<Output>,
 }
 
@@ -126,42 +128,49 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
             name: "mass_matrix",
             doc: "Mass matrix `M(q)` (18×18) in the conventions' coordinates.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, out),
             outputs: matrix(quote!(out), &d.mass_matrix),
         },
         KernelSpec {
             name: "coriolis",
             doc: "Coriolis and centrifugal terms `V(q, q̇) = C q̇` (18), gravity excluded.".into(),
             params: quote!(#q_param, #qd_param, out: &mut [f64; 18]),
+            args: quote!(q, qd, out),
             outputs: vector(quote!(out), &d.coriolis),
         },
         KernelSpec {
             name: "gravity",
             doc: "Gravity terms `G(q)` (18) for g = (0, 0, −9.81) m/s².".into(),
             params: quote!(#q_param, out: &mut [f64; 18]),
+            args: quote!(q, out),
             outputs: vector(quote!(out), &d.gravity),
         },
         KernelSpec {
             name: "feet",
             doc: "Foot contact points in the world frame (m), leg order.".into(),
             params: quote!(#q_param, out: &mut [[f64; 3]; 4]),
+            args: quote!(q, out),
             outputs: matrix(quote!(out), &feet),
         },
         KernelSpec {
             name: "foot_jacobian",
             doc: "Foot Jacobians `J` (12×18): world linear velocity of each foot.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 12]),
+            args: quote!(q, out),
             outputs: matrix(quote!(out), &d.foot_jacobian),
         },
         KernelSpec {
             name: "foot_bias",
             doc: "`J̇ q̇` (12, m/s², world): foot accelerations at zero `q̈`.".into(),
             params: quote!(#q_param, #qd_param, out: &mut [f64; 12]),
+            args: quote!(q, qd, out),
             outputs: vector(quote!(out), &d.foot_bias),
         },
         KernelSpec {
             name: "stance_map",
             doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
             params: quote!(#q_param, #qd_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
+            args: quote!(q, qd, s, c),
             outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
         },
         KernelSpec {
@@ -170,12 +179,14 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
                 "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
             ),
             params: quote!(#q_param, #qd_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
+            args: quote!(q, qd, gain, offset),
             outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
         },
         KernelSpec {
             name: "all",
             doc: "Every kernel at once, sharing the kinematics between them.".into(),
             params: quote!(#q_param, #qd_param, out: &mut pushrec_codegen::KernelOutputs),
+            args: quote!(q, qd, out),
             outputs: all_outputs,
         },
     ]
@@ -188,6 +199,8 @@ struct Rendered {
     precedence: u8,
     /// Operations folded into `tokens`.
     size: usize,
+    /// The factors of a product written inline, for a fused multiply-add by its user.
+    product: Option<(TokenStream, TokenStream)>,
 }
 
 const ADD: u8 = 1;
@@ -246,7 +259,7 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
                 lets.push(quote!(let #ident = #value;));
             }
         }
-        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 });
+        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
     }
     let assignments = spec.outputs.iter().map(|o| {
         let target = &o.target;
@@ -255,10 +268,41 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     });
     let ops = OpCounts::of(graph, live.iter().copied());
     let (name, doc, params) = (Ident::new(spec.name, Span::call_site()), &spec.doc, &spec.params);
+    let body = Ident::new(&format!("{}_body", spec.name), Span::call_site());
+    let avx = Ident::new(&format!("{}_avx_fma", spec.name), Span::call_site());
+    let portable = Ident::new(&format!("{}_portable", spec.name), Span::call_site());
+    let portable_doc =
+        format!("`{}` as `a * b + c`, without target features (what CPUs without FMA run).", spec.name);
+    let args = &spec.args;
     let tokens = quote! {
         #[doc = #doc]
+        ///
+        /// Runs the AVX + FMA build of the code (fused multiply-adds) when the
+        /// CPU has both, the portable build otherwise.
         #[inline(never)]
         pub fn #name(#params) {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX and FMA, checked just above.
+                return unsafe { #avx(#args) };
+            }
+            #portable(#args)
+        }
+
+        #[doc = #portable_doc]
+        #[inline(never)]
+        pub fn #portable(#params) {
+            #body::<false>(#args)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx,fma")]
+        unsafe fn #avx(#params) {
+            #body::<true>(#args)
+        }
+
+        #[inline(always)]
+        fn #body<const F: bool>(#params) {
             #(#inputs)*
             #(#lets)*
             #(#assignments)*
@@ -287,7 +331,7 @@ fn sin_cos(
     let mut ident = |e: Expr| {
         let name = graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0));
         let ident = names.unique(&name);
-        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 });
+        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
         ident
     };
     let (s, c) = (ident(sin), ident(cos));
@@ -325,26 +369,29 @@ fn render(graph: &Graph, e: Expr, done: &HashMap<Expr, Rendered>) -> Rendered {
     };
     let binary = |a: Expr, b: Expr, op: TokenStream, prec: u8| {
         let ((ta, sa), (tb, sb)) = (wrap(a, prec), wrap(b, prec + 1));
-        Rendered { tokens: quote!(#ta #op #tb), precedence: prec, size: sa + sb + 1 }
+        Rendered { tokens: quote!(#ta #op #tb), precedence: prec, size: sa + sb + 1, product: None }
     };
     let method = |a: Expr, name: &str| {
         let (ta, sa) = wrap(a, ATOM);
         let m = Ident::new(name, Span::call_site());
-        Rendered { tokens: quote!(#ta.#m()), precedence: ATOM, size: sa + 1 }
+        Rendered { tokens: quote!(#ta.#m()), precedence: ATOM, size: sa + 1, product: None }
     };
     match graph.node(e) {
         Node::Const(bits) => literal(f64::from_bits(bits)),
         Node::Input(n) => {
             let ident = Ident::new(&graph.inputs[n as usize].name, Span::call_site());
-            Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0 }
+            Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None }
         }
-        Node::Add(a, b) => binary(a, b, quote!(+), ADD),
-        Node::Sub(a, b) => binary(a, b, quote!(-), ADD),
-        Node::Mul(a, b) => binary(a, b, quote!(*), MUL),
+        Node::Add(a, b) => fused(a, b, false, &done).unwrap_or_else(|| binary(a, b, quote!(+), ADD)),
+        Node::Sub(a, b) => fused(a, b, true, &done).unwrap_or_else(|| binary(a, b, quote!(-), ADD)),
+        Node::Mul(a, b) => Rendered {
+            product: Some((done[&a].tokens.clone(), done[&b].tokens.clone())),
+            ..binary(a, b, quote!(*), MUL)
+        },
         Node::Div(a, b) => binary(a, b, quote!(/), MUL),
         Node::Neg(a) => {
             let (ta, sa) = wrap(a, ATOM);
-            Rendered { tokens: quote!(-#ta), precedence: UNARY, size: sa + 1 }
+            Rendered { tokens: quote!(-#ta), precedence: UNARY, size: sa + 1, product: None }
         }
         Node::Sin(a) => method(a, "sin"),
         Node::Cos(a) => method(a, "cos"),
@@ -352,13 +399,44 @@ fn render(graph: &Graph, e: Expr, done: &HashMap<Expr, Rendered>) -> Rendered {
     }
 }
 
+/// `a ± b` as `madd::<F>(x, y, ±b)` (or `madd::<F>(±x, y, a)`) when `a` (or `b`)
+/// is a product `x·y` written inline.
+fn fused(a: Expr, b: Expr, minus: bool, done: &HashMap<Expr, Rendered>) -> Option<Rendered> {
+    let negated = |e: Expr| {
+        let r = &done[&e];
+        let t = &r.tokens;
+        if r.precedence < ATOM {
+            quote!(-(#t))
+        } else {
+            quote!(-#t)
+        }
+    };
+    let (ra, rb) = (&done[&a], &done[&b]);
+    let size = ra.size + rb.size + 1;
+    let tokens = if let Some((x, y)) = &ra.product {
+        let c = if minus { negated(b) } else { rb.tokens.clone() };
+        quote!(madd::<F>(#x, #y, #c))
+    } else if let Some((x, y)) = &rb.product {
+        let c = &ra.tokens;
+        let x = if minus { negated_tokens(x) } else { x.clone() };
+        quote!(madd::<F>(#x, #y, #c))
+    } else {
+        return None;
+    };
+    Some(Rendered { tokens, precedence: ATOM, size, product: None })
+}
+
+fn negated_tokens(t: &TokenStream) -> TokenStream {
+    quote!(-(#t))
+}
+
 fn literal(v: f64) -> Rendered {
     let text = format!("{:?}", v.abs());
     let lit = syn::LitFloat::new(&text, Span::call_site());
     if v.is_sign_negative() {
-        Rendered { tokens: quote!(-#lit), precedence: UNARY, size: 0 }
+        Rendered { tokens: quote!(-#lit), precedence: UNARY, size: 0, product: None }
     } else {
-        Rendered { tokens: quote!(#lit), precedence: ATOM, size: 0 }
+        Rendered { tokens: quote!(#lit), precedence: ATOM, size: 0, product: None }
     }
 }
 
@@ -405,6 +483,15 @@ fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text
     });
     let n_kernels = kernels.len();
     quote! {
+        /// `a·b + c`: one fused operation (one rounding) in the FMA build of a kernel, `a * b + c` otherwise.
+        #[inline(always)]
+        fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+            if F {
+                a.mul_add(b, c)
+            } else {
+                a * b + c
+            }
+        }
         /// Name of the robot (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name;
         /// The 18 coordinates in q order.

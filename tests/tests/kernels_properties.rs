@@ -96,6 +96,20 @@ proptest! {
         }
     }
 
+    /// The portable build (no FMA), which CPUs without AVX + FMA run, against the generic reference.
+    #[test]
+    fn portable_build_equals_generic((q, qd) in state()) {
+        let generic = GenericKernels::new(robot());
+        let mut a = Box::<KernelOutputs>::default();
+        kernels::all_portable(&q, &qd, &mut a);
+        let b = eval(&generic, &q, &qd);
+        for ((name, x), (_, y)) in flat(&a).iter().zip(flat(&b).iter()) {
+            let scale = max_abs(y).max(1e-300);
+            let err = x.iter().zip(y).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            prop_assert!(err <= 1e-12 * scale, "{}: {} vs scale {}", name, err, scale);
+        }
+    }
+
     #[test]
     fn mass_matrix_is_symmetric_positive_definite((q, _qd) in state()) {
         let mut m = [[0.0; 18]; 18];
