@@ -382,8 +382,8 @@ fn render(graph: &Graph, e: Expr, done: &HashMap<Expr, Rendered>) -> Rendered {
             let ident = Ident::new(&graph.inputs[n as usize].name, Span::call_site());
             Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None }
         }
-        Node::Add(a, b) => fused(a, b, false, &done).unwrap_or_else(|| binary(a, b, quote!(+), ADD)),
-        Node::Sub(a, b) => fused(a, b, true, &done).unwrap_or_else(|| binary(a, b, quote!(-), ADD)),
+        Node::Add(a, b) => fused(a, b, false, done).unwrap_or_else(|| binary(a, b, quote!(+), ADD)),
+        Node::Sub(a, b) => fused(a, b, true, done).unwrap_or_else(|| binary(a, b, quote!(-), ADD)),
         Node::Mul(a, b) => Rendered {
             product: Some((done[&a].tokens.clone(), done[&b].tokens.clone())),
             ..binary(a, b, quote!(*), MUL)
