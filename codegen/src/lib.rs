@@ -13,6 +13,7 @@
 
 pub mod algo;
 pub mod error;
+pub mod geometry;
 pub mod kernels;
 pub mod linalg;
 pub mod model;

@@ -1,7 +1,9 @@
 //! `pushrec simulate`: one scenario run written out as log, figures,
-//! snapshot strip and `summary.json`.
+//! snapshot strip, `summary.json` and `replay.html`.
 
-use crate::report::{self, Metrics, ReportError, RunInfo, SnapshotParams, Tolerance};
+use crate::report::{
+    self, Metrics, ReplayGround, ReplayRun, ReportError, RunInfo, SnapshotParams, Tolerance,
+};
 use crate::run::{simulate, RunError, RunOutput};
 use crate::scenario::{Scenario, TerrainKind};
 use pushrec_codegen::algo::{forward_kinematics, point_position};
@@ -48,8 +50,8 @@ pub fn run_info(scenario: &Scenario, robot: &Robot) -> RunInfo {
     }
 }
 
-/// Runs `scenario` and writes `log.csv`, `summary.json`, the figures and the
-/// snapshot strip into `dir`.
+/// Runs `scenario` and writes `log.csv`, `summary.json`, the figures, the
+/// snapshot strip and `replay.html` into `dir`.
 pub fn simulate_to_dir(
     scenario: &Scenario,
     robot: &Robot,
@@ -63,6 +65,16 @@ pub fn simulate_to_dir(
     let metrics =
         report::write_report(&output.samples, &info, scenario.paper.as_ref(), &Tolerance::default(), dir)?;
     write_snapshots(scenario, robot, &output, dir)?;
+    let run = replay_run(&info.torque_law, scenario, &output.samples);
+    let title = format!("{}: {}", scenario.name, scenario.description);
+    report::write_replay(
+        &[run],
+        robot,
+        &replay_ground(scenario),
+        &Tolerance::default(),
+        &title,
+        &dir.join("replay.html"),
+    )?;
     append_to_summary(&dir.join("summary.json"), &output)?;
     Ok(WrittenRun { output, metrics })
 }
@@ -82,6 +94,34 @@ fn write_snapshots(
         ..SnapshotParams::default()
     };
     report::plot_snapshots(&poses, &params, &dir.join("snapshots"))
+}
+
+/// A run for the replay page, named `label`.
+pub fn replay_run<'a>(
+    label: &str,
+    scenario: &Scenario,
+    samples: &'a [crate::record::Sample],
+) -> ReplayRun<'a> {
+    ReplayRun {
+        label: label.to_string(),
+        samples,
+        push_point: scenario.push.as_ref().map_or([0.0; 3], |p| p.point),
+    }
+}
+
+/// The scenario's ground for the replay page.
+pub fn replay_ground(scenario: &Scenario) -> ReplayGround {
+    let ground = crate::terrain::Ground::new(&scenario.terrain);
+    let kind = match scenario.terrain.kind {
+        TerrainKind::Flat => "flat",
+        TerrainKind::Incline => "incline",
+        TerrainKind::Soft => "soft",
+    };
+    ReplayGround {
+        kind: kind.to_string(),
+        frame: std::array::from_fn(|r| std::array::from_fn(|c| ground.frame[(r, c)])),
+        mu: ground.mu,
+    }
 }
 
 /// Hip, knee and foot of each leg, world (m).

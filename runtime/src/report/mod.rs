@@ -1,6 +1,6 @@
 //! The output side of a run: the CSV time series, the Table II metrics
-//! (`summary.json`), the Fig. 6-style figures, the snapshot strip and
-//! comparison overlays.
+//! (`summary.json`), the Fig. 6-style figures, the snapshot strip,
+//! comparison overlays and the 3D replay page.
 //!
 //! Everything takes `&[Sample]` (one per control tick, in time order) and
 //! never panics on data: an empty run is an error ([`ReportError::Empty`]);
@@ -12,6 +12,7 @@ mod draw;
 mod figures;
 mod metrics;
 mod overlay;
+mod replay;
 mod snapshots;
 
 pub use csv::{csv_header, write_csv};
@@ -21,6 +22,7 @@ pub use metrics::{
     StabilityMargin, Summary, Tolerance, TorquePeak,
 };
 pub use overlay::plot_overlay;
+pub use replay::{write_replay, ReplayGround, ReplayRun, REPLAY_RATE_HZ};
 pub use snapshots::{plot_snapshots, snapshot_poses, LegPoints, SnapshotParams, SnapshotPose};
 
 use crate::record::Sample;

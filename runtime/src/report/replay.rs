@@ -1,0 +1,232 @@
+//! `replay.html`: one self-contained page that plays a run (or two, overlaid)
+//! back in 3D, offline. It holds three.js (pinned in `replay/package.json`,
+//! vendored in `runtime/assets/replay/`), the page's script, the robot's
+//! joint tree and shapes, and the run's frames as JSON. The page does forward
+//! kinematics from `q` itself, which keeps the file small.
+//!
+//! The page exposes `window.replay` for tests: `seek(t)`, `basePose()`
+//! (x, y, z, roll, pitch, yaw of the drawn base, from its own kinematics),
+//! `footPositions()`, `time()` and `ready`.
+
+use super::{ReportError, Tolerance, LEGS};
+use crate::record::Sample;
+use pushrec_codegen::geometry::{body_shapes, Shape, ShapeKind, ShapeSource};
+use pushrec_codegen::model::{JointMotion, EDGES};
+use pushrec_codegen::spatial::Transform;
+use pushrec_codegen::Robot;
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// three.js 0.170.0, `build/three.module.min.js` (MIT, header kept).
+const THREE_JS: &str = include_str!("../../assets/replay/three.module.min.js");
+/// The page's script (an ES module that receives three.js as `THREE`).
+const APP_JS: &str = include_str!("../../assets/replay/replay.js");
+/// The page around it, with the placeholders `{{TITLE}}`, `{{STYLE}}`,
+/// `{{THREE}}`, `{{DATA}}` and `{{APP}}`.
+const PAGE_HTML: &str = include_str!("../../assets/replay/replay.html");
+/// The page's style sheet.
+const STYLE_CSS: &str = include_str!("../../assets/replay/replay.css");
+
+/// Frames per second of the embedded playback data (every k-th tick).
+pub const REPLAY_RATE_HZ: f64 = 200.0;
+
+/// One run to replay.
+pub struct ReplayRun<'a> {
+    /// Name shown in the legend, e.g. `paper`.
+    pub label: String,
+    /// The run's samples, one per control tick, in time order.
+    pub samples: &'a [Sample],
+    /// Point where the push acts, base frame, m.
+    pub push_point: [f64; 3],
+}
+
+/// The ground plane through the world origin.
+pub struct ReplayGround {
+    /// `flat`, `incline` or `soft`.
+    pub kind: String,
+    /// Contact frame, world: columns tangent 1, tangent 2 and the outward normal.
+    pub frame: [[f64; 3]; 3],
+    /// Friction coefficient μ of the ground.
+    pub mu: f64,
+}
+
+/// Writes `path` (a `replay.html`) for `runs` of `robot` on `ground`; `title`
+/// heads the page. Slip and lift-off are judged as the report judges them
+/// (`tolerance.cone_slack`).
+pub fn write_replay(
+    runs: &[ReplayRun],
+    robot: &Robot,
+    ground: &ReplayGround,
+    tolerance: &Tolerance,
+    title: &str,
+    path: &Path,
+) -> Result<(), ReportError> {
+    if runs.is_empty() || runs.iter().any(|r| r.samples.is_empty()) {
+        return Err(ReportError::empty(path));
+    }
+    let invalid = |message: String| ReportError::Invalid { file: path.to_path_buf(), message };
+    let urdf = std::fs::read_to_string(&robot.urdf_path)
+        .map_err(|e| invalid(format!("cannot read {}: {e}", robot.urdf_path.display())))?;
+    let shapes = body_shapes(&robot.model, &urdf, &robot.urdf_path).map_err(|e| invalid(e.to_string()))?;
+    let data = json!({
+        "title": title,
+        "robot": robot_json(robot, &shapes),
+        "ground": {"kind": ground.kind, "frame": ground.frame, "mu": ground.mu},
+        "legs": LEGS,
+        "edges": EDGES.iter().map(|&(i, j)| [j, i]).collect::<Vec<_>>(),
+        "edge_names": super::EDGES,
+        "runs": runs.iter().map(|r| run_json(r, tolerance.cone_slack)).collect::<Vec<_>>(),
+    });
+    let page = page(title, &data);
+    std::fs::write(path, page).map_err(|e| ReportError::io(path, e))
+}
+
+/// The page text around `data`.
+fn page(title: &str, data: &Value) -> String {
+    // `<` escaped inside JSON and the title keeps `</script>` out of the data.
+    let data = data.to_string().replace('<', "\\u003c");
+    let title = title.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    fill(
+        PAGE_HTML,
+        &[("TITLE", &title), ("STYLE", STYLE_CSS), ("DATA", &data), ("APP", APP_JS), ("THREE", THREE_JS)],
+    )
+}
+
+/// `template` with each `{{NAME}}` replaced by its value, in one pass (so a
+/// value is never searched for placeholders itself).
+fn fill(template: &str, values: &[(&str, &str)]) -> String {
+    let mut out = String::with_capacity(template.len() + values.iter().map(|(_, v)| v.len()).sum::<usize>());
+    let mut rest = template;
+    while let Some(start) = rest.find("{{") {
+        let name_end = rest[start..].find("}}").map(|e| start + e);
+        let value = name_end.and_then(|e| values.iter().find(|(n, _)| *n == &rest[start + 2..e]));
+        match (name_end, value) {
+            (Some(e), Some((_, v))) => {
+                out.push_str(&rest[..start]);
+                out.push_str(v);
+                rest = &rest[e + 2..];
+            }
+            _ => {
+                out.push_str(&rest[..start + 2]);
+                rest = &rest[start + 2..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The joint tree, the shapes and the feet.
+fn robot_json(robot: &Robot, shapes: &[Vec<Shape>]) -> Value {
+    let bodies: Vec<Value> = robot
+        .model
+        .bodies
+        .iter()
+        .zip(shapes)
+        .map(|(b, s)| {
+            let (kind, axis) = match b.motion {
+                JointMotion::Revolute { axis } => ("revolute", axis),
+                JointMotion::Prismatic { axis } => ("prismatic", axis),
+            };
+            json!({
+                "name": b.name, "parent": b.parent, "placement": transform_json(&b.placement),
+                "joint": kind, "axis": axis, "v": b.v_index,
+                "shapes": s.iter().map(shape_json).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let feet: Vec<Value> =
+        robot.model.feet.iter().map(|f| json!({"name": f.name, "body": f.body, "point": f.point})).collect();
+    json!({"name": robot.name, "bodies": bodies, "feet": feet})
+}
+
+fn transform_json(t: &Transform) -> Value {
+    json!({"rotation": t.rotation, "translation": t.translation})
+}
+
+fn shape_json(s: &Shape) -> Value {
+    let source = match s.source {
+        ShapeSource::Visual => "visual",
+        ShapeSource::Collision => "collision",
+        ShapeSource::Inertia => "inertia",
+    };
+    let kind = match s.kind {
+        ShapeKind::Box { size } => json!({"type": "box", "size": size}),
+        ShapeKind::Cylinder { radius, length } => {
+            json!({"type": "cylinder", "radius": radius, "length": length})
+        }
+        ShapeKind::Sphere { radius } => json!({"type": "sphere", "radius": radius}),
+    };
+    json!({"kind": kind, "pose": transform_json(&s.pose), "source": source})
+}
+
+/// A run's frames at [`REPLAY_RATE_HZ`], column by column, rounded to what
+/// the eye (and the browser test's tolerance) needs.
+fn run_json(run: &ReplayRun, slack: f64) -> Value {
+    let samples = run.samples;
+    let dt = if samples.len() > 1 { (samples[1].t - samples[0].t).abs() } else { 1.0 };
+    let stride = ((1.0 / REPLAY_RATE_HZ) / dt.max(1e-9)).round().max(1.0) as usize;
+    let mut frames: Vec<&Sample> = samples.iter().step_by(stride).collect();
+    if let Some(last) = samples.last().filter(|l| frames.last().is_some_and(|f| f.t != l.t)) {
+        frames.push(last);
+    }
+    let col = |f: &dyn Fn(&Sample) -> Vec<f64>, decimals: usize| -> Value {
+        frames.iter().map(|s| f(s).into_iter().map(|v| round(v, decimals)).collect::<Vec<_>>()).collect()
+    };
+    let flat = |a: &[[f64; 3]; 4]| a.iter().flatten().copied().collect::<Vec<_>>();
+    let flags: Vec<Vec<u8>> = frames
+        .iter()
+        .map(|s| {
+            s.force_true_local
+                .iter()
+                .map(|f| {
+                    let v = crate::sim::judge_with_slack(f, s.mu, slack);
+                    u8::from(v.slip) | (u8::from(v.lift_off) << 1)
+                })
+                .collect()
+        })
+        .collect();
+    json!({
+        "label": run.label,
+        "push_point": run.push_point,
+        "t": frames.iter().map(|s| round(s.t, 6)).collect::<Vec<_>>(),
+        "q": col(&|s| s.q.to_vec(), 6),
+        "base_desired": col(&|s| s.base_desired.to_vec(), 6),
+        "force_true": col(&|s| flat(&s.force_true), 2),
+        "force_predicted": col(&|s| flat(&s.force_predicted), 2),
+        "force_true_local": col(&|s| flat(&s.force_true_local), 2),
+        "feet": col(&|s| flat(&s.feet), 5),
+        "push": col(&|s| s.push.to_vec(), 2),
+        "edge_moments": col(&|s| s.edge_moments.to_vec(), 2),
+        "mu": col(&|s| vec![s.mu], 4),
+        "flags": flags,
+    })
+}
+
+/// `v` rounded to `decimals` places (printed as such in the JSON); non-finite
+/// values become NaN (JSON null).
+fn round(v: f64, decimals: usize) -> f64 {
+    if v.is_finite() {
+        format!("{v:.decimals$}").parse().unwrap_or(f64::NAN)
+    } else {
+        f64::NAN
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inlined_scripts_cannot_close_their_script_element() {
+        for (name, text) in [("three.js", THREE_JS), ("replay.js", APP_JS)] {
+            assert!(!text.to_ascii_lowercase().contains("</script"), "{name} contains </script");
+        }
+    }
+
+    #[test]
+    fn data_and_title_are_escaped() {
+        let page = page("a </script> b", &json!({"label": "</script><b>"}));
+        assert_eq!(page.matches("</script>").count(), PAGE_HTML.matches("</script>").count());
+    }
+}
