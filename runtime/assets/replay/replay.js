@@ -7,9 +7,9 @@ const D = JSON.parse(document.getElementById('replay-data').textContent);
 
 const FORCE_SCALE = 0.0025;      // m of arrow per N
 const CONE_HEIGHT = 0.16;        // m
-const SIDE_OFFSET = 1.0;         // m between runs side by side (display only)
+const SIDE_OFFSET = 1.1;         // m along x between runs side by side (display only)
 const RUN_COLOURS = [
-  { body: 0x8a9bb0, force: 0xc0392b, css: '#8a9bb0' },
+  { body: 0x8a9bb0, force: 0xc0392b, css: '#6c7d93' },
   { body: 0xe08a3c, force: 0x8e44ad, css: '#e08a3c' },
 ];
 
@@ -242,7 +242,7 @@ function drawRun(v, t) {
   const r = v.run, k = frameAt(r, t);
   v.frame = k;
   const side = layout.value === 'side' ? v.index * SIDE_OFFSET : 0;
-  v.root.position.set(0, side, 0);
+  v.root.position.set(side, 0, 0);
   forwardKinematics(r.q[k], v.world);
   v.links.forEach((g, b) => g.matrix.copy(v.world[b]));
   v.links.forEach((g) => g.matrixWorldNeedsUpdate = true);
@@ -264,7 +264,7 @@ function drawRun(v, t) {
     l.className = (flag & 2) ? 'lift' : 'slip';
     l.textContent = text ? `${leg} ${text}` : '';
     l.style.display = text ? '' : 'none';
-    placeLabel(l, feet[i].clone().add(new THREE.Vector3(0, side, -0.05)));
+    placeLabel(l, feet[i].clone().add(new THREE.Vector3(side, 0, -0.05)));
   });
   const p = vec(r.push[k], 0);
   const point = new THREE.Vector3(...r.push_point).applyMatrix4(v.world[baseBody]);
@@ -280,7 +280,7 @@ function drawRun(v, t) {
     l.textContent = `${D.edge_names[e]}: ${m === null ? '–' : m.toFixed(1)}`;
     l.style.color = '#' + new THREE.Color(edgeColour(m)).getHexString();
     l.style.display = v.index === 0 || layout.value === 'side' ? '' : 'none';
-    placeLabel(l, ground[a].clone().add(ground[b]).multiplyScalar(0.5).add(new THREE.Vector3(0, side, 0)));
+    placeLabel(l, ground[a].clone().add(ground[b]).multiplyScalar(0.5).add(new THREE.Vector3(side, 0, 0)));
   });
   const pos = v.fill.geometry.attributes.position;
   [0, 1, 2, 0, 2, 3].forEach((f, j) => pos.setXYZ(j, ground[f].x, ground[f].y, ground[f].z));
@@ -301,7 +301,7 @@ function infoText() {
     const r = v.run, k = v.frame, q = r.q[k], d = r.base_desired[k];
     const e = q.slice(0, 6).map((x, i) => x - d[i]);
     const least = Math.min(...r.edge_moments[k].map((m) => m ?? Infinity));
-    lines.push(`${r.label}${views.length > 1 ? ` (${v.index === 0 ? 'solid' : 'orange'})` : ''}`,
+    lines.push(`${r.label}${views.length > 1 ? ` (${v.index === 0 ? 'grey' : 'orange'})` : ''}`,
       `  base error  x ${mm(e[0])}  y ${mm(e[1])}  z ${mm(e[2])} mm`,
       `              roll ${mrad(e[3])}  pitch ${mrad(e[4])}  yaw ${mrad(e[5])} mrad`,
       `  least edge moment ${least.toFixed(1)} N·m   push ${Math.hypot(...r.push[k]).toFixed(0)} N`);
@@ -312,16 +312,17 @@ const mm = (x) => (1000 * x).toFixed(1).padStart(6);
 const mrad = (x) => (1000 * x).toFixed(1).padStart(6);
 
 // ---------- camera ----------
-const orbit = { azimuth: -1.15, elevation: 0.3, distance: 1.75, target: new THREE.Vector3(0, 0, 0.3) };
+const orbit = { azimuth: -1.35, elevation: 0.3, distance: 1.75, target: new THREE.Vector3(0, 0, 0.3) };
 function placeCamera() {
   if (follow.checked) {
     const base = new THREE.Vector3().setFromMatrixPosition(views[0].world[baseBody] ?? new THREE.Matrix4());
     const side = layout.value === 'side' && views.length > 1 ? SIDE_OFFSET / 2 : 0;
-    orbit.target.set(base.x, base.y + side, Math.max(0.15, base.z - 0.15));
+    orbit.target.set(base.x + side, base.y, Math.max(0.15, base.z - 0.15));
   }
   const c = Math.cos(orbit.elevation);
-  camera.position.set(orbit.target.x + orbit.distance * c * Math.cos(orbit.azimuth),
-    orbit.target.y + orbit.distance * c * Math.sin(orbit.azimuth), orbit.target.z + orbit.distance * Math.sin(orbit.elevation));
+  const distance = orbit.distance * (layout.value === 'side' && views.length > 1 ? 1.3 : 1);
+  camera.position.set(orbit.target.x + distance * c * Math.cos(orbit.azimuth),
+    orbit.target.y + distance * c * Math.sin(orbit.azimuth), orbit.target.z + distance * Math.sin(orbit.elevation));
   camera.lookAt(orbit.target);
 }
 let drag = null;
@@ -404,7 +405,7 @@ function drawTimeline() {
     D.runs.forEach((r, i) => {
       g.fillStyle = 'rgba(31,95,191,0.12)';
       for (const [a, b] of pushIntervals(r)) g.fillRect(X(a), top, Math.max(1, X(b) - X(a)), bottom - top);
-      g.strokeStyle = i === 0 ? '#34495e' : RUN_COLOURS[1].css;
+      g.strokeStyle = RUN_COLOURS[i % RUN_COLOURS.length].css;
       g.lineWidth = 1.4;
       g.beginPath();
       let pen = false;

@@ -224,6 +224,70 @@ mod tests {
         }
     }
 
+    fn robot() -> Robot {
+        let toml = Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/starleth18/robot.toml");
+        Robot::load(&toml).expect("the paper's robot loads")
+    }
+
+    fn embedded_data(page: &str) -> Value {
+        let start = page.find(r#"id="replay-data">"#).expect("data element") + r#"id="replay-data">"#.len();
+        let end = start + page[start..].find("</script>").expect("end of data");
+        serde_json::from_str(&page[start..end]).expect("the data is JSON")
+    }
+
+    #[test]
+    fn page_embeds_frames_at_the_replay_rate_and_judges_the_cone() {
+        let robot = robot();
+        let samples: Vec<Sample> = (0..=100)
+            .map(|k| {
+                let mut s = Sample {
+                    t: 0.001 * k as f64,
+                    q: robot.stance_q([0.0, 0.0, 0.37, 0.0, 0.0, 0.0]),
+                    mu: 0.25,
+                    ..Sample::default()
+                };
+                s.q[0] = 1e-3 * k as f64;
+                // Foot 1 pulls the ground tangentially beyond μ f_n from tick 50 on; foot 2 is off the ground.
+                s.force_true_local = [
+                    [0.0, 0.0, 100.0],
+                    [if k >= 50 { 30.0 } else { 20.0 }, 0.0, 100.0],
+                    [0.0, 0.0, 0.0],
+                    [0.0, 0.0, 100.0],
+                ];
+                s
+            })
+            .collect();
+        let ground = ReplayGround { kind: "flat".into(), frame: Transform::IDENTITY.rotation, mu: 0.25 };
+        let run = ReplayRun { label: "test".into(), samples: &samples, push_point: [0.0; 3] };
+        let path = std::env::temp_dir().join(format!("pushrec_replay_unit_{}.html", std::process::id()));
+        write_replay(&[run], &robot, &ground, &Tolerance::default(), "unit", &path).expect("written");
+        let data = embedded_data(&std::fs::read_to_string(&path).expect("readable"));
+        std::fs::remove_file(&path).ok();
+        let frames = &data["runs"][0];
+        let t: Vec<f64> = frames["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(t.len(), 21, "every 5th tick of 0..=100 at 1 kHz for 200 Hz");
+        assert!(t.iter().enumerate().all(|(i, &ti)| (ti - 0.005 * i as f64).abs() < 1e-12));
+        assert_eq!(frames["q"][10][0].as_f64(), Some(0.05));
+        assert_eq!(frames["flags"][9], json!([0, 0, 2, 0]));
+        assert_eq!(frames["flags"][10], json!([0, 1, 2, 0]));
+        assert_eq!(data["robot"]["bodies"].as_array().unwrap().len(), robot.model.bodies.len());
+    }
+
+    #[test]
+    fn an_empty_run_is_an_error() {
+        let ground = ReplayGround { kind: "flat".into(), frame: Transform::IDENTITY.rotation, mu: 0.25 };
+        let run = ReplayRun { label: "empty".into(), samples: &[], push_point: [0.0; 3] };
+        let err = write_replay(
+            &[run],
+            &robot(),
+            &ground,
+            &Tolerance::default(),
+            "x",
+            Path::new("/nonexistent/r.html"),
+        );
+        assert!(matches!(err, Err(ReportError::Empty { .. })));
+    }
+
     #[test]
     fn data_and_title_are_escaped() {
         let page = page("a </script> b", &json!({"label": "</script><b>"}));
