@@ -14,6 +14,7 @@
 
 pub mod algo;
 pub mod error;
+pub mod geometry;
 pub mod kernels;
 pub mod linalg;
 #[cfg(feature = "load")]
