@@ -197,12 +197,9 @@ fn reproduce(scenarios: &Path, out: &Path) -> Result<(), String> {
 fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     let scenario = load_scenario(path, law)?;
     let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
-    let settings = scenario.controller_settings(&robot).map_err(|e| e.to_string())?;
-    let ground = pushrec_sim::Ground::new(&scenario.terrain);
-    let standing = pushrec_sim::standing_state(&robot, &ground);
-    let safe = pushrec_sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
-    let mut controller = pushrec_control::Controller::new(settings, pushrec_generated::Generated, safe);
-    pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), stdin().lock(), stdout().lock())
+    let (mut controller, frames) =
+        pushrec::serve::scenario_controller(&scenario, &robot).map_err(|e| e.to_string())?;
+    pushrec::serve::serve(&mut controller, frames, stdin().lock(), stdout().lock())
         .map_err(|e| e.to_string())?;
     Ok(())
 }

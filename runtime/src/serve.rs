@@ -9,9 +9,12 @@
 //! never stops the server.
 
 use crate::protocol::{finite_array, numbered_lines, only_keys, optional_number, parse_object, LineError};
+use crate::scenario::Scenario;
 use nalgebra::Matrix3;
 use pushrec_codegen::Kernels;
-use pushrec_control::{Controller, TickInput, TickOutput};
+use pushrec_codegen::Robot;
+use pushrec_control::{Controller, MissingTorqueLimit, TickInput, TickOutput};
+use pushrec_generated::Generated;
 use serde_json::{json, Value};
 use std::io::{BufRead, Write};
 
@@ -45,7 +48,8 @@ fn parse_request(text: &str, line: usize) -> Result<Request, LineError> {
     })
 }
 
-fn response(out: &TickOutput) -> Value {
+/// The answer line to a good request: `ok`, `tau` and the diagnostics.
+pub fn response(out: &TickOutput) -> Value {
     let d = &out.diagnostics;
     let forces: Vec<f64> = d.forces_predicted.iter().flatten().copied().collect();
     json!({
@@ -61,6 +65,19 @@ fn response(out: &TickOutput) -> Value {
         "edge_moments": d.edge_moments,
         "min_edge_moment": d.edge_moments.iter().copied().fold(f64::INFINITY, f64::min),
     })
+}
+
+/// The controller `serve` runs for `scenario`, with the holding torques of the
+/// standing pose as its safe torques, and the contact frames of its pyramid.
+pub fn scenario_controller(
+    scenario: &Scenario,
+    robot: &Robot,
+) -> Result<(Controller<Generated>, [Matrix3<f64>; 4]), MissingTorqueLimit> {
+    let settings = scenario.controller_settings(robot)?;
+    let ground = pushrec_sim::Ground::new(&scenario.terrain);
+    let standing = pushrec_sim::standing_state(robot, &ground);
+    let safe = pushrec_sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
+    Ok((Controller::new(settings, Generated, safe), scenario.pyramid_frames(&ground)))
 }
 
 /// Serves ticks from `input` to `output` until end of input. Returns the number of lines answered.

@@ -1,0 +1,114 @@
+"""pushrec: generated quadruped dynamics kernels, the push-recovery controller
+and its simulator, for the robot the extension was built for (PUSHREC_ROBOT).
+
+Arrays are float64 NumPy arrays, C-contiguous, SI units, world frame; q is
+(x, y, z, roll, pitch, yaw, 12 joints), legs in the order LF, LH, RH, RF.
+Bad input raises TypeError (not a float64 array, or a scenario value that is
+not TOML data) or ValueError (wrong shape, non-contiguous, NaN or ±inf, a bad
+scenario, law or backend), with the messages of the `pushrec` command line.
+"""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+#: The keys of `kernels` and `kernels_batch` (those of `pushrec kernels`).
+KERNEL_KEYS: List[str]
+
+FloatArray = npt.NDArray[np.float64]
+ScenarioSource = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+
+def robot() -> Dict[str, Any]:
+    """The built robot: name, coordinates (18 names), legs (name, joints, foot),
+    masses (body → kg), total_mass, torque_limits (12, N·m; NaN: none),
+    joint_ranges (12×2, rad), stance (12, rad), robot_toml, urdf."""
+
+def kernels(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
+    """The kernels at one state, q and qd of shape (18,): M (18×18), V (18),
+    G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6), L1 (4×6), L2 (4)."""
+
+def kernels_batch(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
+    """The kernels at N states, q and qd of shape (N, 18), on all cores with
+    the GIL released; each key of `kernels` with a leading axis N."""
+
+def simulate(
+    scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
+) -> Dict[str, Dict[str, Any]]:
+    """Runs a scenario closed-loop on the built-in simulator, as `pushrec simulate`.
+    Returns {"log": column → array with a leading axis over ticks,
+    "summary": what summary.json holds}."""
+
+class Diagnostics:
+    """What one tick did."""
+
+    @property
+    def acc_desired(self) -> FloatArray:
+        """β̈_d of the PD law (6)."""
+    @property
+    def acc_admissible(self) -> FloatArray:
+        """The admissible β̈ the QP chose (6)."""
+    @property
+    def forces_predicted(self) -> FloatArray:
+        """Contact forces the torques are meant to produce (4×3, world, N)."""
+    @property
+    def edge_moments(self) -> FloatArray:
+        """L¹β̈ + L² (4, N·m)."""
+    @property
+    def min_edge_moment(self) -> float:
+        """The smallest edge moment, N·m."""
+    @property
+    def qp_status(self) -> str:
+        """The QP's status ("Solved", ...)."""
+    @property
+    def qp_iterations(self) -> int:
+        """QP iterations."""
+    @property
+    def fallback(self) -> str:
+        """"None", "WithoutStabilityRows", "TorqueRowsOnly", "Hold" or "SafeTorques"."""
+    @property
+    def error(self) -> Optional[str]:
+        """Why the state was refused (safe torques returned), or None."""
+    @property
+    def qp_time_ns(self) -> int:
+        """Wall time of the QP solve(s), ns."""
+    def to_dict(self) -> Dict[str, Any]:
+        """The tick as `pushrec serve` answers it (ok, tau and every diagnostic)."""
+
+class Controller:
+    """The controller of a scenario, set up as `pushrec serve` sets it up."""
+
+    def __init__(
+        self, scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
+    ) -> None:
+        """scenario: a TOML path or a dict of the same content; law: "paper",
+        "consistent" or "optimal"; backend: "dense" or "clarabel"."""
+    def tick(
+        self,
+        q: FloatArray,
+        qd: FloatArray,
+        base_desired: Optional[FloatArray] = None,
+        base_rate_desired: Optional[FloatArray] = None,
+    ) -> Tuple[FloatArray, Diagnostics]:
+        """One tick: joint torques (12, N·m) and the diagnostics. Without
+        base_desired, the base pose of the first tick is held."""
+    @property
+    def held_target(self) -> Optional[List[float]]:
+        """The base pose held when tick gets no base_desired."""
+    @property
+    def law(self) -> str:
+        """The torque law."""
+    @property
+    def backend(self) -> str:
+        """The QP backend."""
+
+def _rust_ns_per_call(
+    kind: str,
+    q: FloatArray,
+    qd: FloatArray,
+    scenario: Optional[ScenarioSource] = None,
+    repeats: int = 1,
+) -> float:
+    """Benchmark helper: ns per state of the same call timed in Rust."""

@@ -1,0 +1,195 @@
+//! `Controller`: the controller `serve` runs, one tick per call.
+
+use crate::arrays::{new_array, vector};
+use crate::convert::json_to_py;
+use crate::simulate::load_scenario;
+use nalgebra::Matrix3;
+use numpy::PyArrayDyn;
+use pushrec_control::{Controller, TickInput, TickOutput};
+use pushrec_generated::Generated;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::sync::Mutex;
+
+/// Controller(scenario, law=None, backend=None)
+///
+/// The push-recovery controller of a scenario, set up as ``pushrec serve``
+/// sets it up: the scenario's gains, law, backend, stability model and
+/// friction pyramid (contact frames and μ from its terrain), and the holding
+/// torques of the standing pose as the safe torques.
+///
+/// ``scenario`` is a path (str or os.PathLike) to a scenario TOML file, or a
+/// dict with the same content. ``law`` ("paper", "consistent", "optimal")
+/// and ``backend`` ("dense", "clarabel") override the scenario's. Raises
+/// ValueError with the command line's message for a bad scenario, law or
+/// backend, TypeError for a value that is not TOML data.
+#[pyclass(name = "Controller", module = "pushrec")]
+pub struct PyController {
+    /// Behind a lock so the object may be shared between Python threads (one tick at a time).
+    controller: Mutex<Controller<Generated>>,
+    frames: [Matrix3<f64>; 4],
+    target: Option<[f64; 6]>,
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (scenario, law=None, backend=None))]
+    fn new(scenario: &Bound<'_, PyAny>, law: Option<&str>, backend: Option<&str>) -> PyResult<Self> {
+        let scenario = load_scenario(scenario, law, backend)?;
+        let robot = crate::built_robot()?;
+        let (controller, frames) = pushrec::serve::scenario_controller(&scenario, robot)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(PyController { controller: Mutex::new(controller), frames, target: None })
+    }
+
+    /// tick(q, qd, base_desired=None, base_rate_desired=None) -> (tau, Diagnostics)
+    ///
+    /// One control tick. ``q``, ``qd``: float64 arrays (18,), finite.
+    /// ``base_desired``: the target base pose (x, y, z, roll, pitch, yaw), m
+    /// and rad; without it the base pose of the first tick is held, as in
+    /// ``serve``. ``base_rate_desired``: target base rates (6), default 0.
+    /// Returns the joint torques (12, N·m, leg order) and the diagnostics.
+    /// Raises TypeError or ValueError for bad arrays (see the module doc).
+    #[pyo3(signature = (q, qd, base_desired=None, base_rate_desired=None))]
+    fn tick<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_desired: Option<&Bound<'py, PyAny>>,
+        base_rate_desired: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, PyDiagnostics)> {
+        let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
+        let desired = match base_desired {
+            Some(b) => vector::<6>(b, "base_desired")?,
+            None => *self.target.get_or_insert(std::array::from_fn(|k| q[k])),
+        };
+        let rate = match base_rate_desired {
+            Some(b) => vector::<6>(b, "base_rate_desired")?,
+            None => [0.0; 6],
+        };
+        self.target.get_or_insert(desired);
+        let input =
+            TickInput { q, qd, base_desired: desired, base_rate_desired: rate, contact_frames: self.frames };
+        let out = self
+            .controller
+            .get_mut()
+            .map_err(|_| PyValueError::new_err("the controller is poisoned"))?
+            .tick(&input);
+        Ok((new_array(py, &[12], &out.tau), PyDiagnostics { out }))
+    }
+
+    /// The base pose held as the target when ``tick`` gets no ``base_desired`` (None before the first tick).
+    #[getter]
+    fn held_target(&self) -> Option<[f64; 6]> {
+        self.target
+    }
+
+    /// The torque law ("paper", "consistent" or "optimal").
+    #[getter]
+    fn law(&self) -> String {
+        format!("{:?}", self.settings().torque_law).to_lowercase()
+    }
+
+    /// The QP backend ("dense" or "clarabel").
+    #[getter]
+    fn backend(&self) -> String {
+        format!("{:?}", self.settings().backend).to_lowercase()
+    }
+}
+
+impl PyController {
+    fn settings(&self) -> pushrec_control::ControllerSettings {
+        match self.controller.lock() {
+            Ok(c) => c.settings().clone(),
+            Err(poisoned) => poisoned.into_inner().settings().clone(),
+        }
+    }
+}
+
+/// What one tick did. Attributes are read from the tick's output;
+/// ``to_dict()`` gives every field as ``serve`` answers it.
+#[pyclass(name = "Diagnostics", module = "pushrec", frozen)]
+pub struct PyDiagnostics {
+    out: TickOutput,
+}
+
+#[pymethods]
+impl PyDiagnostics {
+    /// β̈_d of the PD law (6: x, y, z, roll, pitch, yaw; m/s², rad/s²).
+    #[getter]
+    fn acc_desired<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        new_array(py, &[6], &self.out.diagnostics.acc_desired)
+    }
+
+    /// The admissible β̈ the QP chose (6).
+    #[getter]
+    fn acc_admissible<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        new_array(py, &[6], &self.out.diagnostics.acc_admissible)
+    }
+
+    /// The contact forces the torques are meant to produce (4×3, world, N, leg order).
+    #[getter]
+    fn forces_predicted<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        new_array(py, &[4, 3], self.out.diagnostics.forces_predicted.as_flattened())
+    }
+
+    /// Edge moments L¹β̈ + L² (4, N·m, edges 41, 34, 23, 12).
+    #[getter]
+    fn edge_moments<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        new_array(py, &[4], &self.out.diagnostics.edge_moments)
+    }
+
+    /// The smallest edge moment, N·m.
+    #[getter]
+    fn min_edge_moment(&self) -> f64 {
+        self.out.diagnostics.edge_moments.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The QP's status, as ``serve`` names it ("Solved", ...).
+    #[getter]
+    fn qp_status(&self) -> String {
+        format!("{:?}", self.out.diagnostics.qp.status)
+    }
+
+    /// QP iterations.
+    #[getter]
+    fn qp_iterations(&self) -> u32 {
+        self.out.diagnostics.qp.iterations
+    }
+
+    /// The fallback taken ("None", "WithoutStabilityRows", "TorqueRowsOnly", "Hold", "SafeTorques").
+    #[getter]
+    fn fallback(&self) -> String {
+        format!("{:?}", self.out.diagnostics.fallback)
+    }
+
+    /// Why the state was refused (the safe torques were returned), or None.
+    #[getter]
+    fn error(&self) -> Option<String> {
+        self.out.diagnostics.error.map(|e| e.to_string())
+    }
+
+    /// Wall time of the QP solve(s), ns.
+    #[getter]
+    fn qp_time_ns(&self) -> u64 {
+        self.out.diagnostics.qp_time_ns
+    }
+
+    /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau`` and every diagnostic).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &pushrec::serve::response(&self.out))
+    }
+
+    fn __repr__(&self) -> String {
+        let d = &self.out.diagnostics;
+        format!(
+            "Diagnostics(qp_status={:?}, qp_iterations={}, fallback={:?}, min_edge_moment={:.3})",
+            format!("{:?}", d.qp.status),
+            d.qp.iterations,
+            format!("{:?}", d.fallback),
+            self.min_edge_moment()
+        )
+    }
+}
