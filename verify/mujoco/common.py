@@ -38,6 +38,32 @@ def kernels(states: list[tuple[np.ndarray, np.ndarray]]) -> list[dict]:
     return [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
 
 
+class PackageController:
+    """The controller through the `pushrec` Python package, with `Server`'s
+    interface: `ask` returns the reply `serve` would give (same dict)."""
+
+    def __init__(self, scenario: Path, law: str | None = None):
+        import pushrec
+        self.controller = pushrec.Controller(scenario, law=law)
+        self.lines = 0
+
+    def ask(self, t: float, q: np.ndarray, qd: np.ndarray, **extra) -> dict:
+        arrays = {k: np.ascontiguousarray(v, dtype=float) for k, v in extra.items()}
+        _, diagnostics = self.controller.tick(np.ascontiguousarray(q, dtype=float),
+                                              np.ascontiguousarray(qd, dtype=float), **arrays)
+        self.lines += 1
+        return diagnostics.to_dict()
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 class Server:
     """`pushrec serve --stdio --scenario FILE`: one JSON line in, one out."""
 

@@ -3,8 +3,10 @@
     .venv/bin/python verify/mujoco/run_case.py scenarios/case_a.toml [--law optimal]
         [--force 250] [--duration 3] [--out target/mujoco/case_a.csv]
 
-The controller is `pushrec serve --stdio --scenario FILE` (a subprocess with
-line-buffered pipes); it is ticked at the scenario's control rate and its
+The controller is `pushrec.Controller` of the Python package (default,
+`--controller package`) or `pushrec serve --stdio --scenario FILE` (a
+subprocess with line-buffered pipes, `--controller serve`); both give the same
+answers (verify/python/test_package.py). It is ticked at the scenario's control rate and its
 torques are held for the MuJoCo substeps in between (0.5 ms steps, 2 per tick
 at 1 kHz).  As in `pushrec simulate` (runtime/src/run.rs), the controller is
 primed with one tick at the initial state before the loop, the base pose of
@@ -43,7 +45,7 @@ import mujoco
 import numpy as np
 
 import common
-from common import Server
+from common import PackageController, Server
 from scene import SceneSettings, build_scene, initial_state, load_scenario, terrain_of
 from state import rot_zyx, to_q, foot_positions
 
@@ -168,7 +170,8 @@ class CaseResult:
 def run_case(scenario_path: Path, law: str | None = None, force: float | None = None,
              duration: float | None = None, push_duration: float | None = None,
              settings: SceneSettings | None = None, stop_on_fall: bool = True,
-             slide_limit: float = SLIDE_LIMIT, verbose: bool = False) -> CaseResult:
+             slide_limit: float = SLIDE_LIMIT, verbose: bool = False,
+             controller: str = "package") -> CaseResult:
     scenario, path = modified_scenario(Path(scenario_path), law=law, force=force, duration=duration,
                                        push_duration=push_duration)
     terrain = terrain_of(scenario)
@@ -203,7 +206,8 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
     max_slide_foot = np.zeros(4)
     base_id = scene.base_body
     t0 = time.time()
-    with Server(path) as server:
+    connect = {"package": PackageController, "serve": Server}[controller]
+    with connect(path) as server:
         q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
         server.ask(0.0, q, qd)          # priming tick, as runtime/src/run.rs
         for k in range(ticks):
@@ -284,10 +288,12 @@ def main():
     ap.add_argument("--force", type=float)
     ap.add_argument("--duration", type=float)
     ap.add_argument("--soft-model", choices=["pad", "solref"], default="pad")
+    ap.add_argument("--controller", choices=["package", "serve"], default="package",
+                    help="pushrec.Controller in-process, or `pushrec serve --stdio`")
     ap.add_argument("--out", type=Path, help="CSV path (default target/mujoco/<name>_<law>.csv)")
     args = ap.parse_args()
     r = run_case(args.scenario, law=args.law, force=args.force, duration=args.duration,
-                 settings=SceneSettings(soft_model=args.soft_model), verbose=True)
+                 settings=SceneSettings(soft_model=args.soft_model), verbose=True, controller=args.controller)
     out = args.out or common.REPO / "target" / "mujoco" / f"{r.name}_{r.law}.csv"
     r.write_csv(out)
     print(summary_line(r))

@@ -1,4 +1,5 @@
-"""A short closed-loop episode in MuJoCo through `pushrec serve --stdio`:
+"""A short closed-loop episode in MuJoCo through `pushrec serve --stdio` and
+through the Python package's `pushrec.Controller`:
 0.3 s on flat ground, 50 N along +x for 0.05 s from t = 0.1 s; the robot stays
 up and the feet stay put."""
 
@@ -17,8 +18,9 @@ pytestmark = pytest.mark.skipif(not common.pushrec_has("serve"),
                                 reason="target/release/pushrec serve not built")
 
 
+@pytest.mark.parametrize("controller", ["serve", "package"])
 @pytest.mark.parametrize("law", ["optimal", "paper"])
-def test_short_episode_stays_up(law):
+def test_short_episode_stays_up(law, controller):
     sc = load_scenario(common.SCENARIOS / "case_a.toml")
     sc["name"] = "mujoco_episode"
     sc["duration"] = 0.3
@@ -28,7 +30,7 @@ def test_short_episode_stays_up(law):
     tmp = Path(tempfile.mkdtemp(prefix="pushrec_ep_"))
     path = tmp / "episode.toml"
     path.write_text(dump_toml(sc))
-    r = run_case(path, law=law)
+    r = run_case(path, law=law, controller=controller)
     print(f"{law}: fell={r.fell} max slide {r.max_slide * 1e3:.4f} mm, peak tau {r.peak_tau:.2f}, "
           f"dx {r.final_error[0] * 1e3:.2f} mm, {r.wall:.1f} s")
     assert r.not_ok == 0
