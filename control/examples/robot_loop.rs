@@ -7,7 +7,7 @@
 
 use nalgebra::Matrix3;
 use pushrec_control::{
-    torque_limits, Backend, Controller, ControllerSettings, StabilityModel, TickInput, TorqueLaw,
+    torque_limits, Backend, Controller, ControllerSettings, StabilityModel, StateBounds, TickInput, TorqueLaw,
 };
 use pushrec_generated::{built_robot, Generated, Kernels};
 
@@ -27,6 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mu: 0.6,
         torque_limits: torque_limits(&robot)?, // from the URDF's <limit effort>
         total_mass: robot.model.total_mass(),
+        state_bounds: StateBounds::for_robot(&robot), // joint ranges from the URDF
     };
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
 

@@ -22,10 +22,12 @@ use pushrec_codegen::{KernelOutputs, Kernels};
 #[cfg(feature = "clarabel")]
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
 use pushrec_qp::{DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus};
-use qp_rows::{RowData, RowGroups, ROWS};
+use qp_rows::{RowData, RowGroups, ELASTIC_ROWS, FRICTION, ROWS, STABILITY, TORQUE};
 use reduced::{Affine12, Reduced};
 pub use settings::{
-    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, TorqueLaw,
+    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
+    BASE_ANGULAR_RATE_MAX, BASE_SPEED_MAX, BASE_TILT_MAX, BASE_XY_MAX, BASE_YAW_MAX, BASE_Z_MAX,
+    JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX,
 };
 use std::time::Instant;
 
@@ -50,10 +52,10 @@ pub struct TickInput {
 pub enum Fallback {
     /// No fallback: the full QP was solved.
     None,
-    /// The full QP failed; solved again without the stability rows.
-    WithoutStabilityRows,
-    /// That failed too; solved with the torque rows only.
-    TorqueRowsOnly,
+    /// The full QP was infeasible; the elastic QP (slack on the stability and
+    /// friction rows, torque rows hard) was solved. The slack used is in
+    /// [`Diagnostics::stability_slack`] and [`Diagnostics::friction_slack`].
+    Elastic,
     /// Even that failed: `β̈ = 0` (hold), torques clamped to their limits.
     Hold,
     /// The state was unusable; the safe torques were returned.
@@ -61,12 +63,28 @@ pub enum Fallback {
 }
 
 /// A state the controller refuses to act on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum TickError {
     /// NaN or ±∞ in `q` or `q̇`.
     #[error("the state contains NaN or infinity")]
     NonFiniteState,
+    /// A coordinate of the state lies outside [`ControllerSettings::state_bounds`].
+    #[error(
+        "state refused: {} = {value:e} {} is outside [{lower:e}, {upper:e}]",
+        coordinate_label(*coordinate),
+        coordinate_unit(*coordinate)
+    )]
+    StateOutOfBounds {
+        /// `0..18`: `q[i]`; `18..36`: `q̇[i − 18]` (conventions' order, see [`COORDINATES`]).
+        coordinate: usize,
+        /// The measured value, m, rad, m/s or rad/s.
+        value: f64,
+        /// The lower bound it broke.
+        lower: f64,
+        /// The upper bound it broke.
+        upper: f64,
+    },
     /// A leg's 3×3 Jacobian is singular (stretched or folded leg).
     #[error("leg {0} is at a singular configuration")]
     SingularLeg(usize),
@@ -94,6 +112,35 @@ pub struct Diagnostics {
     pub error: Option<TickError>,
     /// Wall time of the QP solve(s), ns.
     pub qp_time_ns: u64,
+    /// Largest slack the elastic QP gave a stability row (the largest violation
+    /// of `L¹β̈ + L² ≥ m_min` it allowed), N·m; 0 unless [`Fallback::Elastic`].
+    pub stability_slack: f64,
+    /// Largest slack the elastic QP gave a friction row (pyramid and
+    /// `f_n ≥ f_min`), N; 0 unless [`Fallback::Elastic`].
+    pub friction_slack: f64,
+}
+
+/// Names of the 18 coordinates of `q` in the conventions' order (base, then legs LF, LH, RH, RF).
+pub const COORDINATES: [&str; 18] = [
+    "x", "y", "z", "roll", "pitch", "yaw", "LF_HAA", "LF_HFE", "LF_KFE", "LH_HAA", "LH_HFE", "LH_KFE", "RH_HAA",
+    "RH_HFE", "RH_KFE", "RF_HAA", "RF_HFE", "RF_KFE",
+];
+
+/// `q[i]`'s name, or `rate of …` for `q̇` (`coordinate` in `18..36`).
+fn coordinate_label(coordinate: usize) -> String {
+    match COORDINATES.get(coordinate) {
+        Some(name) => (*name).to_string(),
+        None => format!("rate of {}", COORDINATES.get(coordinate - 18).unwrap_or(&"?")),
+    }
+}
+
+fn coordinate_unit(coordinate: usize) -> &'static str {
+    match (coordinate % 18 < 3, coordinate < 18) {
+        (true, true) => "m",
+        (true, false) => "m/s",
+        (false, true) => "rad",
+        (false, false) => "rad/s",
+    }
 }
 
 /// Torques and diagnostics of one tick.
@@ -105,12 +152,25 @@ pub struct TickOutput {
     pub diagnostics: Diagnostics,
 }
 
-/// QP solvers sized for the two problem shapes.
+/// A QP solver and its problem, allocated once.
+struct Stage<const N: usize, const M: usize> {
+    solver: Box<dyn QpSolver<N, M> + Send>,
+    problem: Box<QpProblem<N, M>>,
+}
+
+impl<const N: usize, const M: usize> Stage<N, M> {
+    fn new(backend: Backend) -> Self {
+        Stage { solver: solver(backend), problem: Box::new(QpProblem::zeroed()) }
+    }
+}
+
+/// QP solvers sized for the two problem shapes: the plain QP and its elastic
+/// form (24 more variables, one slack per stability and friction row).
 enum Solvers {
     /// Paper and consistent laws: 6 variables (β̈).
-    Base(Box<dyn QpSolver<6, ROWS> + Send>, Box<QpProblem<6, ROWS>>),
+    Base(Stage<6, ROWS>, Stage<30, ELASTIC_ROWS>),
     /// Optimal law: β̈ and 6 internal-force coordinates.
-    Internal(Box<dyn QpSolver<12, ROWS> + Send>, Box<QpProblem<12, ROWS>>),
+    Internal(Stage<12, ROWS>, Stage<36, ELASTIC_ROWS>),
 }
 
 /// The push-recovery controller over kernels `K`.
@@ -124,13 +184,12 @@ pub struct Controller<K: Kernels> {
 
 impl<K: Kernels> Controller<K> {
     /// Sets the controller up (all allocation happens here). `safe_tau` is
-    /// returned when the state is unusable (NaN, singular leg).
+    /// returned, clamped into the torque limits, when the state is unusable
+    /// (NaN, out of bounds, singular leg).
     pub fn new(settings: ControllerSettings, kernels: K, safe_tau: [f64; 12]) -> Self {
         let solvers = match (settings.torque_law, settings.backend) {
-            (TorqueLaw::Optimal, backend) => {
-                Solvers::Internal(solver(backend), Box::new(QpProblem::zeroed()))
-            }
-            (_, backend) => Solvers::Base(solver(backend), Box::new(QpProblem::zeroed())),
+            (TorqueLaw::Optimal, backend) => Solvers::Internal(Stage::new(backend), Stage::new(backend)),
+            (_, backend) => Solvers::Base(Stage::new(backend), Stage::new(backend)),
         };
         Controller { settings, kernels, outputs: Box::default(), solvers, safe_tau }
     }
@@ -150,7 +209,8 @@ impl<K: Kernels> Controller<K> {
         &self.outputs
     }
 
-    /// One control tick.
+    /// One control tick. Whatever the input, the torques returned are finite
+    /// and within `settings.torque_limits`.
     pub fn tick(&mut self, input: &TickInput) -> TickOutput {
         match self.try_tick(input) {
             Ok(out) => out,
@@ -168,14 +228,17 @@ impl<K: Kernels> Controller<K> {
             fallback: Fallback::SafeTorques,
             error: Some(error),
             qp_time_ns: 0,
+            stability_slack: 0.0,
+            friction_slack: 0.0,
         };
-        TickOutput { tau: self.safe_tau, diagnostics }
+        TickOutput { tau: clamp_torques(&self.safe_tau, &self.settings.torque_limits), diagnostics }
     }
 
     fn try_tick(&mut self, input: &TickInput) -> Result<TickOutput, TickError> {
         if !input.q.iter().chain(&input.qd).all(|v| v.is_finite()) {
             return Err(TickError::NonFiniteState);
         }
+        check_bounds(&self.settings.state_bounds, input)?;
         self.kernels.all(&input.q, &input.qd, &mut self.outputs);
         check_legs(&self.outputs)?;
         let reduced = Reduced::new(&self.outputs);
@@ -185,16 +248,16 @@ impl<K: Kernels> Controller<K> {
         let context = QpContext { settings: &self.settings, input, acc_desired: &acc_desired, edges: &edges };
         let started = Instant::now();
         let solved = match &mut self.solvers {
-            Solvers::Base(solver, problem) => {
+            Solvers::Base(plain, elastic) => {
                 let torques =
                     reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
-                solve_law(solver.as_mut(), problem, &context, &forces, &torques)
+                solve_law(plain, elastic, &context, &forces, &torques)
             }
-            Solvers::Internal(solver, problem) => {
+            Solvers::Internal(plain, elastic) => {
                 let basis = reduced.internal_force_basis().ok_or(TickError::DegenerateSupport)?;
                 let forces = with_internal(&forces, &basis);
                 let torques = reduced.torques_realising(&forces);
-                solve_law(solver.as_mut(), problem, &context, &forces, &torques)
+                solve_law(plain, elastic, &context, &forces, &torques)
             }
         };
         let qp_time_ns = started.elapsed().as_nanos() as u64;
@@ -209,6 +272,8 @@ impl<K: Kernels> Controller<K> {
             fallback: solved.fallback,
             error: None,
             qp_time_ns,
+            stability_slack: solved.slack[0],
+            friction_slack: solved.slack[1],
         };
         Ok(TickOutput { tau: solved.tau, diagnostics })
     }
@@ -223,12 +288,34 @@ impl<K: Kernels> Controller<K> {
     }
 }
 
-fn solver<const N: usize>(backend: Backend) -> Box<dyn QpSolver<N, ROWS> + Send> {
+fn solver<const N: usize, const M: usize>(backend: Backend) -> Box<dyn QpSolver<N, M> + Send> {
     match backend {
-        Backend::Dense => Box::new(DenseQp::<N, ROWS>::new(DenseQpSettings::default())),
+        Backend::Dense => Box::new(DenseQp::<N, M>::new(DenseQpSettings::default())),
         #[cfg(feature = "clarabel")]
-        Backend::Clarabel => Box::new(ClarabelQp::<N, ROWS>::new(ClarabelQpSettings::default())),
+        Backend::Clarabel => Box::new(ClarabelQp::<N, M>::new(ClarabelQpSettings::default())),
     }
+}
+
+/// Refuses a state with a coordinate outside `bounds`, naming the first one.
+fn check_bounds(bounds: &StateBounds, input: &TickInput) -> Result<(), TickError> {
+    for i in 0..18 {
+        let (value, lower, upper) = (input.q[i], bounds.q_lower[i], bounds.q_upper[i]);
+        if !(lower..=upper).contains(&value) {
+            return Err(TickError::StateOutOfBounds { coordinate: i, value, lower, upper });
+        }
+    }
+    for i in 0..18 {
+        let (value, limit) = (input.qd[i], bounds.qd_max[i]);
+        if value.abs() > limit {
+            return Err(TickError::StateOutOfBounds { coordinate: 18 + i, value, lower: -limit, upper: limit });
+        }
+    }
+    Ok(())
+}
+
+/// `tau` clamped into `±|limit|`, a non-finite entry replaced by 0.
+fn clamp_torques(tau: &[f64; 12], limits: &[f64; 12]) -> [f64; 12] {
+    std::array::from_fn(|j| if tau[j].is_finite() { tau[j].clamp(-limits[j].abs(), limits[j].abs()) } else { 0.0 })
 }
 
 /// `β̈_d = K_p (β_d − β) + K_v (β̇_d − β̇)` (Eq. 24).
@@ -295,6 +382,8 @@ struct Solved {
     tau: [f64; 12],
     info: QpInfo,
     fallback: Fallback,
+    /// Largest slack of a stability and of a friction row (elastic QP), N·m and N.
+    slack: [f64; 2],
 }
 
 trait AsAffine<const N: usize> {
@@ -313,20 +402,6 @@ impl AsAffine<12> for Affine12<12> {
     }
 }
 
-/// The QP is tried with fewer row groups until one is solved: all rows; no
-/// stability rows; torque rows only. If none is, the tick holds (`β̈ = 0`).
-fn fallback_tiers(s: &ControllerSettings) -> [(RowGroups, Fallback); 3] {
-    let stability = s.stability != StabilityModel::None;
-    [
-        (RowGroups { stability, friction: s.friction_rows, torque: true }, Fallback::None),
-        (
-            RowGroups { stability: false, friction: s.friction_rows, torque: true },
-            Fallback::WithoutStabilityRows,
-        ),
-        (RowGroups { stability: false, friction: false, torque: true }, Fallback::TorqueRowsOnly),
-    ]
-}
-
 /// What every law's QP is built from, besides its force and torque maps.
 struct QpContext<'a> {
     settings: &'a ControllerSettings,
@@ -335,10 +410,25 @@ struct QpContext<'a> {
     edges: &'a ([[f64; 6]; 4], [f64; 4]),
 }
 
-/// Builds and solves the QP, with the fallbacks, and maps x back to β̈, F and τ.
-fn solve_law<const N: usize, A: AsAffine<N>>(
-    solver: &mut dyn QpSolver<N, ROWS>,
-    problem: &mut QpProblem<N, ROWS>,
+/// Relative tolerance on `|τ| ≤ τ_max` for a solver's answer to count as
+/// feasible (the dense solver's row tolerance is 1e-10 of the bound).
+const TORQUE_TOLERANCE: f64 = 1e-6;
+
+/// Whether `x` is finite and its torques are finite and within the limits
+/// (to [`TORQUE_TOLERANCE`]): no solver's answer is used otherwise.
+fn usable<const N: usize>(x: &[f64; N], torques: &Affine12<N>, limits: &[f64; 12]) -> bool {
+    let tau = torques.at(&SVector::<f64, N>::from(*x));
+    x.iter().all(|v| v.is_finite())
+        && tau.iter().zip(limits).all(|(t, l)| t.is_finite() && t.abs() <= l.abs() * (1.0 + TORQUE_TOLERANCE))
+}
+
+/// Builds and solves the QP and maps x back to β̈, F and τ. If the full QP
+/// has no usable answer, the elastic QP is solved instead (stability and
+/// friction rows soft, torque rows hard); if that has none either, the tick
+/// holds (`β̈ = 0`). The torques are clamped into their limits in every case.
+fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
+    plain: &mut Stage<N, ROWS>,
+    elastic: &mut Stage<NE, ELASTIC_ROWS>,
     context: &QpContext,
     forces: &A,
     torques: &A,
@@ -355,33 +445,33 @@ fn solve_law<const N: usize, A: AsAffine<N>>(
         torques: &torques,
         torque_limits: &s.torque_limits,
     };
+    let problem = &mut *plain.problem;
     qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization);
+    let groups = RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
+    qp_rows::write_rows(problem, &data, groups);
     let mut x = [0.0; N];
-    let (mut info, mut fallback) = (QpInfo::failed(QpStatus::Infeasible), Fallback::Hold);
-    for (groups, tier) in fallback_tiers(s) {
-        qp_rows::write_rows(problem, &data, groups);
-        info = solver.solve(problem, &mut x);
-        if info.status == QpStatus::Solved {
-            fallback = tier;
-            break;
+    let (mut info, mut fallback, mut slack) = (plain.solver.solve(problem, &mut x), Fallback::None, [0.0; 2]);
+    if info.status != QpStatus::Solved || !usable(&x, &torques, &s.torque_limits) {
+        qp_rows::write_elastic(problem, &mut elastic.problem);
+        let mut xe = [0.0; NE];
+        info = elastic.solver.solve(&elastic.problem, &mut xe);
+        x = std::array::from_fn(|i| xe[i]);
+        fallback = Fallback::Elastic;
+        let largest = |rows: std::ops::Range<usize>| rows.map(|r| xe[N + r - STABILITY]).fold(0.0, f64::max);
+        slack = [largest(STABILITY..FRICTION), largest(FRICTION..TORQUE)];
+        if info.status != QpStatus::Solved || !usable(&x, &torques, &s.torque_limits) {
+            (x, fallback, slack) = ([0.0; N], Fallback::Hold, [0.0; 2]);
         }
-    }
-    if fallback == Fallback::Hold {
-        x = [0.0; N];
     }
     let xv = SVector::<f64, N>::from(x);
     let forces_v = forces.at(&xv);
-    let mut tau_v = torques.at(&xv);
-    if fallback == Fallback::Hold {
-        for (t, limit) in tau_v.iter_mut().zip(&s.torque_limits) {
-            *t = t.clamp(-limit.abs(), limit.abs());
-        }
-    }
+    let tau_v = torques.at(&xv);
     Solved {
         acc: std::array::from_fn(|i| x[i]),
         forces: std::array::from_fn(|i| forces_v[i]),
-        tau: std::array::from_fn(|i| tau_v[i]),
+        tau: clamp_torques(&std::array::from_fn(|i| tau_v[i]), &s.torque_limits),
         info,
         fallback,
+        slack,
     }
 }

@@ -18,6 +18,24 @@ pub const STABILITY: usize = 0;
 pub const FRICTION: usize = 4;
 /// First torque row.
 pub const TORQUE: usize = 24;
+/// Soft rows of the elastic QP: the 4 stability and 20 friction rows, one slack each.
+pub const SOFT_ROWS: usize = TORQUE - STABILITY;
+/// Rows of the elastic QP: the 48 rows, then `s_r ≥ 0` for each soft row.
+pub const ELASTIC_ROWS: usize = ROWS + SOFT_ROWS;
+
+/// Elastic QP: cost per N·m of slack on a stability row (a linear, exact
+/// penalty: a slack stays at the least that makes its row feasible unless that
+/// costs more than this in the β̈ cost). The violations are summed (an L¹
+/// penalty), so the QP violates as few rows as it can, by as little as it can.
+pub const STABILITY_SLACK_LINEAR: f64 = 1.0;
+/// Elastic QP: `H` entry of each stability slack, per (N·m)² (keeps `H` positive definite).
+pub const STABILITY_SLACK_QUADRATIC: f64 = 1.0;
+/// Elastic QP: cost per N of slack on a friction row, 100× the stability
+/// slack's, so the tumbling margin gives way before the friction pyramid (as
+/// the old fallback dropped the stability rows before the friction rows).
+pub const FRICTION_SLACK_LINEAR: f64 = 100.0;
+/// Elastic QP: `H` entry of each friction slack, per N².
+pub const FRICTION_SLACK_QUADRATIC: f64 = 100.0;
 
 /// Which row groups take part.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,6 +94,41 @@ pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, gr
     write_stability(p, d, groups.stability);
     write_friction(p, d, groups.friction);
     write_torque(p, d, groups.torque);
+}
+
+/// Writes the elastic form of `plain` into `elastic` (`NE = N + 24`): the same
+/// cost and rows over `x`, plus one slack `s_r ≥ 0` (variable `N + r`) added
+/// to each stability row (N·m) and each friction row (N), penalised by the
+/// constants above. The torque rows stay hard. A disabled row stays disabled.
+pub fn write_elastic<const N: usize, const NE: usize>(
+    plain: &QpProblem<N, ROWS>,
+    elastic: &mut QpProblem<NE, ELASTIC_ROWS>,
+) {
+    const { assert!(NE == N + SOFT_ROWS, "the elastic QP has one slack per soft row") };
+    elastic.hessian = [[0.0; NE]; NE];
+    elastic.linear = [0.0; NE];
+    for i in 0..N {
+        elastic.hessian[i][..N].copy_from_slice(&plain.hessian[i]);
+        elastic.linear[i] = plain.linear[i];
+    }
+    elastic.n_eq = plain.n_eq;
+    for r in 0..ROWS {
+        elastic.rows[r] = [0.0; NE];
+        elastic.rows[r][..N].copy_from_slice(&plain.rows[r]);
+        elastic.bounds[r] = plain.bounds[r];
+    }
+    for r in STABILITY..TORQUE {
+        let (slack, stability) = (N + r - STABILITY, r < FRICTION);
+        elastic.rows[r][slack] = 1.0;
+        (elastic.hessian[slack][slack], elastic.linear[slack]) = match stability {
+            true => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
+            false => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
+        };
+        let bound_row = ROWS + r - STABILITY;
+        elastic.rows[bound_row] = [0.0; NE];
+        elastic.rows[bound_row][slack] = 1.0;
+        elastic.bounds[bound_row] = 0.0;
+    }
 }
 
 fn write_stability<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, enabled: bool) {

@@ -67,6 +67,69 @@ pub struct ControllerSettings {
     pub torque_limits: [f64; 12],
     /// Total mass for the point-mass (ZMP) model, kg.
     pub total_mass: f64,
+    /// The plausible state envelope; a state outside it is refused.
+    pub state_bounds: StateBounds,
+}
+
+/// The envelope of states the controller acts on (`q` ranges and `|q̇|`
+/// limits, conventions' order: x, y, z, roll, pitch, yaw, then the 12 joints).
+/// A state outside it is refused with [`TickError::StateOutOfBounds`](crate::TickError)
+/// and the safe torques are returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateBounds {
+    /// Lower bound of each coordinate of `q`, m or rad.
+    pub q_lower: [f64; 18],
+    /// Upper bound of each coordinate of `q`, m or rad.
+    pub q_upper: [f64; 18],
+    /// Largest `|q̇|` of each coordinate, m/s or rad/s.
+    pub qd_max: [f64; 18],
+}
+
+/// Default `|x|`, `|y|` bound of the base, m (an odometry frame kilometres wide).
+pub const BASE_XY_MAX: f64 = 1e4;
+/// Default `|z|` bound of the base, m.
+pub const BASE_Z_MAX: f64 = 1e3;
+/// Default `|roll|`, `|pitch|` bound, rad: short of the ZYX Euler singularity at pitch ±π/2.
+pub const BASE_TILT_MAX: f64 = 1.4;
+/// Default `|yaw|` bound, rad (yaw may be unwrapped over many turns).
+pub const BASE_YAW_MAX: f64 = 1e3;
+/// Default `|ẋ|, |ẏ|, |ż|` bound, m/s.
+pub const BASE_SPEED_MAX: f64 = 20.0;
+/// Default bound of the Euler-angle rates, rad/s.
+pub const BASE_ANGULAR_RATE_MAX: f64 = 50.0;
+/// Default joint rate bound, rad/s.
+pub const JOINT_RATE_MAX: f64 = 100.0;
+/// Default joint range where the URDF gives none, rad.
+pub const JOINT_ANGLE_MAX: f64 = 2.0 * std::f64::consts::PI;
+/// How far past its URDF range a joint may be measured before the state is refused, rad.
+pub const JOINT_RANGE_MARGIN: f64 = 0.5;
+
+impl StateBounds {
+    /// The defaults for `robot`: joint ranges from the URDF's `<limit lower upper>`
+    /// widened by [`JOINT_RANGE_MARGIN`] (±[`JOINT_ANGLE_MAX`] where the URDF
+    /// gives none), and the documented constants of this module elsewhere.
+    pub fn for_robot(robot: &Robot) -> Self {
+        let mut b = Self::without_joint_ranges();
+        for (j, range) in robot.joint_ranges.iter().enumerate() {
+            if let Some([lo, hi]) = range {
+                (b.q_lower[6 + j], b.q_upper[6 + j]) = (lo - JOINT_RANGE_MARGIN, hi + JOINT_RANGE_MARGIN);
+            }
+        }
+        b
+    }
+
+    /// The defaults with every joint range ±[`JOINT_ANGLE_MAX`].
+    pub fn without_joint_ranges() -> Self {
+        let base_q = [BASE_XY_MAX, BASE_XY_MAX, BASE_Z_MAX, BASE_TILT_MAX, BASE_TILT_MAX, BASE_YAW_MAX];
+        let base_qd = [BASE_SPEED_MAX, BASE_SPEED_MAX, BASE_SPEED_MAX];
+        let q_upper = std::array::from_fn(|i| if i < 6 { base_q[i] } else { JOINT_ANGLE_MAX });
+        let qd_max = std::array::from_fn(|i| match i {
+            0..=2 => base_qd[i],
+            3..=5 => BASE_ANGULAR_RATE_MAX,
+            _ => JOINT_RATE_MAX,
+        });
+        StateBounds { q_lower: q_upper.map(|v: f64| -v), q_upper, qd_max }
+    }
 }
 
 /// A robot description the controller cannot run on.

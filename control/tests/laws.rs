@@ -35,6 +35,7 @@ fn settings(robot: &Robot, law: TorqueLaw) -> ControllerSettings {
         mu: 0.25,
         torque_limits: robot.torque_limits.map(|l| l.unwrap_or(30.0)),
         total_mass: robot.model.total_mass(),
+        state_bounds: pushrec_control::StateBounds::for_robot(robot),
     }
 }
 

@@ -4,7 +4,7 @@
 
 use pushrec_codegen::Robot;
 use pushrec_control::{
-    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, TorqueLaw,
+    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
 };
 use pushrec_sim::{Ground, Push, SimSettings, Terrain, TerrainKind};
 use serde::Deserialize;
@@ -178,6 +178,7 @@ impl Scenario {
             mu: self.controller_mu(),
             torque_limits: torque_limits(robot)?,
             total_mass: robot.model.total_mass(),
+            state_bounds: StateBounds::for_robot(robot),
         })
     }
 

@@ -55,6 +55,8 @@ fn response(out: &TickOutput) -> Value {
         "qp_status": format!("{:?}", d.qp.status),
         "qp_iterations": d.qp.iterations,
         "fallback": format!("{:?}", d.fallback),
+        "stability_slack": d.stability_slack,
+        "friction_slack": d.friction_slack,
         "acc_desired": d.acc_desired,
         "acc_admissible": d.acc_admissible,
         "forces_predicted": forces,

@@ -1,5 +1,6 @@
-//! Controller faults: non-finite states, a stretched (singular) leg, an
-//! infeasible QP, and sensor noise in the simulator and the sweep.
+//! Controller faults: non-finite states, finite extremes, states outside the
+//! envelope, a stretched (singular) leg, an infeasible QP, and sensor noise in
+//! the simulator and the sweep.
 
 use nalgebra::Matrix3;
 use proptest::prelude::*;
@@ -7,8 +8,8 @@ use pushrec::scenario::Scenario;
 use pushrec::sweep::bisect::{Job, Plan};
 use pushrec::sweep::spec::SweepSpec;
 use pushrec_codegen::{Kernels, Robot};
-use pushrec_control::TorqueLaw;
-use pushrec_control::{Controller, ControllerSettings, Fallback, TickError, TickInput};
+use pushrec_control::{Backend, TorqueLaw};
+use pushrec_control::{Controller, ControllerSettings, Fallback, TickError, TickInput, TickOutput};
 use pushrec_generated::Generated;
 use std::path::Path;
 
@@ -20,8 +21,16 @@ fn robot() -> Robot {
 }
 
 fn controller(law: TorqueLaw, edit: impl FnOnce(&mut ControllerSettings)) -> Controller<Generated> {
+    controller_on(law, Backend::Dense, edit)
+}
+
+fn controller_on(
+    law: TorqueLaw,
+    backend: Backend,
+    edit: impl FnOnce(&mut ControllerSettings),
+) -> Controller<Generated> {
     let mut scenario = Scenario::parse(CASE_A).expect("case A");
-    scenario.control.torque_law = law;
+    (scenario.control.torque_law, scenario.control.backend) = (law, backend);
     let mut settings = scenario.controller_settings(&robot()).expect("settings");
     edit(&mut settings);
     Controller::new(settings, Generated, SAFE)
@@ -43,6 +52,74 @@ fn input(q: [f64; 18], qd: [f64; 18]) -> TickInput {
 
 fn law() -> impl Strategy<Value = TorqueLaw> {
     prop_oneof![Just(TorqueLaw::Paper), Just(TorqueLaw::Consistent), Just(TorqueLaw::Optimal)]
+}
+
+const LAWS: [TorqueLaw; 3] = [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal];
+const BACKENDS: [Backend; 2] = [Backend::Dense, Backend::Clarabel];
+
+/// Checks the promise of `Controller::tick`: finite torques within the limits (the
+/// limits read from the URDF here, not from the controller).
+fn assert_torques_within_limits(out: &TickOutput, what: &str) {
+    let limits = pushrec_control::torque_limits(&robot()).expect("limits");
+    for (j, (t, limit)) in out.tau.iter().zip(limits).enumerate() {
+        assert!(t.is_finite() && t.abs() <= limit, "{what}: tau[{j}] = {t} (limit {limit}), {:?}", out.diagnostics);
+    }
+}
+
+/// A finite extreme: sign × 10^exponent.
+fn extreme() -> impl Strategy<Value = f64> {
+    (any::<bool>(), -3.0..300.0f64).prop_map(|(negative, e)| if negative { -(10f64.powf(e)) } else { 10f64.powf(e) })
+}
+
+/// One coordinate at a time (q then q̇), every law and backend, magnitudes
+/// 1e-3 … 1e300 of both signs, set on the standing robot: the torques are finite
+/// and within the limits on every tick, and a value outside the envelope is
+/// refused naming that coordinate.
+#[test]
+fn finite_extremes_one_coordinate_at_a_time_stay_within_the_limits() {
+    let bounds = pushrec_control::StateBounds::for_robot(&robot());
+    let magnitudes = [1e-3, 1.0, 30.0, 1e3, 1e8, 1e12, 1e20, 1e100, 1e155, 1e200, 1e300];
+    for law in LAWS {
+        for backend in BACKENDS {
+            let mut c = controller_on(law, backend, |_| {});
+            for at in 0..36 {
+                for value in magnitudes.iter().flat_map(|m| [*m, -m]) {
+                    let (mut q, mut qd) = (standing(), [0.0; 18]);
+                    let (lower, upper) = match at < 18 {
+                        true => (bounds.q_lower[at], bounds.q_upper[at]),
+                        false => (-bounds.qd_max[at - 18], bounds.qd_max[at - 18]),
+                    };
+                    let what = format!("{law:?} {backend:?} coordinate {at} = {value:e}");
+                    if at < 18 { q[at] = value } else { qd[at - 18] = value }
+                    let out = c.tick(&input(q, qd));
+                    assert_torques_within_limits(&out, &what);
+                    if !(lower..=upper).contains(&value) {
+                        let expected = TickError::StateOutOfBounds { coordinate: at, value, lower, upper };
+                        assert_eq!(out.diagnostics.error, Some(expected), "{what}");
+                        assert_eq!(out.diagnostics.fallback, Fallback::SafeTorques, "{what}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The examples: every rate 1e8, 1e12, 1e100, 1e155, and a base x of 1e20 m.
+#[test]
+fn the_reported_extremes_are_refused_by_name() {
+    for law in LAWS {
+        let mut c = controller(law, |_| {});
+        for rate in [1e8, 1e12, 1e100, 1e155] {
+            let out = c.tick(&input(standing(), [rate; 18]));
+            let message = out.diagnostics.error.expect("refused").to_string();
+            assert_eq!(message, format!("state refused: rate of x = {rate:e} m/s is outside [-2e1, 2e1]"));
+            assert_torques_within_limits(&out, &message);
+        }
+        let mut q = standing();
+        q[0] = 1e20;
+        let message = c.tick(&input(q, [0.0; 18])).diagnostics.error.expect("refused").to_string();
+        assert_eq!(message, "state refused: x = 1e20 m is outside [-1e4, 1e4]");
+    }
 }
 
 proptest! {
@@ -67,35 +144,81 @@ proptest! {
         let mut q = standing();
         (q[6 + 3 * leg], q[7 + 3 * leg], q[8 + 3 * leg]) = (haa, 0.0, 0.0);
         let out = controller(law, |_| {}).tick(&input(q, [0.0; 18]));
-        // The leg index reported is not always the stretched one (see the report): only the kind is checked.
-        prop_assert!(matches!(out.diagnostics.error, Some(TickError::SingularLeg(_))), "leg {}: {:?}", leg, out.diagnostics.error);
+        prop_assert_eq!(out.diagnostics.error, Some(TickError::SingularLeg(leg)));
         prop_assert_eq!(out.tau, SAFE);
     }
 
     #[test]
     fn far_out_states_never_give_non_finite_torques(law in law(), q in proptest::array::uniform18(-1e3..1e3f64), qd in proptest::array::uniform18(-1e4..1e4f64)) {
         let out = controller(law, |_| {}).tick(&input(q, qd));
-        prop_assert!(out.tau.iter().all(|t| t.is_finite()), "{:?} -> {:?}", out.diagnostics.error, out.tau);
+        assert_torques_within_limits(&out, "far out");
+    }
+
+    /// Every coordinate at once, mixed signs, magnitudes 1e-3 … 1e300 (and the
+    /// standing state with small mixed offsets, so that some ticks get past the
+    /// envelope check), every law and backend.
+    #[test]
+    fn mixed_extremes_stay_within_the_limits(
+        law in law(),
+        clarabel in any::<bool>(),
+        q_far in proptest::array::uniform18(extreme()),
+        qd_far in proptest::array::uniform18(extreme()),
+        scale in prop_oneof![Just(0.0), Just(1e-3), Just(1e-1), Just(1.0)],
+    ) {
+        let backend = if clarabel { Backend::Clarabel } else { Backend::Dense };
+        let mut c = controller_on(law, backend, |_| {});
+        let stand = standing();
+        let near: [f64; 18] = std::array::from_fn(|i| stand[i] + scale * q_far[i].signum() * q_far[i].abs().min(1.0));
+        let rates: [f64; 18] = std::array::from_fn(|i| scale * qd_far[i].signum() * qd_far[i].abs().min(10.0));
+        for (q, qd) in [(q_far, qd_far), (near, rates), (near, qd_far), (q_far, rates)] {
+            let out = c.tick(&input(q, qd));
+            assert_torques_within_limits(&out, &format!("{law:?} {backend:?} {q:?} {qd:?}"));
+        }
     }
 }
 
-/// A settings edit that makes a row group infeasible, and the fallback expected.
-type Infeasible = (&'static str, fn(&mut ControllerSettings), Fallback);
+/// A settings edit that makes a row group infeasible, and which slack must take it up.
+type Infeasible = (&'static str, fn(&mut ControllerSettings), Group);
 
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Group {
+    Stability,
+    Friction,
+}
+
+/// An infeasible row group is relaxed by the elastic QP, never dropped: the
+/// slack reported covers the violation of every row of that group, recomputed
+/// here from the predicted forces and edge moments.
 #[test]
-fn an_infeasible_qp_takes_the_fallbacks() {
+fn an_infeasible_qp_is_solved_elastically() {
     let q = standing();
     let cases: [Infeasible; 2] = [
-        ("edge margin", |s| s.min_edge_moment = 1e4, Fallback::WithoutStabilityRows),
-        ("normal force", |s| s.min_normal_force = 1e4, Fallback::TorqueRowsOnly),
+        ("edge margin", |s| s.min_edge_moment = 1e4, Group::Stability),
+        ("normal force", |s| s.min_normal_force = 1e4, Group::Friction),
     ];
-    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
-        for (what, edit, expected) in cases {
-            let mut c = controller(law, edit);
-            let out = c.tick(&input(q, [0.0; 18]));
-            assert_eq!(out.diagnostics.fallback, expected, "{law:?}, infeasible {what}");
-            assert_eq!(out.diagnostics.error, None);
-            assert!(out.tau.iter().all(|t| t.is_finite()), "{law:?} {what}: {:?}", out.tau);
+    for law in LAWS {
+        for backend in BACKENDS {
+            for (what, edit, group) in cases {
+                let mut c = controller_on(law, backend, edit);
+                let s = c.settings().clone();
+                let out = c.tick(&input(q, [0.0; 18]));
+                let d = &out.diagnostics;
+                let what = format!("{law:?} {backend:?}, infeasible {what}");
+                assert_eq!(d.fallback, Fallback::Elastic, "{what}");
+                assert_eq!(d.error, None, "{what}");
+                assert_torques_within_limits(&out, &what);
+                let slack = if group == Group::Stability { d.stability_slack } else { d.friction_slack };
+                assert!(slack > 1.0, "{what}: slack {slack}");
+                let tol = 1e-6 * (1.0 + s.min_edge_moment.max(s.min_normal_force));
+                for m in d.edge_moments {
+                    assert!(m + d.stability_slack >= s.min_edge_moment - tol, "{what}: edge {m}, {d:?}");
+                }
+                let mu = s.mu / std::f64::consts::SQRT_2;
+                for [ft1, ft2, fn_] in d.forces_predicted {
+                    let rows = [mu * fn_ - ft1, mu * fn_ + ft1, mu * fn_ - ft2, mu * fn_ + ft2, fn_ - s.min_normal_force];
+                    assert!(rows.iter().all(|r| r + d.friction_slack >= -tol), "{what}: rows {rows:?}, {d:?}");
+                }
+            }
         }
     }
 }
