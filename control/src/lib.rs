@@ -122,8 +122,8 @@ pub struct Diagnostics {
 
 /// Names of the 18 coordinates of `q` in the conventions' order (base, then legs LF, LH, RH, RF).
 pub const COORDINATES: [&str; 18] = [
-    "x", "y", "z", "roll", "pitch", "yaw", "LF_HAA", "LF_HFE", "LF_KFE", "LH_HAA", "LH_HFE", "LH_KFE", "RH_HAA",
-    "RH_HFE", "RH_KFE", "RF_HAA", "RF_HFE", "RF_KFE",
+    "x", "y", "z", "roll", "pitch", "yaw", "LF_HAA", "LF_HFE", "LF_KFE", "LH_HAA", "LH_HFE", "LH_KFE",
+    "RH_HAA", "RH_HFE", "RH_KFE", "RF_HAA", "RF_HFE", "RF_KFE",
 ];
 
 /// `q[i]`'s name, or `rate of …` for `q̇` (`coordinate` in `18..36`).
@@ -307,7 +307,12 @@ fn check_bounds(bounds: &StateBounds, input: &TickInput) -> Result<(), TickError
     for i in 0..18 {
         let (value, limit) = (input.qd[i], bounds.qd_max[i]);
         if value.abs() > limit {
-            return Err(TickError::StateOutOfBounds { coordinate: 18 + i, value, lower: -limit, upper: limit });
+            return Err(TickError::StateOutOfBounds {
+                coordinate: 18 + i,
+                value,
+                lower: -limit,
+                upper: limit,
+            });
         }
     }
     Ok(())
@@ -315,7 +320,13 @@ fn check_bounds(bounds: &StateBounds, input: &TickInput) -> Result<(), TickError
 
 /// `tau` clamped into `±|limit|`, a non-finite entry replaced by 0.
 fn clamp_torques(tau: &[f64; 12], limits: &[f64; 12]) -> [f64; 12] {
-    std::array::from_fn(|j| if tau[j].is_finite() { tau[j].clamp(-limits[j].abs(), limits[j].abs()) } else { 0.0 })
+    std::array::from_fn(|j| {
+        if tau[j].is_finite() {
+            tau[j].clamp(-limits[j].abs(), limits[j].abs())
+        } else {
+            0.0
+        }
+    })
 }
 
 /// `β̈_d = K_p (β_d − β) + K_v (β̇_d − β̇)` (Eq. 24).
@@ -447,7 +458,8 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     };
     let problem = &mut *plain.problem;
     qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization);
-    let groups = RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
+    let groups =
+        RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
     qp_rows::write_rows(problem, &data, groups);
     let mut x = [0.0; N];
     let (mut info, mut fallback, mut slack) = (plain.solver.solve(problem, &mut x), Fallback::None, [0.0; 2]);

@@ -62,13 +62,18 @@ const BACKENDS: [Backend; 2] = [Backend::Dense, Backend::Clarabel];
 fn assert_torques_within_limits(out: &TickOutput, what: &str) {
     let limits = pushrec_control::torque_limits(&robot()).expect("limits");
     for (j, (t, limit)) in out.tau.iter().zip(limits).enumerate() {
-        assert!(t.is_finite() && t.abs() <= limit, "{what}: tau[{j}] = {t} (limit {limit}), {:?}", out.diagnostics);
+        assert!(
+            t.is_finite() && t.abs() <= limit,
+            "{what}: tau[{j}] = {t} (limit {limit}), {:?}",
+            out.diagnostics
+        );
     }
 }
 
 /// A finite extreme: sign × 10^exponent.
 fn extreme() -> impl Strategy<Value = f64> {
-    (any::<bool>(), -3.0..300.0f64).prop_map(|(negative, e)| if negative { -(10f64.powf(e)) } else { 10f64.powf(e) })
+    (any::<bool>(), -3.0..300.0f64)
+        .prop_map(|(negative, e)| if negative { -(10f64.powf(e)) } else { 10f64.powf(e) })
 }
 
 /// One coordinate at a time (q then q̇), every law and backend, magnitudes
@@ -90,7 +95,11 @@ fn finite_extremes_one_coordinate_at_a_time_stay_within_the_limits() {
                         false => (-bounds.qd_max[at - 18], bounds.qd_max[at - 18]),
                     };
                     let what = format!("{law:?} {backend:?} coordinate {at} = {value:e}");
-                    if at < 18 { q[at] = value } else { qd[at - 18] = value }
+                    if at < 18 {
+                        q[at] = value
+                    } else {
+                        qd[at - 18] = value
+                    }
                     let out = c.tick(&input(q, qd));
                     assert_torques_within_limits(&out, &what);
                     if !(lower..=upper).contains(&value) {
@@ -215,8 +224,17 @@ fn an_infeasible_qp_is_solved_elastically() {
                 }
                 let mu = s.mu / std::f64::consts::SQRT_2;
                 for [ft1, ft2, fn_] in d.forces_predicted {
-                    let rows = [mu * fn_ - ft1, mu * fn_ + ft1, mu * fn_ - ft2, mu * fn_ + ft2, fn_ - s.min_normal_force];
-                    assert!(rows.iter().all(|r| r + d.friction_slack >= -tol), "{what}: rows {rows:?}, {d:?}");
+                    let rows = [
+                        mu * fn_ - ft1,
+                        mu * fn_ + ft1,
+                        mu * fn_ - ft2,
+                        mu * fn_ + ft2,
+                        fn_ - s.min_normal_force,
+                    ];
+                    assert!(
+                        rows.iter().all(|r| r + d.friction_slack >= -tol),
+                        "{what}: rows {rows:?}, {d:?}"
+                    );
                 }
             }
         }
