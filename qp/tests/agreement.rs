@@ -152,7 +152,8 @@ fn inconsistent_equalities_are_infeasible() {
     // A consistent duplicate is redundant, not infeasible.
     p.bounds[1] = p.bounds[0];
     assert_eq!(cold::<6, 48>().solve(&p, &mut x).status, QpStatus::Solved);
-    assert!(rel_diff(&x, &quadprog_solve(&p).unwrap_or_default()) < TOL);
+    let reference = quadprog_solve(&p).expect("quadprog solves the problem with a consistent duplicate");
+    assert!(rel_diff(&x, &reference) < TOL);
 }
 
 #[test]

@@ -5,7 +5,7 @@
 use pushrec::scenario::Scenario;
 use pushrec_codegen::{KernelOutputs, Kernels};
 use pushrec_control::{Backend, TorqueLaw};
-use pushrec_control::{Controller, TickInput};
+use pushrec_control::{Controller, Fallback, TickError, TickInput};
 use pushrec_generated::Generated;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -113,12 +113,56 @@ fn generated_kernels_allocate_nothing() {
 }
 
 #[test]
-fn clarabel_tick_allocations_are_reported() {
+fn clarabel_tick_allocates_exactly_once() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let s = scenario(TorqueLaw::Paper, Backend::Clarabel);
-    let inputs = recorded_inputs(&s);
-    let n = allocations_over(&mut controller(&s), &inputs);
-    let per_tick = n as f64 / inputs.len() as f64;
-    println!("clarabel backend: {per_tick:.2} heap allocations per tick over {} ticks", inputs.len());
-    assert!(per_tick > 0.0, "Clarabel was expected to allocate inside solve");
+    for law in [TorqueLaw::Paper, TorqueLaw::Optimal] {
+        let s = scenario(law, Backend::Clarabel);
+        let inputs = recorded_inputs(&s);
+        let n = allocations_over(&mut controller(&s), &inputs);
+        println!("clarabel backend, {law:?}: {n} heap allocations over {} ticks", inputs.len());
+        assert_eq!(n, inputs.len(), "{law:?}: the README claims exactly one allocation per tick");
+    }
+}
+
+#[test]
+fn the_fallback_tiers_allocate_nothing() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    for law in [TorqueLaw::Paper, TorqueLaw::Optimal] {
+        let mut s = scenario(law, Backend::Dense);
+        if let Some(p) = &mut s.push {
+            p.force = 3000.0;
+        }
+        let inputs = recorded_inputs(&s);
+        let mut c = controller(&s);
+        let fallbacks: Vec<Fallback> = inputs.iter().map(|i| c.tick(i).diagnostics.fallback).collect();
+        for tier in [Fallback::WithoutStabilityRows, Fallback::TorqueRowsOnly] {
+            assert!(fallbacks.contains(&tier), "{law:?}: the recorded run never took {tier:?}");
+        }
+        let n = allocations_over(&mut controller(&s), &inputs);
+        assert_eq!(n, 0, "{law:?}: {n} allocations over {} ticks with fallbacks", inputs.len());
+    }
+}
+
+#[test]
+fn refused_states_allocate_nothing() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let s = scenario(TorqueLaw::Optimal, Backend::Dense);
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let good = TickInput {
+        q: robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]),
+        qd: [0.0; 18],
+        base_desired: [0.0, 0.0, 0.3735, 0.0, 0.0, 0.0],
+        base_rate_desired: [0.0; 6],
+        contact_frames: [nalgebra::Matrix3::identity(); 4],
+    };
+    let mut nan = good.clone();
+    nan.qd[9] = f64::NAN;
+    let mut stretched = good.clone();
+    (stretched.q[7], stretched.q[8]) = (0.0, 0.0);
+    let mut c = controller(&s);
+    assert_eq!(c.tick(&nan).diagnostics.error, Some(TickError::NonFiniteState));
+    assert!(matches!(c.tick(&stretched).diagnostics.error, Some(TickError::SingularLeg(_))));
+    let inputs = [good, nan, stretched];
+    let n = allocations_over(&mut c, &inputs.repeat(100));
+    assert_eq!(n, 0, "{n} allocations over refused and good ticks");
 }

@@ -5,6 +5,10 @@ use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
 fn run(args: &[&str], input: &str) -> Output {
+    run_bytes(args, input.as_bytes())
+}
+
+fn run_bytes(args: &[&str], input: &[u8]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_pushrec"))
         .args(args)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
@@ -13,7 +17,7 @@ fn run(args: &[&str], input: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("pushrec starts");
-    child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("write");
+    child.stdin.take().expect("stdin").write_all(input).expect("write");
     child.wait_with_output().expect("pushrec ends")
 }
 
@@ -104,4 +108,17 @@ fn bad_scenario_is_reported_with_its_field() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn kernels_refuses_a_line_that_is_not_utf8_with_its_number() {
+    let mut input = format!("{}\n", state_line()).into_bytes();
+    input.extend_from_slice(b"{\"q\": [\xff]}\n");
+    input.extend_from_slice(format!("{}\n", state_line()).as_bytes());
+    let out = run_bytes(&["kernels"], &input);
+    assert_eq!(out.status.code(), Some(1), "exit code");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 2: the line is not valid UTF-8"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1, "only the first line is answered");
 }

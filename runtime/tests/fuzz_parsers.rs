@@ -30,6 +30,56 @@ const SPEC_FIELDS: [(&str, &str); 6] = [
     ("durations[0]", "durations = [0.1"),
 ];
 
+/// A field's allowed range as the README and the error messages state it.
+/// `cross` is a further lower bound that another field imposes in the file
+/// under test (an error then names one of the listed fields instead).
+struct Range {
+    field: &'static str,
+    lo: f64,
+    hi: f64,
+    cross: Option<(f64, &'static [&'static str])>,
+}
+
+impl Range {
+    const fn new(field: &'static str, lo: f64, hi: f64) -> Range {
+        Range { field, lo, hi, cross: None }
+    }
+    fn own(&self, v: f64) -> bool {
+        v.is_finite() && self.lo <= v && v <= self.hi
+    }
+    fn contains(&self, v: f64) -> bool {
+        self.own(v) && self.cross.is_none_or(|(least, _)| v >= least)
+    }
+    /// The fields an error for `v` may name.
+    fn named(&self, v: f64) -> Vec<&'static str> {
+        match self.cross {
+            Some((_, others)) if self.own(v) => others.to_vec(),
+            _ => vec![self.field],
+        }
+    }
+}
+
+/// The ranges of the fields the proptests below probe in case A
+/// (case A's push ends at 0.6 s and its last snapshot is at 4 s).
+const SCENARIO_RANGES: [Range; 6] = [
+    Range { field: "duration", lo: 1e-3, hi: 600.0, cross: Some((4.0, &["push.start", "snapshots["])) },
+    Range::new("terrain.mu", 0.0, 10.0),
+    Range::new("push.force", 0.0, 1e5),
+    Range::new("push.start", 0.0, 8.0),
+    Range::new("push.duration", 0.0, 8.0),
+    Range::new("control.kp[0]", 0.0, 1e6),
+];
+
+/// The same for quick.toml (its dwell is 0.5 s, so the horizon must be longer).
+const SPEC_RANGES: [Range; 6] = [
+    Range { field: "bisection.upper", lo: 0.0, hi: 1e5, cross: Some((f64::MIN_POSITIVE, &["bisection.upper"])) },
+    Range::new("bisection.tolerance", 1e-3, 1e5),
+    Range { field: "bisection.horizon", lo: 0.01, hi: 600.0, cross: Some((0.5, &["criterion.dwell"])) },
+    Range::new("criterion.position", 1e-6, 1.0),
+    Range::new("criterion.dwell", 0.0, 3.0),
+    Range::new("durations[0]", 1e-3, 10.0),
+];
+
 /// A TOML literal for any f64 (TOML spells the non-finite ones nan, inf, -inf).
 fn toml_number(v: f64) -> String {
     match v {
@@ -102,8 +152,13 @@ proptest! {
         let (field, pattern) = SCENARIO_FIELDS[k];
         let text = with_value(CASE_A, pattern, &toml_number(v));
         prop_assert_ne!(&text, CASE_A, "pattern {} not found", pattern);
-        if let Err(e) = Scenario::parse(&text) {
-            prop_assert!(e.message.contains(field) || e.message.contains("push.start"), "{}: {}", field, e);
+        let range = SCENARIO_RANGES.iter().find(|r| r.field == field).expect("field has a range");
+        match Scenario::parse(&text) {
+            Ok(_) => prop_assert!(range.contains(v), "{} = {} was accepted", field, v),
+            Err(e) => {
+                prop_assert!(!range.contains(v), "{} = {} was refused: {}", field, v, e);
+                prop_assert!(range.named(v).iter().any(|f| e.message.starts_with(f)), "{}: {}", field, e);
+            }
         }
     }
 
@@ -126,9 +181,14 @@ proptest! {
         let (field, pattern) = SPEC_FIELDS[k];
         let text = with_value(QUICK, pattern, &toml_number(v));
         prop_assert_ne!(&text, QUICK, "pattern {} not found", pattern);
-        if let Err(e) = SweepSpec::parse(&text, "quick.toml") {
-            let m = e.to_string();
-            prop_assert!(m.contains(field) || m.contains("criterion.dwell"), "{}: {}", field, m);
+        let range = SPEC_RANGES.iter().find(|r| r.field == field).expect("field has a range");
+        match SweepSpec::parse(&text, "quick.toml") {
+            Ok(_) => prop_assert!(range.contains(v), "{} = {} was accepted", field, v),
+            Err(e) => {
+                let m = e.to_string();
+                prop_assert!(!range.contains(v), "{} = {} was refused: {}", field, v, m);
+                prop_assert!(range.named(v).iter().any(|f| m.starts_with(&format!("quick.toml: {f}"))), "{}: {}", field, m);
+            }
         }
     }
 
@@ -232,4 +292,159 @@ fn on_violation_is_read_from_the_scenario() {
     let stop = pushrec::scenario::Scenario::parse(&text("on_violation = \"stop\"")).unwrap();
     assert_eq!(stop.sim.on_violation, pushrec_sim::OnViolation::Stop);
     assert!(pushrec::scenario::Scenario::parse(&text("on_violation = \"maybe\"")).is_err());
+}
+
+/// A small scenario in which no field constrains another's range.
+const PLAIN: &str = r#"
+name = "plain"
+duration = 8.0
+snapshots = []
+[control]
+kp = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+kv = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+mu = 0.5
+[terrain]
+kind = "flat"
+mu = 0.25
+[push]
+force = 100.0
+direction = [1.0, 1.0, 0.0]
+point = [0.0, 0.0, 0.0]
+start = 0.0
+duration = 0.0
+[sim]
+"#;
+
+/// Every numeric scenario field with the range the validator must enforce.
+fn every_scenario_range() -> Vec<(String, f64, f64)> {
+    let mut ranges: Vec<(String, f64, f64)> = [
+        ("duration", 1e-3, 600.0),
+        ("control.rate_hz", 10.0, 1e5),
+        ("control.min_edge_moment", 0.0, 1e4),
+        ("control.min_normal_force", 0.0, 1e4),
+        ("control.force_regularization", 0.0, 1e3),
+        ("control.pyramid_rotation_deg", -90.0, 90.0),
+        ("control.mu", 0.0, 10.0),
+        ("terrain.mu", 0.0, 10.0),
+        ("terrain.incline_deg", -45.0, 45.0),
+        ("terrain.stiffness", 1.0, 1e9),
+        ("terrain.damping", 0.0, 1e7),
+        ("push.force", 0.0, 1e5),
+        ("push.start", 0.0, 8.0),
+        ("push.duration", 0.0, 8.0),
+        ("sim.baumgarte_hz", 0.0, 1e4),
+        ("sim.noise_q", 0.0, 1.0),
+        ("sim.noise_qd", 0.0, 10.0),
+    ]
+    .iter()
+    .map(|&(f, lo, hi)| (f.to_string(), lo, hi))
+    .collect();
+    for (key, lo, hi) in [("kp", 0.0, 1e6), ("kv", 0.0, 1e6), ("weights", 1e-9, 1e9)] {
+        ranges.extend((0..6).map(|i| (format!("control.{key}[{i}]"), lo, hi)));
+    }
+    for (key, lo, hi) in [("direction", -1e3, 1e3), ("point", -10.0, 10.0)] {
+        ranges.extend((0..3).map(|i| (format!("push.{key}[{i}]"), lo, hi)));
+    }
+    ranges
+}
+
+/// `text` with `path` ("table.key" or "table.key[i]") set to `value`.
+fn set_field(text: &str, path: &str, value: toml::Value) -> String {
+    let mut doc: toml::Table = text.parse().expect("base parses");
+    let (path, index) = match path.split_once('[') {
+        Some((p, i)) => (p, Some(i.trim_end_matches(']').parse::<usize>().expect("index"))),
+        None => (path, None),
+    };
+    let (table, key) = path.rsplit_once('.').map_or((None, path), |(t, k)| (Some(t), k));
+    let table = match table {
+        Some(t) => doc.get_mut(t).and_then(toml::Value::as_table_mut).expect("table"),
+        None => &mut doc,
+    };
+    if path == "terrain.incline_deg" {
+        table.insert("kind".into(), toml::Value::String("incline".into()));
+    }
+    match index {
+        Some(i) => table.get_mut(key).and_then(toml::Value::as_array_mut).expect("array")[i] = value,
+        None => drop(table.insert(key.into(), value)),
+    }
+    toml::to_string(&doc).expect("serialises")
+}
+
+/// Values just outside `[lo, hi]`, and the non-finite and huge ones.
+fn outside(lo: f64, hi: f64) -> [f64; 7] {
+    let step = |b: f64| (b.abs() * 1e-6).max(1e-12);
+    [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, lo - step(lo), hi + step(hi), -1e300, 1e300]
+}
+
+#[test]
+fn every_scenario_field_refuses_exactly_the_values_outside_its_range() {
+    Scenario::parse(PLAIN).expect("the plain scenario parses");
+    for (field, lo, hi) in every_scenario_range() {
+        for v in [lo, hi, 0.5 * (lo + hi)] {
+            let text = set_field(PLAIN, &field, toml::Value::Float(v));
+            if let Err(e) = Scenario::parse(&text) {
+                panic!("{field} = {v} is inside [{lo}, {hi}] but was refused: {e}");
+            }
+        }
+        for v in outside(lo, hi) {
+            let e = Scenario::parse(&set_field(PLAIN, &field, toml::Value::Float(v)))
+                .expect_err(&format!("{field} = {v} is outside [{lo}, {hi}] but was accepted"));
+            let expected = format!("{field} = {v} is out of range [{lo}, {hi}]");
+            assert_eq!(e.message, expected, "{field} = {v}");
+        }
+    }
+    for (n, ok) in [(0, false), (1, true), (1000, true), (1001, false)] {
+        let result = Scenario::parse(&set_field(PLAIN, "sim.substeps", toml::Value::Integer(n)));
+        assert_eq!(result.is_ok(), ok, "sim.substeps = {n}: {result:?}");
+        if let Err(e) = result {
+            assert!(e.message.starts_with(&format!("sim.substeps = {n} is out of range")), "{e}");
+        }
+    }
+}
+
+/// Every numeric sweep-spec field (spec `QUICK`, dwell 0.5 s, horizon 3 s) and its range.
+const EVERY_SPEC_RANGE: [(&str, f64, f64); 10] = [
+    ("bisection.lower", 0.0, 1e5),
+    ("bisection.tolerance", 1e-3, 1e5),
+    ("bisection.horizon", 0.5, 600.0),
+    ("criterion.position", 1e-6, 1.0),
+    ("criterion.angle", 1e-6, 1.0),
+    ("criterion.dwell", 0.0, 3.0),
+    ("durations[0]", 1e-3, 10.0),
+    ("push_start", 0.0, 60.0),
+    ("direction_offset_deg", -360.0, 360.0),
+    ("terrains.mu", 0.0, 10.0),
+];
+
+#[test]
+fn every_spec_field_refuses_exactly_the_values_outside_its_range() {
+    // The upper bound must stay above the lower one: test lower against an upper of 1e5.
+    let base = QUICK.replace("upper = 1600.0", "upper = 1e5");
+    for (field, lo, hi) in EVERY_SPEC_RANGE {
+        let text = |v: f64| match field {
+            "terrains.mu" => base.replace("kind = \"flat\"", &format!("kind = \"flat\"\nmu = {}", toml_number(v))),
+            _ => set_field(&base, field, toml::Value::Float(v)),
+        };
+        let name = if field == "terrains.mu" { "terrains[0].mu" } else { field };
+        for v in [lo, hi, 0.5 * (lo + hi)] {
+            if field == "bisection.lower" && v == hi {
+                continue; // lower = upper is refused by the ordering rule, tested below
+            }
+            if let Err(e) = SweepSpec::parse(&text(v), "quick.toml") {
+                panic!("{field} = {v} is inside [{lo}, {hi}] but was refused: {e}");
+            }
+        }
+        for v in outside(lo, hi) {
+            let e = SweepSpec::parse(&text(v), "quick.toml")
+                .expect_err(&format!("{field} = {v} is outside [{lo}, {hi}] but was accepted"));
+            let m = e.to_string();
+            let own = format!("quick.toml: {name} = {v} is out of range");
+            let dwell = "quick.toml: criterion.dwell = 0.5 is out of range";
+            let upper = "quick.toml: bisection.upper";
+            assert!(m.starts_with(&own) || (field == "bisection.horizon" && m.starts_with(dwell))
+                || (field == "bisection.lower" && m.starts_with(upper)), "{field} = {v}: {m}");
+        }
+    }
+    let e = SweepSpec::parse(&QUICK.replace("upper = 1600.0", "upper = 0.0"), "quick.toml").expect_err("upper = lower");
+    assert!(e.to_string().contains("bisection.upper = 0 must be above bisection.lower = 0"), "{e}");
 }

@@ -79,24 +79,46 @@ proptest! {
 
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
-        match serve(&bytes) {
-            Ok(answers) => check_answers(&String::from_utf8_lossy(&bytes), &answers)?,
-            Err(e) => prop_assert_eq!(e.kind(), std::io::ErrorKind::InvalidData, "only invalid UTF-8 stops it: {}", e),
-        }
+        // Invalid UTF-8 is a bad line like any other: the server never stops on input.
+        let answers = serve(&bytes).expect("serve reads every byte sequence to its end");
+        check_answers(&String::from_utf8_lossy(&bytes), &answers)?;
     }
+}
+
+#[test]
+fn an_invalid_utf8_line_between_good_ones_is_answered_and_the_server_goes_on() {
+    let good = standing_line();
+    let mut input = format!("{good}\n").into_bytes();
+    input.extend_from_slice(b"{\"q\": [\xff\xfe]}\n\xc3\x28\n");
+    input.extend_from_slice(format!("{good}\n").as_bytes());
+    let answers = serve(&input).expect("serve");
+    assert_eq!(answers.len(), 4, "{answers:?}");
+    for (k, a) in answers[1..3].iter().enumerate() {
+        assert_eq!(a["ok"], false, "{a}");
+        let expected = format!("line {}: the line is not valid UTF-8", k + 2);
+        assert_eq!(a["error"].as_str(), Some(expected.as_str()), "{a}");
+    }
+    assert_eq!(answers[0]["ok"], true);
+    assert_eq!(answers[3]["ok"], true, "the server went on: {}", answers[3]);
+    assert_eq!(answers[0]["tau"], answers[3]["tau"], "the same state gets the same torques");
 }
 
 #[test]
 fn non_finite_and_singular_states_are_answered_with_safe_torques() {
     let good = standing_line();
-    let nan = good.replacen("0.0,", "1e999,", 1);
+    // 1e999 as a joint angle (not as "t"): JSON has no infinity, so the
+    // parser refuses the line before it reaches the controller.
+    let nan = good.replacen("\"q\": [0.0,", "\"q\": [1e999,", 1);
+    assert_ne!(nan, good);
     let robot = pushrec_generated::built_robot().expect("robot");
     let mut q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
     (q[7], q[8]) = (0.0, 0.0);
     let straight = format!("{{\"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18]);
     let answers = serve(format!("{good}\n{nan}\n{straight}\n").as_bytes()).expect("serve");
     assert_eq!(answers.len(), 3);
-    assert!(answers[1]["error"].as_str().unwrap_or("").starts_with("line 2:"), "{}", answers[1]);
+    let error = answers[1]["error"].as_str().unwrap_or("");
+    assert!(error.starts_with("line 2: malformed JSON: number out of range"), "{}", answers[1]);
+    assert_eq!(answers[1]["ok"], false);
     assert_eq!(answers[2]["ok"], false);
     assert!(answers[2]["error"].as_str().unwrap_or("").contains("singular"), "{}", answers[2]);
     assert_eq!(answers[2]["tau"], serde_json::json!(vec![0.5; 12]));

@@ -208,4 +208,87 @@ proptest! {
             prop_assert!((affine - moment).abs() <= 1e-5 * (1.0 + moment.abs()), "edge {}: {} vs {}", e, affine, moment);
         }
     }
+
+    /// Each kernel called on its own (as the simulator calls them) equals its
+    /// part of the fused `all`, which `verify/` checks against Pinocchio and
+    /// CasADi; for the generated and the generic kernels.
+    #[test]
+    fn standalone_kernels_equal_the_fused_all((q, qd) in state()) {
+        let generic = GenericKernels::new(robot());
+        for (name, k) in [("generated", &Generated as &dyn Kernels), ("generic", &generic)] {
+            let fused = eval(k, &q, &qd);
+            let mut one = Box::<KernelOutputs>::default();
+            k.mass_matrix(&q, &mut one.mass_matrix);
+            k.coriolis(&q, &qd, &mut one.coriolis);
+            k.gravity(&q, &mut one.gravity);
+            k.feet(&q, &mut one.feet);
+            k.foot_jacobian(&q, &mut one.foot_jacobian);
+            k.foot_bias(&q, &qd, &mut one.foot_bias);
+            k.stance_map(&q, &qd, &mut one.stance_map, &mut one.stance_offset);
+            k.edge_rows(&q, &qd, &mut one.edge_gain, &mut one.edge_offset);
+            for ((kernel, x), (_, y)) in flat(&one).iter().zip(flat(&fused).iter()) {
+                let scale = max_abs(y).max(1e-300);
+                let err = x.iter().zip(y).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+                prop_assert!(err <= 1e-12 * scale, "{} {}: standalone differs from all by {} (scale {})", name, kernel, err, scale);
+            }
+        }
+    }
+
+    /// `S` and `c` against a direct solve of the held-feet constraint: the base
+    /// block of `S` is the identity and that of `c` zero, and the leg blocks
+    /// are `−J_legs⁻¹ J_base` and `−J_legs⁻¹ J̇q̇`.
+    #[test]
+    fn stance_map_is_the_direct_solve_of_the_held_feet((q, qd) in state()) {
+        let o = eval(&Generated, &q, &qd);
+        prop_assume!(well_conditioned(&o));
+        let j_legs = nalgebra::SMatrix::<f64, 12, 12>::from_fn(|r, c| o.foot_jacobian[r][6 + c]);
+        let j_base = nalgebra::SMatrix::<f64, 12, 6>::from_fn(|r, c| o.foot_jacobian[r][c]);
+        let lu = j_legs.lu();
+        let s_legs = -lu.solve(&j_base).expect("legs not singular");
+        let c_legs = -lu.solve(&nalgebra::SVector::<f64, 12>::from(o.foot_bias)).expect("legs not singular");
+        for r in 0..6 {
+            for b in 0..6 {
+                prop_assert_eq!(o.stance_map[r][b], if r == b { 1.0 } else { 0.0 }, "S[{}][{}]", r, b);
+            }
+            prop_assert_eq!(o.stance_offset[r], 0.0, "c[{}]", r);
+        }
+        let scale_s = 1.0 + s_legs.amax();
+        let scale_c = 1.0 + c_legs.amax();
+        for r in 0..12 {
+            for b in 0..6 {
+                prop_assert!((o.stance_map[6 + r][b] - s_legs[(r, b)]).abs() <= 1e-10 * scale_s, "S[{}][{}]", 6 + r, b);
+            }
+            prop_assert!((o.stance_offset[6 + r] - c_legs[r]).abs() <= 1e-10 * scale_c, "c[{}]", 6 + r);
+        }
+    }
+
+    /// `V` against Lagrange's equations with `M` alone:
+    /// `V_i = Σ_j Ṁ_ij q̇_j − ½ q̇ᵀ (∂M/∂q_i) q̇`, derivatives by central
+    /// differences. Unlike the energy identity this sees every component of V.
+    #[test]
+    fn coriolis_follows_from_the_mass_matrix((q, qd) in state()) {
+        let h = 1e-6;
+        let m_at = |q: &[f64; 18]| {
+            let mut m = [[0.0; 18]; 18];
+            Generated.mass_matrix(q, &mut m);
+            m
+        };
+        let (mp, mm) = (m_at(&advance(&q, &qd, h)), m_at(&advance(&q, &qd, -h)));
+        let mut v = [0.0; 18];
+        Generated.coriolis(&q, &qd, &mut v);
+        let scale = 1.0 + max_abs(&v);
+        for i in 0..18 {
+            let mdot_qd: f64 = (0..18).map(|j| (mp[i][j] - mm[i][j]) / (2.0 * h) * qd[j]).sum();
+            let (mut qp, mut qm) = (q, q);
+            qp[i] += h;
+            qm[i] -= h;
+            let (dp, dm) = (m_at(&qp), m_at(&qm));
+            let quadratic: f64 = (0..18)
+                .flat_map(|j| (0..18).map(move |k| (j, k)))
+                .map(|(j, k)| qd[j] * (dp[j][k] - dm[j][k]) / (2.0 * h) * qd[k])
+                .sum();
+            let reference = mdot_qd - 0.5 * quadratic;
+            prop_assert!((v[i] - reference).abs() <= 1e-6 * scale, "V[{}] = {} vs Lagrange {}", i, v[i], reference);
+        }
+    }
 }

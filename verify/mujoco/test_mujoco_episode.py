@@ -13,8 +13,7 @@ import common
 from run_case import dump_toml, modified_scenario, run_case
 from scene import load_scenario
 
-pytestmark = pytest.mark.skipif(not common.pushrec_has("serve"),
-                                reason="target/release/pushrec serve not built")
+pytestmark = pytest.mark.usefixtures("pushrec_binary")
 
 
 @pytest.mark.parametrize("law", ["optimal", "paper"])

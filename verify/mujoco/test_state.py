@@ -18,11 +18,11 @@ import pytest
 import mujoco
 
 import common  # noqa: F401  (sets sys.path)
-from common import have_pushrec, kernels
+from common import kernels
 from scene import Terrain, build_scene, initial_state
 from state import euler_rate_matrix, from_q, rot_zyx, to_q, foot_positions, foot_velocities
 
-needs_pushrec = pytest.mark.skipif(not have_pushrec(), reason="target/release/pushrec not built")
+needs_pushrec = pytest.mark.usefixtures("pushrec_binary")
 
 
 def random_states(n: int, seed: int = 1):

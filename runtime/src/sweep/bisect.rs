@@ -219,19 +219,62 @@ fn first_cone_violation(run: &RunOutput) -> Option<(f64, Failure)> {
 /// Bisects the push magnitude of `job` for the largest survived force.
 pub fn bisect(plan: &Plan<'_>, job: &Job, robot: &Robot) -> Result<JobResult, SweepError> {
     let b = &plan.spec.bisection;
+    let attempt = |force: f64| {
+        judge(&plan.scenario(job, force), robot, &plan.spec.criterion)
+            .map_err(|message| SweepError::Run { job: job.index, what: describe_job(plan, job, force), message })
+    };
+    let limit = bisect_limit(b.lower, b.upper, b.tolerance, attempt)?;
+    Ok(JobResult {
+        job: *job,
+        max_force: limit.max_force,
+        fail_force: limit.fail_force,
+        runs: limit.runs,
+        failed_first: limit.failed_first,
+        bound: limit.bound,
+    })
+}
+
+/// The outcome of [`bisect_limit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    /// Largest force survived, N (0 if the lower bound failed).
+    pub max_force: f64,
+    /// Smallest force that failed, N (None if none did).
+    pub fail_force: Option<f64>,
+    /// Attempts made.
+    pub runs: u32,
+    /// The failure at `fail_force`.
+    pub failed_first: Option<Failure>,
+    /// How the bisection ended.
+    pub bound: Bound,
+}
+
+/// Bisects `[lower, upper]` for the largest force that `attempt` survives
+/// (`Ok(None)`), assuming survival below some limit and failure above it.
+/// A bracketed result has `fail_force − max_force ≤ tolerance`.
+pub fn bisect_limit<E>(
+    lower: f64,
+    upper: f64,
+    tolerance: f64,
+    mut attempt: impl FnMut(f64) -> Result<Option<Failure>, E>,
+) -> Result<Limit, E> {
     let mut runs = 0u32;
-    let mut attempt =
-        |force: f64| {
-            runs += 1;
-            judge(&plan.scenario(job, force), robot, &plan.spec.criterion).map_err(|message| {
-                SweepError::Run { job: job.index, what: describe_job(plan, job, force), message }
-            })
-        };
-    if let Some(failure) = attempt(b.lower)? {
-        return Ok(result(job, 0.0, Some(b.lower), runs, Some(failure), Bound::LowerFailed));
+    let mut attempt = |force: f64| {
+        runs += 1;
+        attempt(force)
+    };
+    let limit = |max_force, fail_force, failed_first, bound, runs| Limit {
+        max_force,
+        fail_force,
+        runs,
+        failed_first,
+        bound,
+    };
+    if let Some(failure) = attempt(lower)? {
+        return Ok(limit(0.0, Some(lower), Some(failure), Bound::LowerFailed, runs));
     }
-    let (mut lo, mut hi, mut fail) = (b.lower, b.upper, None);
-    while hi - lo > b.tolerance {
+    let (mut lo, mut hi, mut fail) = (lower, upper, None);
+    while hi - lo > tolerance {
         let mid = 0.5 * (lo + hi);
         match attempt(mid)? {
             None => lo = mid,
@@ -239,23 +282,12 @@ pub fn bisect(plan: &Plan<'_>, job: &Job, robot: &Robot) -> Result<JobResult, Sw
         }
     }
     if fail.is_none() {
-        match attempt(b.upper)? {
-            None => return Ok(result(job, b.upper, None, runs, None, Bound::UpperSurvived)),
+        match attempt(upper)? {
+            None => return Ok(limit(upper, None, None, Bound::UpperSurvived, runs)),
             Some(f) => fail = Some(f),
         }
     }
-    Ok(result(job, lo, Some(hi), runs, fail, Bound::Bracketed))
-}
-
-fn result(
-    job: &Job,
-    max: f64,
-    fail_force: Option<f64>,
-    runs: u32,
-    f: Option<Failure>,
-    bound: Bound,
-) -> JobResult {
-    JobResult { job: *job, max_force: max, fail_force, runs, failed_first: f, bound }
+    Ok(limit(lo, Some(hi), fail, Bound::Bracketed, runs))
 }
 
 /// `terrain flat, variant paper-full, 45°, 0.1 s, 200 N`, for error messages.

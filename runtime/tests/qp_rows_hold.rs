@@ -1,0 +1,181 @@
+//! The rows the controller's QP was given hold on what it applied, checked
+//! on closed-loop runs of case A against quantities computed here from the
+//! kernel outputs, not from the QP's own matrices: the μ/√2 pyramid in each
+//! foot's contact frame (also turned by `pyramid_rotation_deg`),
+//! `f_n ≥ f_min`, `|τ| ≤ τ_max`, `L¹β̈ + L² ≥ m_min`, and the equations of
+//! motion that tie β̈, the predicted forces and the torques together. The
+//! point-mass (`zmp`) rows are checked against a direct moment computation.
+
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
+use proptest::prelude::*;
+use pushrec::scenario::Scenario;
+use pushrec_codegen::model::GRAVITY;
+use pushrec_codegen::KernelOutputs;
+use pushrec_control::{Controller, Fallback, TickOutput, TorqueLaw};
+use pushrec_generated::Generated;
+
+/// Feasibility tolerance of a solved QP row, in the row's units (N, N·m).
+const TOL: f64 = 1e-6;
+
+fn case_a() -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
+    let mut s = Scenario::load(std::path::Path::new(path)).expect("case A loads");
+    s.duration = 1.2;
+    s.control.min_edge_moment = 10.0;
+    s.control.min_normal_force = 5.0;
+    s
+}
+
+/// How close each row group came to binding over a run (largest ratio to its limit).
+#[derive(Default, Debug)]
+struct Worst {
+    solved_ticks: usize,
+    friction_ratio: f64,
+    torque_ratio: f64,
+}
+
+/// Runs `s` closed-loop, replays its ticks through a fresh controller and
+/// checks every tick where the full QP was solved.
+fn check_run(s: &Scenario, frame: Matrix3<f64>) -> Worst {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let run = pushrec::run::simulate(s, &robot, &mut |_| {}).expect("run");
+    let settings = s.controller_settings(&robot).expect("limits");
+    let limits = settings.torque_limits;
+    let mut controller = Controller::new(settings, Generated, [0.0; 12]);
+    let mut worst = Worst::default();
+    for input in pushrec::run::replay_inputs(s, &run) {
+        for f in 0..4 {
+            assert!((input.contact_frames[f] - frame).amax() < 1e-12, "contact frame {f}");
+        }
+        let out = controller.tick(&input);
+        if out.diagnostics.fallback != Fallback::None || out.diagnostics.error.is_some() {
+            continue;
+        }
+        worst.solved_ticks += 1;
+        let k = controller.kernel_outputs();
+        check_dynamics(k, &out, s.control.torque_law);
+        check_stability(k, &out, s.control.min_edge_moment);
+        let mu_n = s.controller_mu() / 2f64.sqrt();
+        let ratio = check_friction(&out, &frame, mu_n, s.control.min_normal_force);
+        worst.friction_ratio = worst.friction_ratio.max(ratio);
+        for (j, (t, limit)) in out.tau.iter().zip(&limits).enumerate() {
+            assert!(t.abs() <= limit + TOL, "τ[{j}] = {t} beyond ±{limit}");
+            worst.torque_ratio = worst.torque_ratio.max(t.abs() / limit);
+        }
+    }
+    worst
+}
+
+/// `M q̈ + V + G = [0; τ] + Jᵀ F` with `q̈ = S β̈ + c`: the base rows for every
+/// law (the predicted forces balance the base), all rows for the laws whose
+/// torques realise those forces.
+fn check_dynamics(k: &KernelOutputs, out: &TickOutput, law: TorqueLaw) {
+    let m = SMatrix::<f64, 18, 18>::from_fn(|r, c| k.mass_matrix[r][c]);
+    let s = SMatrix::<f64, 18, 6>::from_fn(|r, c| k.stance_map[r][c]);
+    let j = SMatrix::<f64, 12, 18>::from_fn(|r, c| k.foot_jacobian[r][c]);
+    let acc = SVector::<f64, 6>::from(out.diagnostics.acc_admissible);
+    let qdd = s * acc + SVector::<f64, 18>::from(k.stance_offset);
+    let f = SVector::<f64, 12>::from_fn(|i, _| out.diagnostics.forces_predicted[i / 3][i % 3]);
+    let mut tau = SVector::<f64, 18>::zeros();
+    tau.fixed_rows_mut::<12>(6).copy_from(&SVector::<f64, 12>::from(out.tau));
+    let residual = m * qdd + SVector::from(k.coriolis) + SVector::from(k.gravity) - tau - j.transpose() * f;
+    let rows = if law == TorqueLaw::Paper { 6 } else { 18 };
+    let scale = 1.0 + f.amax();
+    for r in 0..rows {
+        assert!(residual[r].abs() < 1e-8 * scale, "{law:?}: equation of motion row {r} off by {}", residual[r]);
+    }
+}
+
+/// `L¹β̈ + L² ≥ m_min` with the full model's rows, and the diagnostics report those moments.
+fn check_stability(k: &KernelOutputs, out: &TickOutput, min_edge_moment: f64) {
+    for e in 0..4 {
+        let moment: f64 =
+            (0..6).map(|i| k.edge_gain[e][i] * out.diagnostics.acc_admissible[i]).sum::<f64>() + k.edge_offset[e];
+        assert!(moment >= min_edge_moment - TOL, "edge {e}: moment {moment} < {min_edge_moment}");
+        assert!((moment - out.diagnostics.edge_moments[e]).abs() < 1e-9 * (1.0 + moment.abs()));
+    }
+}
+
+/// The predicted forces in the contact frame: `|f_t1|, |f_t2| ≤ μ_n f_n` and
+/// `f_n ≥ f_min`. Returns the largest `|f_t|/(μ_n f_n)` over the feet.
+fn check_friction(out: &TickOutput, frame: &Matrix3<f64>, mu_n: f64, min_normal_force: f64) -> f64 {
+    let mut ratio: f64 = 0.0;
+    for (foot, f) in out.diagnostics.forces_predicted.iter().enumerate() {
+        let local = frame.transpose() * Vector3::from(*f);
+        let (t1, t2, n) = (local.x, local.y, local.z);
+        assert!(n >= min_normal_force - TOL, "foot {foot}: f_n = {n} < {min_normal_force}");
+        assert!(t1.abs() <= mu_n * n + TOL, "foot {foot}: |f_t1| = {} > μ_n f_n = {}", t1.abs(), mu_n * n);
+        assert!(t2.abs() <= mu_n * n + TOL, "foot {foot}: |f_t2| = {} > μ_n f_n = {}", t2.abs(), mu_n * n);
+        ratio = ratio.max(t1.abs().max(t2.abs()) / (mu_n * n));
+    }
+    ratio
+}
+
+#[test]
+fn every_law_keeps_the_rows_it_was_given_on_a_pushed_run() {
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let mut s = case_a();
+        s.control.torque_law = law;
+        let worst = check_run(&s, Matrix3::identity());
+        println!("{law:?}: {worst:?}");
+        assert!(worst.solved_ticks > 1000, "{law:?}: only {} ticks solved the full QP", worst.solved_ticks);
+        // The push drives the rows to their limits, so the checks above bite.
+        assert!(worst.friction_ratio > 0.999 || worst.torque_ratio > 0.999, "{law:?}: no row bound: {worst:?}");
+    }
+}
+
+#[test]
+fn the_turned_pyramid_holds_in_the_turned_frames() {
+    for law in [TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let mut s = case_a();
+        s.control.torque_law = law;
+        s.control.pyramid_rotation_deg = 30.0;
+        let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians());
+        let worst = check_run(&s, *turn.matrix());
+        println!("{law:?} turned 30°: {worst:?}");
+        assert!(worst.solved_ticks > 1000, "{law:?}: only {} ticks solved the full QP", worst.solved_ticks);
+    }
+}
+
+/// Moment about the support edge from `a` to `b` of the gravito-inertial force
+/// `m (g − a_base)` acting at the base origin `p`, signed positive when it
+/// turns the mass towards `inside` (a point inside the support).
+fn point_mass_edge_moment(a: Vector3<f64>, b: Vector3<f64>, inside: Vector3<f64>, p: Vector3<f64>, force: Vector3<f64>) -> f64 {
+    let mut axis = (b - a).normalize();
+    // Gravity at `inside` must give a positive (restoring) moment.
+    if (inside - a).cross(&Vector3::from(GRAVITY)).dot(&axis) < 0.0 {
+        axis = -axis;
+    }
+    (p - a).cross(&force).dot(&axis)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn zmp_rows_are_the_point_mass_moments_about_the_edges(
+        shift in prop::array::uniform12(-0.05..0.05f64),
+        base in prop::array::uniform6(-0.1..0.1f64),
+        acc in prop::array::uniform6(-20.0..20.0f64),
+        mass in 1.0..100.0f64,
+    ) {
+        // A rectangle of feet (LF, LH, RH, RF), moved a little, and a base above it.
+        let corners = [[0.25, 0.185], [-0.25, 0.185], [-0.25, -0.185], [0.25, -0.185]];
+        let feet: [[f64; 3]; 4] =
+            std::array::from_fn(|f| [corners[f][0] + shift[3 * f], corners[f][1] + shift[3 * f + 1], shift[3 * f + 2]]);
+        let mut q = [0.0; 18];
+        q[..6].copy_from_slice(&base);
+        q[2] += 0.4;
+        let (gain, offset) = pushrec_control::zmp_rows(&feet, &q, mass);
+        let inside = feet.iter().map(|f| Vector3::from(*f)).sum::<Vector3<f64>>() / 4.0;
+        let p = Vector3::new(q[0], q[1], q[2]);
+        let force = mass * (Vector3::from(GRAVITY) - Vector3::new(acc[0], acc[1], acc[2]));
+        // Edges 41, 34, 23, 12 (LF = 1, LH = 2, RH = 3, RF = 4).
+        for (e, (a, b)) in [(3, 0), (2, 3), (1, 2), (0, 1)].into_iter().enumerate() {
+            let direct = point_mass_edge_moment(Vector3::from(feet[a]), Vector3::from(feet[b]), inside, p, force);
+            let rows: f64 = (0..6).map(|i| gain[e][i] * acc[i]).sum::<f64>() + offset[e];
+            prop_assert!((rows - direct).abs() < 1e-9 * (1.0 + direct.abs()), "edge {}: rows {} direct {}", e, rows, direct);
+            prop_assert!(gain[e][3..].iter().all(|g| *g == 0.0), "a point mass has no rotational inertia");
+        }
+    }
+}
