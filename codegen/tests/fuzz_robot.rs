@@ -184,7 +184,10 @@ fn a_negative_effort_limit_is_refused() {
 fn assert_sane(result: &Result<Robot, RobotError>) -> Result<(), TestCaseError> {
     if let Ok(robot) = result {
         let text = format!("{:?} {:?}", robot.model, robot.torque_limits);
-        prop_assert!(!text.contains("NaN") && !text.contains("inf"), "a loaded robot holds a non-finite value: {text}");
+        prop_assert!(
+            !text.contains("NaN") && !text.contains("inf"),
+            "a loaded robot holds a non-finite value: {text}"
+        );
         for body in &robot.model.bodies {
             let m = &body.mass;
             prop_assert!(m.mass >= 0.0, "{}: mass {}", body.name, m.mass);
@@ -199,7 +202,12 @@ fn assert_sane(result: &Result<Robot, RobotError>) -> Result<(), TestCaseError> 
             let det = i[0][0] * minor(1, 2) - i[0][1] * (i[1][0] * i[2][2] - i[1][2] * i[2][0])
                 + i[0][2] * (i[1][0] * i[2][1] - i[1][1] * i[2][0]);
             let minors = [i[0][0], i[1][1], i[2][2], minor(0, 1), minor(0, 2), minor(1, 2), det];
-            prop_assert!(minors.iter().all(|&x| x >= -tol * scale * scale), "{}: inertia {:?} not PSD", body.name, i);
+            prop_assert!(
+                minors.iter().all(|&x| x >= -tol * scale * scale),
+                "{}: inertia {:?} not PSD",
+                body.name,
+                i
+            );
         }
         for limit in robot.torque_limits.iter().flatten() {
             prop_assert!(*limit >= 0.0, "torque limit {}", limit);
@@ -230,7 +238,9 @@ fn structured_robot(choices: &[u8]) -> (String, String) {
          <inertia ixx=\"0.5\" ixy=\"0\" ixz=\"0\" iyy=\"0.9\" iyz=\"0\" izz=\"1.3\"/></inertial></link>\n"
     );
     let mut toml = String::from("urdf = \"robot.urdf\"\n");
-    for (leg, (x, y)) in [("LF", (0.25, 0.185)), ("LH", (-0.25, 0.185)), ("RH", (-0.25, -0.185)), ("RF", (0.25, -0.185))] {
+    for (leg, (x, y)) in
+        [("LF", (0.25, 0.185)), ("LH", (-0.25, 0.185)), ("RH", (-0.25, -0.185)), ("RF", (0.25, -0.185))]
+    {
         let names = [format!("{leg}_HAA"), format!("{leg}_HFE"), format!("{leg}_KFE")];
         let links = [format!("{leg}_HIP"), format!("{leg}_THIGH"), format!("{leg}_SHANK")];
         let mut parent = "base".to_string();
@@ -248,7 +258,8 @@ fn structured_robot(choices: &[u8]) -> (String, String) {
                 names[k], links[k]
             );
             let mass = pick(next(), if k == 0 { "0" } else { "1" }, &["-1", "nan", "inf"]);
-            let inertia = pick(next(), "0.01 0.01 0.001", &["-0.01 0.01 0.01", "0.01 0.01 0.05", "nan 0.01 0.01"]);
+            let inertia =
+                pick(next(), "0.01 0.01 0.001", &["-0.01 0.01 0.01", "0.01 0.01 0.05", "nan 0.01 0.01"]);
             let i: Vec<&str> = inertia.split(' ').collect();
             urdf += &format!(
                 "<link name=\"{}\"><inertial><origin xyz=\"0 0 -0.05\"/><mass value=\"{mass}\"/>\

@@ -72,7 +72,12 @@ const SCENARIO_RANGES: [Range; 6] = [
 
 /// The same for quick.toml (its dwell is 0.5 s, so the horizon must be longer).
 const SPEC_RANGES: [Range; 6] = [
-    Range { field: "bisection.upper", lo: 0.0, hi: 1e5, cross: Some((f64::MIN_POSITIVE, &["bisection.upper"])) },
+    Range {
+        field: "bisection.upper",
+        lo: 0.0,
+        hi: 1e5,
+        cross: Some((f64::from_bits(1), &["bisection.upper"])),
+    },
     Range::new("bisection.tolerance", 1e-3, 1e5),
     Range { field: "bisection.horizon", lo: 0.01, hi: 600.0, cross: Some((0.5, &["criterion.dwell"])) },
     Range::new("criterion.position", 1e-6, 1.0),
@@ -302,6 +307,7 @@ snapshots = []
 [control]
 kp = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 kv = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+weights = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 mu = 0.5
 [terrain]
 kind = "flat"
@@ -422,7 +428,9 @@ fn every_spec_field_refuses_exactly_the_values_outside_its_range() {
     let base = QUICK.replace("upper = 1600.0", "upper = 1e5");
     for (field, lo, hi) in EVERY_SPEC_RANGE {
         let text = |v: f64| match field {
-            "terrains.mu" => base.replace("kind = \"flat\"", &format!("kind = \"flat\"\nmu = {}", toml_number(v))),
+            "terrains.mu" => {
+                base.replace("kind = \"flat\"", &format!("kind = \"flat\"\nmu = {}", toml_number(v)))
+            }
             _ => set_field(&base, field, toml::Value::Float(v)),
         };
         let name = if field == "terrains.mu" { "terrains[0].mu" } else { field };
@@ -441,10 +449,15 @@ fn every_spec_field_refuses_exactly_the_values_outside_its_range() {
             let own = format!("quick.toml: {name} = {v} is out of range");
             let dwell = "quick.toml: criterion.dwell = 0.5 is out of range";
             let upper = "quick.toml: bisection.upper";
-            assert!(m.starts_with(&own) || (field == "bisection.horizon" && m.starts_with(dwell))
-                || (field == "bisection.lower" && m.starts_with(upper)), "{field} = {v}: {m}");
+            assert!(
+                m.starts_with(&own)
+                    || (field == "bisection.horizon" && m.starts_with(dwell))
+                    || (field == "bisection.lower" && m.starts_with(upper)),
+                "{field} = {v}: {m}"
+            );
         }
     }
-    let e = SweepSpec::parse(&QUICK.replace("upper = 1600.0", "upper = 0.0"), "quick.toml").expect_err("upper = lower");
+    let e = SweepSpec::parse(&QUICK.replace("upper = 1600.0", "upper = 0.0"), "quick.toml")
+        .expect_err("upper = lower");
     assert!(e.to_string().contains("bisection.upper = 0 must be above bisection.lower = 0"), "{e}");
 }

@@ -19,7 +19,13 @@ fn standing() -> TickInput {
     Generated.feet(&q, &mut feet);
     q[2] = -feet.iter().map(|f| f[2]).sum::<f64>() / 4.0;
     let base_desired = std::array::from_fn(|i| q[i]);
-    TickInput { q, qd: [0.0; 18], base_desired, base_rate_desired: [0.0; 6], contact_frames: [Matrix3::identity(); 4] }
+    TickInput {
+        q,
+        qd: [0.0; 18],
+        base_desired,
+        base_rate_desired: [0.0; 6],
+        contact_frames: [Matrix3::identity(); 4],
+    }
 }
 
 #[test]

@@ -82,15 +82,19 @@ fn check_dynamics(k: &KernelOutputs, out: &TickOutput, law: TorqueLaw) {
     let rows = if law == TorqueLaw::Paper { 6 } else { 18 };
     let scale = 1.0 + f.amax();
     for r in 0..rows {
-        assert!(residual[r].abs() < 1e-8 * scale, "{law:?}: equation of motion row {r} off by {}", residual[r]);
+        assert!(
+            residual[r].abs() < 1e-8 * scale,
+            "{law:?}: equation of motion row {r} off by {}",
+            residual[r]
+        );
     }
 }
 
 /// `L¹β̈ + L² ≥ m_min` with the full model's rows, and the diagnostics report those moments.
 fn check_stability(k: &KernelOutputs, out: &TickOutput, min_edge_moment: f64) {
     for e in 0..4 {
-        let moment: f64 =
-            (0..6).map(|i| k.edge_gain[e][i] * out.diagnostics.acc_admissible[i]).sum::<f64>() + k.edge_offset[e];
+        let moment: f64 = (0..6).map(|i| k.edge_gain[e][i] * out.diagnostics.acc_admissible[i]).sum::<f64>()
+            + k.edge_offset[e];
         assert!(moment >= min_edge_moment - TOL, "edge {e}: moment {moment} < {min_edge_moment}");
         assert!((moment - out.diagnostics.edge_moments[e]).abs() < 1e-9 * (1.0 + moment.abs()));
     }
@@ -120,7 +124,10 @@ fn every_law_keeps_the_rows_it_was_given_on_a_pushed_run() {
         println!("{law:?}: {worst:?}");
         assert!(worst.solved_ticks > 1000, "{law:?}: only {} ticks solved the full QP", worst.solved_ticks);
         // The push drives the rows to their limits, so the checks above bite.
-        assert!(worst.friction_ratio > 0.999 || worst.torque_ratio > 0.999, "{law:?}: no row bound: {worst:?}");
+        assert!(
+            worst.friction_ratio > 0.999 || worst.torque_ratio > 0.999,
+            "{law:?}: no row bound: {worst:?}"
+        );
     }
 }
 
@@ -140,7 +147,13 @@ fn the_turned_pyramid_holds_in_the_turned_frames() {
 /// Moment about the support edge from `a` to `b` of the gravito-inertial force
 /// `m (g − a_base)` acting at the base origin `p`, signed positive when it
 /// turns the mass towards `inside` (a point inside the support).
-fn point_mass_edge_moment(a: Vector3<f64>, b: Vector3<f64>, inside: Vector3<f64>, p: Vector3<f64>, force: Vector3<f64>) -> f64 {
+fn point_mass_edge_moment(
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    inside: Vector3<f64>,
+    p: Vector3<f64>,
+    force: Vector3<f64>,
+) -> f64 {
     let mut axis = (b - a).normalize();
     // Gravity at `inside` must give a positive (restoring) moment.
     if (inside - a).cross(&Vector3::from(GRAVITY)).dot(&axis) < 0.0 {

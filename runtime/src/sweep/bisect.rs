@@ -219,10 +219,12 @@ fn first_cone_violation(run: &RunOutput) -> Option<(f64, Failure)> {
 /// Bisects the push magnitude of `job` for the largest survived force.
 pub fn bisect(plan: &Plan<'_>, job: &Job, robot: &Robot) -> Result<JobResult, SweepError> {
     let b = &plan.spec.bisection;
-    let attempt = |force: f64| {
-        judge(&plan.scenario(job, force), robot, &plan.spec.criterion)
-            .map_err(|message| SweepError::Run { job: job.index, what: describe_job(plan, job, force), message })
-    };
+    let attempt =
+        |force: f64| {
+            judge(&plan.scenario(job, force), robot, &plan.spec.criterion).map_err(|message| {
+                SweepError::Run { job: job.index, what: describe_job(plan, job, force), message }
+            })
+        };
     let limit = bisect_limit(b.lower, b.upper, b.tolerance, attempt)?;
     Ok(JobResult {
         job: *job,
