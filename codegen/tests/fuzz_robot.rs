@@ -257,7 +257,7 @@ fn structured_robot(choices: &[u8]) -> (String, String) {
                  <limit lower=\"-2\" upper=\"2\" effort=\"{effort}\" velocity=\"20\"/></joint>\n",
                 names[k], links[k]
             );
-            let mass = pick(next(), if k == 0 { "0" } else { "1" }, &["-1", "nan", "inf"]);
+            let mass = pick(next(), "1", &["-1", "nan", "inf"]);
             let inertia =
                 pick(next(), "0.01 0.01 0.001", &["-0.01 0.01 0.01", "0.01 0.01 0.05", "nan 0.01 0.01"]);
             let i: Vec<&str> = inertia.split(' ').collect();
@@ -290,7 +290,7 @@ fn the_structured_robot_with_only_good_choices_loads() {
     let (toml, urdf) = structured_robot(&[0]);
     let robot = load(&toml, &urdf).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(robot.model.legs.len(), 4);
-    assert!((robot.model.total_mass() - 46.0).abs() < 1e-12, "{}", robot.model.total_mass());
+    assert!((robot.model.total_mass() - 52.0).abs() < 1e-12, "{}", robot.model.total_mass());
 }
 
 proptest! {
