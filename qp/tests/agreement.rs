@@ -152,7 +152,10 @@ fn inconsistent_equalities_are_infeasible() {
     // A consistent duplicate is redundant, not infeasible.
     p.bounds[1] = p.bounds[0];
     assert_eq!(cold::<6, 48>().solve(&p, &mut x).status, QpStatus::Solved);
-    let reference = quadprog_solve(&p).expect("quadprog solves the problem with a consistent duplicate");
+    // quadprog cannot take linearly dependent equalities (it fails here), so Clarabel is the reference.
+    assert!(quadprog_solve(&p).is_none(), "quadprog now takes dependent equalities: compare with it again");
+    let mut reference = [0.0; 6];
+    assert_eq!(tight_clarabel::<6, 48>().solve(&p, &mut reference).status, QpStatus::Solved);
     assert!(rel_diff(&x, &reference) < TOL);
 }
 
