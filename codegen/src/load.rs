@@ -408,6 +408,14 @@ fn base_bodies(root: &str, mass: MassProperties) -> Vec<Body> {
 fn check_inertia(body: &MassProperties, file: &Path, link: &str) -> Result<(), RobotError> {
     let element = format!("link '{link}' (with the links fixed to it)");
     let i = &body.inertia;
+    let finite = body.mass.is_finite() && body.com.iter().chain(i.iter().flatten()).all(|v| v.is_finite());
+    if !finite {
+        return Err(RobotError::new(
+            file,
+            element,
+            "folding the fixed joints gives a non-finite mass, centre of mass or inertia (origins or inertias too large)",
+        ));
+    }
     let asym = (i[0][1] - i[1][0]).abs() + (i[0][2] - i[2][0]).abs() + (i[1][2] - i[2][1]).abs();
     let [a, b, c] = body.principal_moments();
     let scale = (a.abs() + b.abs() + c.abs()).max(1e-12);
