@@ -130,7 +130,7 @@ fn clarabel_tick_allocates_once_per_solve_and_a_few_more() {
 }
 
 #[test]
-fn the_fallback_tiers_allocate_nothing() {
+fn the_elastic_fallback_allocates_nothing() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     for law in [TorqueLaw::Paper, TorqueLaw::Optimal] {
         let mut s = scenario(law, Backend::Dense);
@@ -140,9 +140,10 @@ fn the_fallback_tiers_allocate_nothing() {
         let inputs = recorded_inputs(&s);
         let mut c = controller(&s);
         let fallbacks: Vec<Fallback> = inputs.iter().map(|i| c.tick(i).diagnostics.fallback).collect();
-        for tier in [Fallback::WithoutStabilityRows, Fallback::TorqueRowsOnly] {
-            assert!(fallbacks.contains(&tier), "{law:?}: the recorded run never took {tier:?}");
-        }
+        assert!(
+            fallbacks.contains(&Fallback::Elastic),
+            "{law:?}: the recorded run never took the elastic QP"
+        );
         let n = allocations_over(&mut controller(&s), &inputs);
         assert_eq!(n, 0, "{law:?}: {n} allocations over {} ticks with fallbacks", inputs.len());
     }
@@ -164,10 +165,13 @@ fn refused_states_allocate_nothing() {
     nan.qd[9] = f64::NAN;
     let mut stretched = good.clone();
     (stretched.q[7], stretched.q[8]) = (0.0, 0.0);
+    let mut far = good.clone();
+    far.q[0] = 1e20;
     let mut c = controller(&s);
     assert_eq!(c.tick(&nan).diagnostics.error, Some(TickError::NonFiniteState));
     assert!(matches!(c.tick(&stretched).diagnostics.error, Some(TickError::SingularLeg(_))));
-    let inputs: Vec<TickInput> = (0..300).map(|k| [&good, &nan, &stretched][k % 3].clone()).collect();
+    assert!(matches!(c.tick(&far).diagnostics.error, Some(TickError::StateOutOfBounds { .. })));
+    let inputs: Vec<TickInput> = (0..400).map(|k| [&good, &nan, &stretched, &far][k % 4].clone()).collect();
     let n = allocations_over(&mut c, &inputs);
     assert_eq!(n, 0, "{n} allocations over refused and good ticks");
 }
