@@ -427,8 +427,7 @@ const TORQUE_TOLERANCE: f64 = 1e-6;
 
 /// Whether `x` is finite and its torques are finite and within the limits
 /// (to [`TORQUE_TOLERANCE`]): no solver's answer is used otherwise.
-fn usable<const N: usize>(x: &[f64; N], torques: &Affine12<N>, limits: &[f64; 12]) -> bool {
-    let tau = torques.at(&SVector::<f64, N>::from(*x));
+fn usable<const N: usize>(x: &[f64; N], tau: &SVector<f64, 12>, limits: &[f64; 12]) -> bool {
     x.iter().all(|v| v.is_finite())
         && tau.iter().zip(limits).all(|(t, l)| t.is_finite() && t.abs() <= l.abs() * (1.0 + TORQUE_TOLERANCE))
 }
@@ -463,21 +462,22 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     qp_rows::write_rows(problem, &data, groups);
     let mut x = [0.0; N];
     let (mut info, mut fallback, mut slack) = (plain.solver.solve(problem, &mut x), Fallback::None, [0.0; 2]);
-    if info.status != QpStatus::Solved || !usable(&x, &torques, &s.torque_limits) {
+    let mut tau_v = torques.at(&SVector::from(x));
+    if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
         qp_rows::write_elastic(problem, &mut elastic.problem);
         let mut xe = [0.0; NE];
         info = elastic.solver.solve(&elastic.problem, &mut xe);
         x = std::array::from_fn(|i| xe[i]);
+        tau_v = torques.at(&SVector::from(x));
         fallback = Fallback::Elastic;
         let largest = |rows: std::ops::Range<usize>| rows.map(|r| xe[N + r - STABILITY]).fold(0.0, f64::max);
         slack = [largest(STABILITY..FRICTION), largest(FRICTION..TORQUE)];
-        if info.status != QpStatus::Solved || !usable(&x, &torques, &s.torque_limits) {
+        if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
             (x, fallback, slack) = ([0.0; N], Fallback::Hold, [0.0; 2]);
+            tau_v = torques.at(&SVector::from(x));
         }
     }
-    let xv = SVector::<f64, N>::from(x);
-    let forces_v = forces.at(&xv);
-    let tau_v = torques.at(&xv);
+    let forces_v = forces.at(&SVector::from(x));
     Solved {
         acc: std::array::from_fn(|i| x[i]),
         forces: std::array::from_fn(|i| forces_v[i]),
