@@ -14,6 +14,7 @@
 
 pub mod algo;
 pub mod error;
+#[cfg(feature = "load")]
 pub mod geometry;
 pub mod kernels;
 pub mod linalg;
