@@ -178,6 +178,7 @@ pub struct Controller<K: Kernels> {
     settings: ControllerSettings,
     kernels: K,
     outputs: Box<KernelOutputs>,
+    reduced: Box<Reduced>,
     solvers: Solvers,
     safe_tau: [f64; 12],
 }
@@ -191,7 +192,8 @@ impl<K: Kernels> Controller<K> {
             (TorqueLaw::Optimal, backend) => Solvers::Internal(Stage::new(backend), Stage::new(backend)),
             (_, backend) => Solvers::Base(Stage::new(backend), Stage::new(backend)),
         };
-        Controller { settings, kernels, outputs: Box::default(), solvers, safe_tau }
+        let (outputs, reduced) = (Box::default(), Box::new(Reduced::zeros()));
+        Controller { settings, kernels, outputs, reduced, solvers, safe_tau }
     }
 
     /// Replaces the torques returned for an unusable state.
@@ -241,7 +243,8 @@ impl<K: Kernels> Controller<K> {
         check_bounds(&self.settings.state_bounds, input)?;
         self.kernels.all(&input.q, &input.qd, &mut self.outputs);
         check_legs(&self.outputs)?;
-        let reduced = Reduced::new(&self.outputs);
+        self.reduced.update(&self.outputs);
+        let reduced = &*self.reduced;
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
