@@ -180,7 +180,7 @@ impl Reduced {
         for (k, v) in reflectors.iter_mut().enumerate() {
             let x = r.fixed_view::<12, 1>(0, k).map_with_location(|i, _, x| if i < k { 0.0 } else { x });
             let norm = x.norm();
-            if !(norm > tolerance) {
+            if norm.is_nan() || norm <= tolerance {
                 return None;
             }
             *v = x;
@@ -216,12 +216,9 @@ fn axpy6(y: &mut [f64; 6], w: f64, x: &[f64; 6]) {
 /// Cholesky of `AᵀA`. `None` if `A` (12 × 6) does not have full column rank
 /// (`AᵀA` not positive definite).
 fn least_norm(a: &SMatrix<f64, 12, 6>, x: &SMatrix<f64, 6, 6>, b: &V6) -> Option<(SMatrix<f64, 6, 6>, V6)> {
-    let mut normal = [[0.0; 6]; 6];
-    for i in 0..6 {
-        for j in 0..=i {
-            normal[i][j] = a.column(i).dot(&a.column(j));
-        }
-    }
+    let normal: [[f64; 6]; 6] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| if j <= i { a.column(i).dot(&a.column(j)) } else { 0.0 })
+    });
     let l = cholesky6(&normal)?;
     let mut columns: [[f64; 6]; 7] = std::array::from_fn(|j| match j {
         6 => std::array::from_fn(|i| b[i]),
@@ -237,7 +234,7 @@ fn cholesky6(a: &[[f64; 6]; 6]) -> Option<[[f64; 6]; 6]> {
     let mut l = [[0.0; 6]; 6];
     for j in 0..6 {
         let diagonal = a[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
-        if !(diagonal > 0.0) {
+        if diagonal.is_nan() || diagonal <= 0.0 {
             return None;
         }
         l[j][j] = diagonal.sqrt();
