@@ -3,7 +3,8 @@
 //!
 //! Each input line is `{"t": s, "q": [18], "qd": [18]}` with optional
 //! `"base_desired": [6]` and `"base_rate_desired": [6]`; without them the
-//! base pose of the first good line is held as the target. Each line is
+//! base pose of the first line the controller accepts (not refused) is held
+//! as the target. Each line is
 //! answered by one line: `{"ok": true, "tau": [12], …diagnostics}` or
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
 //! never stops the server.
@@ -101,7 +102,6 @@ pub fn serve<K: Kernels>(
             Ok(r) => {
                 let desired =
                     *r.base_desired.as_ref().or(target.as_ref()).unwrap_or(&std::array::from_fn(|k| r.q[k]));
-                target.get_or_insert(desired);
                 let tick = TickInput {
                     q: r.q,
                     qd: r.qd,
@@ -109,7 +109,12 @@ pub fn serve<K: Kernels>(
                     base_rate_desired: r.base_rate_desired,
                     contact_frames: frames,
                 };
-                response(&controller.tick(&tick))
+                let out = controller.tick(&tick);
+                // A refused state (NaN, out of bounds, singular leg) is no pose to hold.
+                if out.diagnostics.error.is_none() {
+                    target.get_or_insert(desired);
+                }
+                response(&out)
             }
         };
         serde_json::to_writer(&mut output, &reply)?;

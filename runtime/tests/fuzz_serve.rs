@@ -123,3 +123,22 @@ fn non_finite_and_singular_states_are_answered_with_safe_torques() {
     assert!(answers[2]["error"].as_str().unwrap_or("").contains("singular"), "{}", answers[2]);
     assert_eq!(answers[2]["tau"], serde_json::json!(vec![0.5; 12]));
 }
+
+#[test]
+fn a_refused_first_state_does_not_become_the_held_target() {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let pose = |x: f64| {
+        let q = robot.stance_q([x, 0.0, 0.3735, 0.0, 0.0, 0.0]);
+        format!("{{\"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18])
+    };
+    // A base 1e20 m away is refused; the first accepted pose (x = 0) must be
+    // the target, so the x = 0.02 line that follows is pulled back towards it.
+    let (far, home, off) = (pose(1e20), pose(0.0), pose(0.02));
+    let with_refusal = serve(format!("{far}\n{home}\n{off}\n").as_bytes()).expect("serve");
+    let without = serve(format!("{home}\n{off}\n").as_bytes()).expect("serve");
+    assert_eq!(with_refusal[0]["ok"], false, "{}", with_refusal[0]);
+    assert!(with_refusal[0]["error"].as_str().unwrap_or("").contains("outside"), "{}", with_refusal[0]);
+    assert_eq!(with_refusal[1..], without[..], "the refused line changed what followed");
+    let acc_x = without[1]["acc_desired"][0].as_f64().expect("acc_desired");
+    assert!(acc_x < 0.0, "x = 0.02 is pulled back to the held x = 0: β̈_d,x = {acc_x}");
+}
