@@ -181,6 +181,8 @@ pub struct Controller<K: Kernels> {
     reduced: Box<Reduced>,
     solvers: Solvers,
     safe_tau: [f64; 12],
+    /// `β̈` applied on the last tick that was not refused, for the elastic QP's continuity term.
+    last_acc: [f64; 6],
 }
 
 impl<K: Kernels> Controller<K> {
@@ -193,7 +195,7 @@ impl<K: Kernels> Controller<K> {
             (_, backend) => Solvers::Base(Stage::new(backend), Stage::new(backend)),
         };
         let (outputs, reduced) = (Box::default(), Box::new(Reduced::zeros()));
-        Controller { settings, kernels, outputs, reduced, solvers, safe_tau }
+        Controller { settings, kernels, outputs, reduced, solvers, safe_tau, last_acc: [0.0; 6] }
     }
 
     /// Replaces the torques returned for an unusable state.
@@ -248,7 +250,13 @@ impl<K: Kernels> Controller<K> {
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
-        let context = QpContext { settings: &self.settings, input, acc_desired: &acc_desired, edges: &edges };
+        let context = QpContext {
+            settings: &self.settings,
+            input,
+            acc_desired: &acc_desired,
+            edges: &edges,
+            last_acc: &self.last_acc,
+        };
         let started = Instant::now();
         let solved = match &mut self.solvers {
             Solvers::Base(plain, elastic) => {
@@ -265,6 +273,7 @@ impl<K: Kernels> Controller<K> {
         };
         let qp_time_ns = started.elapsed().as_nanos() as u64;
         let acc = solved.acc;
+        self.last_acc = acc;
         let edge_moments = std::array::from_fn(|e| dot6(&edges.0[e], &acc) + edges.1[e]);
         let diagnostics = Diagnostics {
             acc_desired,
@@ -422,6 +431,8 @@ struct QpContext<'a> {
     input: &'a TickInput,
     acc_desired: &'a [f64; 6],
     edges: &'a ([[f64; 6]; 4], [f64; 4]),
+    /// `β̈` applied on the previous tick (zero before the first).
+    last_acc: &'a [f64; 6],
 }
 
 /// Relative tolerance on `|τ| ≤ τ_max` for a solver's answer to count as
@@ -437,8 +448,8 @@ fn usable<const N: usize>(x: &[f64; N], tau: &SVector<f64, 12>, limits: &[f64; 1
 
 /// Builds and solves the QP and maps x back to β̈, F and τ. If the full QP
 /// has no usable answer, the elastic QP is solved instead (stability and
-/// friction rows soft, torque rows hard); if that has none either, the tick
-/// holds (`β̈ = 0`). The torques are clamped into their limits in every case.
+/// friction rows soft, torque rows hard, β̈ kept near the last tick's); if
+/// that has none either, the tick holds (`β̈ = 0`). The torques are clamped into their limits in every case.
 fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     plain: &mut Stage<N, ROWS>,
     elastic: &mut Stage<NE, ELASTIC_ROWS>,
@@ -446,7 +457,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     forces: &A,
     torques: &A,
 ) -> Solved {
-    let QpContext { settings: s, input, acc_desired, edges } = *context;
+    let QpContext { settings: s, input, acc_desired, edges, last_acc } = *context;
     let (forces, torques) = (forces.as_n(), torques.as_n());
     let data = RowData {
         edges: (&edges.0, &edges.1),
@@ -468,6 +479,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     let mut tau_v = torques.at(&SVector::from(x));
     if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
         qp_rows::write_elastic(problem, &mut elastic.problem);
+        qp_rows::add_continuity(&mut elastic.problem, &s.weights, last_acc);
         let mut xe = [0.0; NE];
         info = elastic.solver.solve(&elastic.problem, &mut xe);
         x = std::array::from_fn(|i| xe[i]);

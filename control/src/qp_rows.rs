@@ -37,6 +37,14 @@ pub const FRICTION_SLACK_LINEAR: f64 = 100.0;
 /// Elastic QP: `H` entry of each friction slack, per N².
 pub const FRICTION_SLACK_QUADRATIC: f64 = 100.0;
 
+/// Elastic QP: weight `λ` of the continuity term `λ Σ wᵢ (β̈ᵢ − β̈ᵢ,prev)²`
+/// (relative to the tracking weights `W`), which keeps an infeasible tick's
+/// accelerations near the last applied ones. Without it the slack is bought
+/// with accelerations that jump for a tick (case A, `paper` law: pitch
+/// −119 then +113 rad/s² and a 111 N one-tick tangential force on the hind
+/// feet); with 10 the tangential forces change by at most 18 N a tick there.
+pub const ELASTIC_CONTINUITY_WEIGHT: f64 = 10.0;
+
 /// Which row groups take part.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RowGroups {
@@ -128,6 +136,20 @@ pub fn write_elastic<const N: usize, const NE: usize>(
         elastic.rows[bound_row] = [0.0; NE];
         elastic.rows[bound_row][slack] = 1.0;
         elastic.bounds[bound_row] = 0.0;
+    }
+}
+
+/// Adds the continuity term `λ Σ wᵢ (β̈ᵢ − last_accᵢ)²`, `λ` =
+/// [`ELASTIC_CONTINUITY_WEIGHT`], to the cost of the elastic QP (`β̈` is `x[0..6]`).
+pub fn add_continuity<const NE: usize>(
+    elastic: &mut QpProblem<NE, ELASTIC_ROWS>,
+    weights: &[f64; 6],
+    last_acc: &[f64; 6],
+) {
+    for i in 0..6 {
+        let w = 2.0 * ELASTIC_CONTINUITY_WEIGHT * weights[i];
+        elastic.hessian[i][i] += w;
+        elastic.linear[i] -= w * last_acc[i];
     }
 }
 

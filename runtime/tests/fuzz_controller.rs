@@ -288,3 +288,34 @@ fn the_sweep_sets_the_noise_of_every_run() {
     assert_eq!((push.force, s.control.torque_law), (123.0, TorqueLaw::Optimal));
     assert!((s.duration - (push.start + 0.1 + spec.bisection.horizon)).abs() < 1e-12);
 }
+
+/// Case A with the `paper` law has infeasible ticks near 1.2 s. The elastic
+/// QP must bridge them without a one-tick force spike: on the elastic ticks
+/// and the tick after each, no foot's true tangential force changes more
+/// from one tick to the next than it does anywhere on the plain QP's ticks.
+#[test]
+fn elastic_ticks_bend_without_a_force_spike() {
+    let mut s = Scenario::parse(CASE_A).expect("case A");
+    (s.duration, s.control.torque_law) = (1.4, TorqueLaw::Paper);
+    let run = pushrec::run::simulate(&s, &robot(), &mut |_| {}).expect("run");
+    let tangential = |k: usize, foot: usize| {
+        let [t1, t2, _] = run.samples[k].force_true_local[foot];
+        t1.hypot(t2)
+    };
+    let elastic: Vec<usize> = (0..run.samples.len()).filter(|&k| run.samples[k].fallback).collect();
+    assert!(!elastic.is_empty(), "case A's paper law is expected to reach an infeasible tick");
+    let bridged = |k: usize| elastic.contains(&k) || (k > 0 && elastic.contains(&(k - 1)));
+    let (mut on_plain, mut on_elastic) = (0.0_f64, 0.0_f64);
+    for k in 1..run.samples.len() {
+        let change = (0..4).map(|f| (tangential(k, f) - tangential(k - 1, f)).abs()).fold(0.0, f64::max);
+        match bridged(k) {
+            true => on_elastic = on_elastic.max(change),
+            false => on_plain = on_plain.max(change),
+        }
+    }
+    assert!(
+        on_elastic <= on_plain,
+        "elastic ticks {elastic:?}: the tangential force changes by {on_elastic:.1} N in a tick, \
+         against at most {on_plain:.1} N on the plain QP's ticks"
+    );
+}
