@@ -2,6 +2,7 @@
 
     .venv/bin/python verify/mujoco/envelope.py [--spec sweeps/quick.toml]
         [--ours out/sweep_quick] [--jobs 2] [--out target/mujoco/envelope]
+        [--every k] [--sweep-criterion-only]
 
 For every direction and variant of the sweep spec (flat ground only), the
 largest survivable push is bisected exactly as `pushrec sweep` does it (same
@@ -16,6 +17,17 @@ in the ground plane (MuJoCo keeps the contact force in the friction cone, so
 a force that would leave it makes the foot slide instead), and the base back
 within the criterion's position/angle tolerance of its target for the last
 `dwell` seconds of the horizon.
+
+Every bisection is also run under a second criterion, "unloaded feet
+allowed": the same without the lift-off rule (a foot may lose its normal force
+for a while; it must still not slide 5 mm, and the base must not fall and must
+come back). The gap between the two MuJoCo envelopes is how much of the
+difference to ours is the strict lift-off rule rather than a fall. Each row
+also records, for the closest failing push, how long a foot went without
+normal force and how high it rose, and the largest slide.
+
+A failure is named by what happened first in time (a lift-off before the
+fall is a lift-off), as the sweep names it.
 
 Our envelope is read from `pushrec sweep SPEC --out DIR` (DIR/results.csv);
 without --ours it is run into OUT/ours. Writes OUT/results.csv, OUT/envelope.md
@@ -92,43 +104,80 @@ def job_scenario(plan: dict, variant: dict, direction_deg: float, duration: floa
 
 # ----------------------------------------------------------------------------- one attempt, one bisection
 
-def attempt(plan: dict, scenario: dict, tmp: Path) -> str | None:
-    """Runs one push in MuJoCo; None if survived, else what failed first."""
+CRITERIA = {"sweep": "the sweep's criterion + no 5 mm slide", "unloaded-ok": "unloaded feet allowed"}
+
+
+def attempt(plan: dict, scenario: dict, tmp: Path, lift_off_fails: bool) -> tuple[str | None, dict]:
+    """Runs one push in MuJoCo. Returns what failed first in time (None if it
+    survived) and what the feet did: the longest time any foot spent without
+    normal force (s), the highest any foot rose above its start (mm), the
+    largest slide (mm)."""
     path = tmp / f"attempt_{time.perf_counter_ns()}.toml"
     path.write_text(dump_toml(scenario))
     r = run_case(path, controller="package", stop_on_fall=True, slide_limit=SLIDE_LIMIT)
     path.unlink()
+    legs = ("LF", "LH", "RH", "RF")
+    fz = np.stack([r.col(f"{leg}_fz") for leg in legs], axis=1)
+    rise = np.stack([r.col(f"{leg}_dz") for leg in legs], axis=1)
+    unloaded = fz <= 0.0
+    dt = float(r.col("t")[1] - r.col("t")[0]) if len(r.rows) > 1 else 0.0
+    info = {"unloaded_s": longest_run(unloaded) * dt, "max_rise_mm": float(rise.max(initial=0.0)) * 1e3,
+            "max_slide_mm": r.max_slide * 1e3}
+    # With stop_on_fall the last row is the tick the fall (or slide) was seen at.
+    first_lift_off = int(np.argmax(unloaded.any(axis=1))) if unloaded.any() else None
+    if lift_off_fails and first_lift_off is not None and (r.fell is None or first_lift_off < len(r.rows) - 1):
+        return "lift-off", info
     if r.fell is not None:
-        return "slide" if "slid" in r.fell else "fall"
-    fz = np.stack([r.col(f"{leg}_fz") for leg in ("LF", "LH", "RH", "RF")], axis=1)
-    if (fz <= 0.0).any():
-        return "lift-off"
+        return ("slide" if "slid" in r.fell else "fall"), info
     c = plan["criterion"]
     t = r.col("t")
     late = t >= t[-1] - float(c["dwell"]) - 1e-9
     # The controller's target: the base pose of the first tick (the standing state).
     err = np.abs(r.rows[late][:, 1:7] - r.rows[0, 1:7])
     if (err[:, :3] > float(c["position"])).any() or (err[:, 3:] > float(c["angle"])).any():
-        return "not-recovered"
-    return None
+        return "not-recovered", info
+    return None, info
+
+
+def longest_run(flags: np.ndarray) -> int:
+    """The longest run of consecutive True ticks in any column of `flags` (ticks × feet)."""
+    best = 0
+    for column in flags.T:
+        run = 0
+        for f in column:
+            run = run + 1 if f else 0
+            best = max(best, run)
+    return best
 
 
 def bisect(args) -> dict:
-    plan, variant, direction_deg, duration = args
+    plan, variant, direction_deg, duration, criterion = args
     b = plan["bisection"]
     tmp = Path(tempfile.mkdtemp(prefix="pushrec_env_"))
     runs = 0
+    details = {}
 
     def fails(force):
         nonlocal runs
         runs += 1
-        return attempt(plan, job_scenario(plan, variant, direction_deg, duration, force), tmp)
+        failure, info = attempt(plan, job_scenario(plan, variant, direction_deg, duration, force), tmp,
+                                lift_off_fails=criterion == "sweep")
+        if failure is not None:
+            details[force] = info
+        return failure
 
-    row = {"variant": variant["name"], "direction_deg": direction_deg, "duration_s": duration}
+    row = {"variant": variant["name"], "criterion": criterion, "direction_deg": direction_deg,
+           "duration_s": duration}
+
+    def done(max_force, fail_force, failed_first):
+        info = details.get(fail_force, {"unloaded_s": math.nan, "max_rise_mm": math.nan, "max_slide_mm": math.nan})
+        return {**row, "max_force_N": max_force, "fail_force_N": fail_force, "failed_first": failed_first,
+                "runs": runs, **{f"fail_{k}": v for k, v in info.items()}}
+
     lower, upper, tol = float(b["lower"]), float(b["upper"]), float(b["tolerance"])
     first = fails(lower)
     if first:
-        return {**row, "max_force_N": 0.0, "fail_force_N": lower, "failed_first": first, "runs": runs}
+        return done(0.0, lower, first)
     lo, hi, failure = lower, upper, None
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
@@ -140,8 +189,8 @@ def bisect(args) -> dict:
     if failure is None:
         failure = fails(upper)
         if failure is None:
-            return {**row, "max_force_N": upper, "fail_force_N": math.nan, "failed_first": "", "runs": runs}
-    return {**row, "max_force_N": lo, "fail_force_N": hi, "failed_first": failure, "runs": runs}
+            return done(upper, math.nan, "")
+    return done(lo, hi, failure)
 
 
 # ----------------------------------------------------------------------------- ours, the pool, the outputs
@@ -166,8 +215,9 @@ def progress(done: int, total: int, start: float):
     sys.stderr.flush()
 
 
-def run_pool(plan: dict, jobs: int) -> list[dict]:
-    tasks = [(plan, v, d, dur) for dur in plan["durations"] for v in plan["variants"] for d in plan["directions"]]
+def run_pool(plan: dict, jobs: int, criteria: list[str]) -> list[dict]:
+    tasks = [(plan, v, d, dur, c) for c in criteria for dur in plan["durations"] for v in plan["variants"]
+             for d in plan["directions"]]
     rows, start = [], time.time()
     progress(0, len(tasks), start)
     with multiprocessing.get_context("spawn").Pool(jobs) as pool:
@@ -175,7 +225,13 @@ def run_pool(plan: dict, jobs: int) -> list[dict]:
             rows.append(row)
             progress(len(rows), len(tasks), start)
     sys.stderr.write("\n")
-    return sorted(rows, key=lambda r: ([v["name"] for v in plan["variants"]].index(r["variant"]), r["direction_deg"]))
+    names = [v["name"] for v in plan["variants"]]
+    return sorted(rows, key=lambda r: (criteria.index(r["criterion"]), names.index(r["variant"]), r["direction_deg"]))
+
+
+def find(rows: list[dict], variant: str, direction: float, criterion: str) -> dict | None:
+    return next((r for r in rows if r["variant"] == variant and r["criterion"] == criterion
+                 and abs(r["direction_deg"] - direction) < 1e-6), None)
 
 
 def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: float, jobs: int):
@@ -184,8 +240,9 @@ def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: flo
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    keys = ["variant", "direction_deg", "duration_s", "max_force_N", "fail_force_N", "failed_first", "runs",
-            "ours_max_force_N", "ours_failed_first"]
+    keys = ["variant", "criterion", "direction_deg", "duration_s", "max_force_N", "fail_force_N", "failed_first",
+            "runs", "fail_unloaded_s", "fail_max_rise_mm", "fail_max_slide_mm", "ours_max_force_N",
+            "ours_failed_first"]
     for r in rows:
         o = ours.get((r["variant"], round(r["direction_deg"], 6)), {})
         r["ours_max_force_N"] = float(o.get("max_force_N", "nan"))
@@ -196,49 +253,73 @@ def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: flo
         w.writerows({k: r[k] for k in keys} for r in rows)
 
     variants = [v["name"] for v in plan["variants"]]
+    criteria = [c for c in CRITERIA if any(r["criterion"] == c for r in rows)]
     fig, axes = plt.subplots(1, len(variants), subplot_kw={"projection": "polar"},
-                             figsize=(4.2 * len(variants), 4.6))
+                             figsize=(4.2 * len(variants), 4.8))
+    curves = [("sweep", "ours_max_force_N", "pushrec sim (feet held)", "--"),
+              ("sweep", "max_force_N", "MuJoCo", "-"),
+              ("unloaded-ok", "max_force_N", "MuJoCo, unloaded feet allowed", ":")]
     for ax, name in zip(np.atleast_1d(axes), variants):
-        mine = [r for r in rows if r["variant"] == name]
-        ang = np.radians([r["direction_deg"] for r in mine] + [mine[0]["direction_deg"]])
-        for key, label, style in (("ours_max_force_N", "pushrec sim (feet held)", "--"),
-                                  ("max_force_N", "MuJoCo", "-")):
+        for criterion, key, label, style in curves:
+            mine = [r for r in rows if r["variant"] == name and r["criterion"] == criterion]
+            if not mine:
+                continue
+            ang = np.radians([r["direction_deg"] for r in mine] + [mine[0]["direction_deg"]])
             vals = [r[key] * r["duration_s"] for r in mine]
             ax.plot(ang, vals + vals[:1], style, marker="o", ms=3, label=label)
         ax.set_title(name)
-    np.atleast_1d(axes)[0].legend(loc="lower left", bbox_to_anchor=(-0.1, -0.25), fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc="lower left", bbox_to_anchor=(-0.1, -0.3), fontsize=8)
     fig.suptitle(f"{plan['name']}: largest survivable impulse (N·s) per push direction")
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(out / f"envelope.{ext}", dpi=110)
 
+    (out / "envelope.md").write_text("\n".join(report_lines(plan, rows, variants, criteria, wall, jobs)) + "\n")
+    print((out / "envelope.md").read_text())
+
+
+def report_lines(plan, rows, variants, criteria, wall, jobs) -> list[str]:
+    """The table of differences: directions with identical rows are joined (the robot is symmetric)."""
+    unloaded = "unloaded-ok" in criteria
     lines = [f"# Push-recovery envelope `{plan['name']}`: MuJoCo against pushrec's simulator", "",
-             f"{len(rows)} bisections, {sum(r['runs'] for r in rows)} MuJoCo runs, {wall:.0f} s wall on "
-             f"{jobs} processes. Impulse = largest survived force × {plan['durations']} s; "
-             "Δ = MuJoCo − ours.", "",
-             "| direction (°) | " + " | ".join(f"{v}: ours / MuJoCo (N) | Δ | MuJoCo fails by" for v in variants) + " |",
+             f"{len(rows)} bisections ({len(criteria)} criteria), {sum(r['runs'] for r in rows)} MuJoCo runs, "
+             f"{wall:.0f} s wall on {jobs} processes. Largest survived force of a {plan['durations']} s push, N; "
+             "Δ = MuJoCo − ours" + ("; MuJoCo* = unloaded feet allowed" if unloaded else "") + ".", "",
+             "| direction (°) | " + " | ".join(
+                 f"`{v}` ours / MuJoCo{' / MuJoCo*' if unloaded else ''} | Δ | fails by"
+                 for v in variants) + " |",
              "|---|" + "---|---|---|" * len(variants)]
+    groups: dict[tuple, list[float]] = {}
     for d in plan["directions"]:
-        cells = [f"{d:.1f}"]
+        cells = []
         for v in variants:
-            r = next(r for r in rows if r["variant"] == v and abs(r["direction_deg"] - d) < 1e-6)
+            r = find(rows, v, d, "sweep")
+            star = find(rows, v, d, "unloaded-ok")
             delta = r["max_force_N"] - r["ours_max_force_N"]
             rel = delta / r["ours_max_force_N"] * 100 if r["ours_max_force_N"] > 0 else math.nan
-            cells += [f"{r['ours_max_force_N']:.0f} / {r['max_force_N']:.0f}", f"{delta:+.0f} ({rel:+.0f} %)",
-                      r["failed_first"] or "–"]
-        lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "| variant | mean ours (N) | mean MuJoCo (N) | mean Δ (N) | largest \\|Δ\\| (N, at °) | "
-              "MuJoCo failures (slide / lift-off / fall / not-recovered) |", "|---|---|---|---|---|---|"]
-    for v in variants:
-        mine = [r for r in rows if r["variant"] == v]
-        d = np.array([r["max_force_N"] - r["ours_max_force_N"] for r in mine])
-        worst = mine[int(np.nanargmax(np.abs(d)))]
-        kinds = [sum(r["failed_first"] == k for r in mine) for k in ("slide", "lift-off", "fall", "not-recovered")]
-        lines.append(f"| {v} | {np.mean([r['ours_max_force_N'] for r in mine]):.0f} | "
-                     f"{np.mean([r['max_force_N'] for r in mine]):.0f} | {np.nanmean(d):+.0f} | "
-                     f"{np.nanmax(np.abs(d)):.0f} at {worst['direction_deg']:.1f} | {' / '.join(map(str, kinds))} |")
-    (out / "envelope.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+            values = f"{r['ours_max_force_N']:g} / {r['max_force_N']:g}" + (f" / {star['max_force_N']:g}" if star else "")
+            fails = [r["ours_failed_first"], r["failed_first"]] + ([star["failed_first"]] if star else [])
+            cells += [values, f"{delta:+g} ({rel:+.0f} %)", " / ".join(f or "–" for f in fails)]
+        groups.setdefault(tuple(cells), []).append(d)
+    for cells, dirs in groups.items():
+        lines.append("| " + ", ".join(f"{d:g}" for d in dirs) + " | " + " | ".join(cells) + " |")
+    lines += ["", "| variant | criterion | mean ours (N) | mean MuJoCo (N) | mean Δ (N) | largest \\|Δ\\| (N, at °) | "
+              "MuJoCo failures (slide / lift-off / fall / not-recovered) | lift-off failures: longest time a foot "
+              "was unloaded, highest it rose (worst direction) |", "|---|---|---|---|---|---|---|---|"]
+    for c in criteria:
+        for v in variants:
+            mine = [r for r in rows if r["variant"] == v and r["criterion"] == c]
+            d = np.array([r["max_force_N"] - r["ours_max_force_N"] for r in mine])
+            worst = mine[int(np.nanargmax(np.abs(d)))]
+            kinds = [sum(r["failed_first"] == k for r in mine) for k in ("slide", "lift-off", "fall", "not-recovered")]
+            lifts = [r for r in mine if r["failed_first"] == "lift-off"]
+            feet = (f"{max(r['fail_unloaded_s'] for r in lifts):.3f} s, "
+                    f"{max(r['fail_max_rise_mm'] for r in lifts):.3f} mm" if lifts else "–")
+            lines.append(f"| {v} | {CRITERIA[c]} | {np.mean([r['ours_max_force_N'] for r in mine]):.0f} | "
+                         f"{np.mean([r['max_force_N'] for r in mine]):.0f} | {np.nanmean(d):+.0f} | "
+                         f"{np.nanmax(np.abs(d)):g} at {worst['direction_deg']:g} | {' / '.join(map(str, kinds))} | "
+                         f"{feet} |")
+    return lines
 
 
 def main():
@@ -248,12 +329,14 @@ def main():
     ap.add_argument("--jobs", type=int, default=multiprocessing.cpu_count())
     ap.add_argument("--out", type=Path, default=common.REPO / "target" / "mujoco" / "envelope")
     ap.add_argument("--every", type=int, default=1, help="only every k-th direction of the spec (a quick look)")
+    ap.add_argument("--sweep-criterion-only", action="store_true",
+                    help="skip the second bisection with unloaded feet allowed (half the time)")
     args = ap.parse_args()
     plan = load_plan(args.spec)
     plan["directions"] = plan["directions"][::max(1, args.every)]
     ours = our_envelope(args.spec, args.ours, args.out)
     start = time.time()
-    rows = run_pool(plan, args.jobs)
+    rows = run_pool(plan, args.jobs, ["sweep"] if args.sweep_criterion_only else list(CRITERIA))
     write_outputs(plan, rows, ours, args.out, time.time() - start, args.jobs)
 
 
