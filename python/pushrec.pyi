@@ -30,9 +30,15 @@ def kernels(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
     """The kernels at one state, q and qd of shape (18,): M (18×18), V (18),
     G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6), L1 (4×6), L2 (4)."""
 
-def kernels_batch(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
-    """The kernels at N states, q and qd of shape (N, 18), on all cores with
-    the GIL released; each key of `kernels` with a leading axis N."""
+def kernels_batch(
+    q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None
+) -> Dict[str, FloatArray]:
+    """The kernels at N states, q and qd of shape (N, 18) (read in place), on
+    all cores with the GIL released; each key of `kernels` with a leading axis
+    N. out: a dict holding every key with a writeable C-contiguous float64
+    array of that shape, written into and returned (no array is created);
+    ValueError if one has the wrong shape, is read-only or overlaps another
+    array of the call."""
 
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
@@ -91,9 +97,14 @@ class Controller:
         qd: FloatArray,
         base_desired: Optional[FloatArray] = None,
         base_rate_desired: Optional[FloatArray] = None,
+        out: Optional[FloatArray] = None,
     ) -> Tuple[FloatArray, Diagnostics]:
-        """One tick: joint torques (12, N·m) and the diagnostics. Without
-        base_desired, the base pose of the first tick is held."""
+        """One tick: joint torques (12, N·m) and the diagnostics (fields
+        converted when read). q and qd are read in place. Without
+        base_desired, the base pose of the first tick is held. out: a
+        writeable float64 array (12,) the torques are written into; it is
+        returned as the torques (no array is created). Bad input raises
+        before the controller is touched."""
     @property
     def held_target(self) -> Optional[List[float]]:
         """The base pose held when tick gets no base_desired."""
@@ -112,3 +123,12 @@ def _rust_ns_per_call(
     repeats: int = 1,
 ) -> float:
     """Benchmark helper: ns per state of the same call timed in Rust."""
+
+def _rust_ns_each(
+    kind: str,
+    q: FloatArray,
+    qd: FloatArray,
+    scenario: Optional[ScenarioSource] = None,
+) -> FloatArray:
+    """Benchmark helper: ns of each call ("kernels", "tick" or "empty"),
+    timed one by one in Rust."""

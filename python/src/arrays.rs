@@ -1,7 +1,11 @@
-//! Checked NumPy input and fresh NumPy output.
+//! Checked NumPy input read in place, and NumPy output (fresh, or the caller's array).
 
 use numpy::ndarray::IxDyn;
-use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::npyffi::{_PyArray_GET_ITEM_DATA, NPY_ARRAY_WRITEABLE};
+use numpy::{
+    PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyReadwriteArrayDyn, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -42,13 +46,8 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// Checks `array` is C-contiguous with shape `want` and copies it out through `f`.
-fn with_checked<R>(
-    array: &Bound<'_, PyArrayDyn<f64>>,
-    key: &str,
-    want: &[Option<usize>],
-    f: impl FnOnce(&[f64], &[usize]) -> PyResult<R>,
-) -> PyResult<R> {
+/// Checks `array` has shape `want` (`None`: any length) and is C-contiguous and aligned.
+fn check_layout(array: &Bound<'_, PyArrayDyn<f64>>, key: &str, want: &[Option<usize>]) -> PyResult<()> {
     let shape = array.shape();
     let fits = shape.len() == want.len() && shape.iter().zip(want).all(|(&n, w)| w.is_none_or(|w| w == n));
     if !fits {
@@ -67,35 +66,101 @@ fn with_checked<R>(
             "\"{key}\" must be C-contiguous (use numpy.ascontiguousarray)"
         )));
     }
+    Ok(())
+}
+
+/// The first non-finite value of the row-major `data` (`cols` per row) as the `ValueError` naming it.
+fn check_finite(data: &[f64], key: &str, cols: Option<usize>) -> PyResult<()> {
+    match (data.iter().position(|v| !v.is_finite()), cols) {
+        (None, _) => Ok(()),
+        (Some(k), None) => Err(PyValueError::new_err(format!("\"{key}\"[{k}] is not finite"))),
+        (Some(k), Some(c)) => {
+            Err(PyValueError::new_err(format!("\"{key}\"[{}, {}] is not finite", k / c, k % c)))
+        }
+    }
+}
+
+/// Reads a `(N,)` float64 array of finite numbers, in place.
+///
+/// No NumPy borrow is taken (it costs more than the copy of N numbers): the
+/// values are copied out at once, with the GIL held, and nothing in this
+/// extension keeps a mutable view of a caller's array.
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f64; N]> {
+    let array = float_array(obj, key)?;
+    check_layout(array, key, &[Some(N)])?;
+    // SAFETY: see above; `as_slice` itself checks alignment and contiguity.
+    let slice = unsafe { array.as_slice() }.map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
+    check_finite(slice, key, None)?;
+    let mut out = [0.0; N];
+    out.copy_from_slice(slice);
+    Ok(out)
+}
+
+/// The caller's `(n,)` float64 array `obj`, checked to be writeable, for [`fill`].
+pub fn writable_vector<'a, 'py>(
+    obj: &'a Bound<'py, PyAny>,
+    key: &str,
+    n: usize,
+) -> PyResult<&'a Bound<'py, PyArrayDyn<f64>>> {
+    let array = float_array(obj, key)?;
+    check_layout(array, key, &[Some(n)])?;
+    // SAFETY: reads the flags of a live array object.
+    if unsafe { (*_PyArray_GET_ITEM_DATA(array.as_array_ptr())).flags } & NPY_ARRAY_WRITEABLE == 0 {
+        return Err(PyValueError::new_err(format!("\"{key}\" is read-only")));
+    }
+    Ok(array)
+}
+
+/// Copies `data` into an array checked by [`writable_vector`].
+pub fn fill(array: &Bound<'_, PyArrayDyn<f64>>, key: &str, data: &[f64]) -> PyResult<()> {
+    // SAFETY: the GIL is held for the whole copy and nothing in this
+    // extension keeps a view of a caller's array; `as_slice_mut` checks the layout.
+    let slice =
+        unsafe { array.as_slice_mut() }.map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
+    slice.copy_from_slice(data);
+    Ok(())
+}
+
+/// Reads an `(N, cols)` float64 array of finite numbers, copied out, flat, row-major.
+pub fn rows(obj: &Bound<'_, PyAny>, key: &str, cols: usize) -> PyResult<Vec<f64>> {
+    Ok(rows_in_place(obj, key, cols)?.as_slice().map(<[f64]>::to_vec).unwrap_or_default())
+}
+
+/// An `(N, cols)` float64 array of finite numbers, borrowed in place (read it with `as_slice`).
+///
+/// The NumPy borrow keeps other Rust code from writing the array while it is
+/// held (it may be held with the GIL released), and refuses an output array
+/// of the same call that overlaps it.
+pub fn rows_in_place<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+    cols: usize,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    let array = float_array(obj, key)?;
+    check_layout(array, key, &[None, Some(cols)])?;
     let view = array.try_readonly().map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
     let slice = view.as_slice().map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
-    f(slice, shape)
+    check_finite(slice, key, Some(cols))?;
+    Ok(view)
 }
 
-/// Reads a `(N,)` float64 array of finite numbers.
-pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f64; N]> {
-    with_checked(float_array(obj, key)?, key, &[Some(N)], |s, _| {
-        let mut out = [0.0; N];
-        for (i, (o, &v)) in out.iter_mut().zip(s).enumerate() {
-            if !v.is_finite() {
-                return Err(PyValueError::new_err(format!("\"{key}\"[{i}] is not finite")));
-            }
-            *o = v;
-        }
-        Ok(out)
-    })
-}
-
-/// Reads an `(N, cols)` float64 array of finite numbers, flat, row-major.
-pub fn rows(obj: &Bound<'_, PyAny>, key: &str, cols: usize) -> PyResult<Vec<f64>> {
-    with_checked(float_array(obj, key)?, key, &[None, Some(cols)], |s, _| {
-        if let Some(k) = s.iter().position(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "\"{key}\"[{}, {}] is not finite",
-                k / cols,
-                k % cols
-            )));
-        }
-        Ok(s.to_vec())
+/// The caller's float64 array `obj` of exactly `shape`, borrowed for writing.
+///
+/// Refused: the wrong dtype (`TypeError`), shape, layout, a read-only array,
+/// or one that overlaps another array of the call (`ValueError`).
+pub fn writable<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+    shape: &[usize],
+) -> PyResult<PyReadwriteArrayDyn<'py, f64>> {
+    let array = float_array(obj, key)?;
+    let want: Vec<Option<usize>> = shape.iter().map(|&n| Some(n)).collect();
+    check_layout(array, key, &want)?;
+    array.try_readwrite().map_err(|e| {
+        PyValueError::new_err(match e {
+            numpy::BorrowError::NotWriteable => format!("\"{key}\" is read-only"),
+            numpy::BorrowError::AlreadyBorrowed => format!("\"{key}\" overlaps another array of the call"),
+            other => format!("\"{key}\": {other}"),
+        })
     })
 }

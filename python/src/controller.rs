@@ -1,6 +1,6 @@
 //! `Controller`: the controller `serve` runs, one tick per call.
 
-use crate::arrays::{new_array, vector};
+use crate::arrays::{fill, new_array, vector, writable_vector};
 use crate::convert::json_to_py;
 use crate::simulate::load_scenario;
 use nalgebra::Matrix3;
@@ -43,15 +43,18 @@ impl PyController {
         Ok(PyController { controller: Mutex::new(controller), frames, target: None })
     }
 
-    /// tick(q, qd, base_desired=None, base_rate_desired=None) -> (tau, Diagnostics)
+    /// tick(q, qd, base_desired=None, base_rate_desired=None, out=None) -> (tau, Diagnostics)
     ///
-    /// One control tick. ``q``, ``qd``: float64 arrays (18,), finite.
-    /// ``base_desired``: the target base pose (x, y, z, roll, pitch, yaw), m
-    /// and rad; without it the base pose of the first tick is held, as in
-    /// ``serve``. ``base_rate_desired``: target base rates (6), default 0.
-    /// Returns the joint torques (12, N·m, leg order) and the diagnostics.
-    /// Raises TypeError or ValueError for bad arrays (see the module doc).
-    #[pyo3(signature = (q, qd, base_desired=None, base_rate_desired=None))]
+    /// One control tick. ``q``, ``qd``: float64 arrays (18,), finite, read in
+    /// place. ``base_desired``: the target base pose (x, y, z, roll, pitch,
+    /// yaw), m and rad; without it the base pose of the first tick is held, as
+    /// in ``serve``. ``base_rate_desired``: target base rates (6), default 0.
+    /// ``out``: a writeable float64 array (12,) to write the torques into (it
+    /// is returned as ``tau``; no array is created). Returns the joint torques
+    /// (12, N·m, leg order) and the diagnostics, whose fields are converted
+    /// when read. Raises TypeError or ValueError for bad arrays (see the
+    /// module doc), before the controller is touched.
+    #[pyo3(signature = (q, qd, base_desired=None, base_rate_desired=None, out=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -59,25 +62,34 @@ impl PyController {
         qd: &Bound<'py, PyAny>,
         base_desired: Option<&Bound<'py, PyAny>>,
         base_rate_desired: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, PyDiagnostics)> {
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, PyDiagnostics)> {
         let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
         let desired = match base_desired {
             Some(b) => vector::<6>(b, "base_desired")?,
-            None => *self.target.get_or_insert(std::array::from_fn(|k| q[k])),
+            None => self.target.unwrap_or(std::array::from_fn(|k| q[k])),
         };
         let rate = match base_rate_desired {
             Some(b) => vector::<6>(b, "base_rate_desired")?,
             None => [0.0; 6],
         };
+        let out_array = out.map(|o| writable_vector(o, "out", 12)).transpose()?;
         self.target.get_or_insert(desired);
         let input =
             TickInput { q, qd, base_desired: desired, base_rate_desired: rate, contact_frames: self.frames };
-        let out = self
+        let result = self
             .controller
             .get_mut()
             .map_err(|_| PyValueError::new_err("the controller is poisoned"))?
             .tick(&input);
-        Ok((new_array(py, &[12], &out.tau), PyDiagnostics { out }))
+        let tau = match out_array {
+            Some(array) => {
+                fill(array, "out", &result.tau)?;
+                array.clone().into_any()
+            }
+            None => new_array(py, &[12], &result.tau).into_any(),
+        };
+        Ok((tau, PyDiagnostics { out: result }))
     }
 
     /// The base pose held as the target when ``tick`` gets no ``base_desired`` (None before the first tick).

@@ -1,12 +1,14 @@
 //! `kernels` and `kernels_batch`: the generated kernels on NumPy states.
 
-use crate::arrays::{new_array, rows, vector};
+use crate::arrays::{new_array, rows_in_place, vector, writable};
 use numpy::ndarray::IxDyn;
-use numpy::{PyArrayDyn, PyArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn};
 use pushrec_codegen::{KernelOutputs, Kernels};
 use pushrec_generated::Generated;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyString};
 use rayon::prelude::*;
 
 /// The output keys (those of `pushrec kernels`) and each one's shape per state.
@@ -21,6 +23,12 @@ pub const KEYS: [(&str, &[usize]); 9] = [
     ("L1", &[4, 6]),
     ("L2", &[4]),
 ];
+
+/// The keys of [`KEYS`] as Python strings, made once (not per call).
+fn key_strings(py: Python<'_>) -> &[Py<PyString>; 9] {
+    static STRINGS: PyOnceLock<[Py<PyString>; 9]> = PyOnceLock::new();
+    STRINGS.get_or_init(py, || KEYS.map(|(key, _)| PyString::intern(py, key).unbind()))
+}
 
 /// The outputs in the order of [`KEYS`], flat and row-major.
 pub fn fields(o: &KernelOutputs) -> [&[f64]; 9] {
@@ -57,8 +65,8 @@ pub fn kernels<'py>(
     let mut out = Box::<KernelOutputs>::default();
     Generated.all(&q, &qd, &mut out);
     let dict = PyDict::new(py);
-    for ((key, shape), data) in KEYS.iter().zip(fields(&out)) {
-        dict.set_item(*key, new_array(py, shape, data))?;
+    for ((key, (_, shape)), data) in key_strings(py).iter().zip(&KEYS).zip(fields(&out)) {
+        dict.set_item(key.bind(py), new_array(py, shape, data))?;
     }
     Ok(dict)
 }
@@ -69,42 +77,66 @@ struct Outputs([*mut f64; 9]);
 // parallel loop, and state i writes only the disjoint range of row i.
 unsafe impl Sync for Outputs {}
 
-/// kernels_batch(q, qd) -> dict[str, numpy.ndarray]
+/// kernels_batch(q, qd, out=None) -> dict[str, numpy.ndarray]
 ///
 /// The kernels at N states at once, in parallel on all cores with the GIL
 /// released. ``q`` and ``qd`` are C-contiguous float64 arrays of shape
-/// (N, 18), finite. Returns the keys of :func:`kernels`, each with a leading
-/// axis N (``M`` is N×18×18, ...). Raises like :func:`kernels`.
+/// (N, 18), finite, read in place. Returns the keys of :func:`kernels`, each
+/// with a leading axis N (``M`` is N×18×18, ...). ``out``: a dict holding
+/// every key with a writeable C-contiguous float64 array of that shape, to
+/// write into instead (it is returned; no array is created). Raises like
+/// :func:`kernels`, and ValueError for an ``out`` array of the wrong shape,
+/// read-only, or overlapping another array of the call.
 #[pyfunction]
+#[pyo3(signature = (q, qd, out=None))]
 pub fn kernels_batch<'py>(
     py: Python<'py>,
     q: &Bound<'py, PyAny>,
     qd: &Bound<'py, PyAny>,
+    out: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (q, qd) = (rows(q, "q", 18)?, rows(qd, "qd", 18)?);
-    if q.len() != qd.len() {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "\"q\" has {} rows but \"qd\" has {}",
-            q.len() / 18,
-            qd.len() / 18
-        )));
+    let (q, qd) = (rows_in_place(q, "q", 18)?, rows_in_place(qd, "qd", 18)?);
+    let (q_rows, qd_rows) = (q.as_array().shape()[0], qd.as_array().shape()[0]);
+    if q_rows != qd_rows {
+        return Err(PyValueError::new_err(format!("\"q\" has {q_rows} rows but \"qd\" has {qd_rows}")));
     }
-    let n = q.len() / 18;
-    let arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = KEYS
-        .iter()
-        .map(|(_, shape)| {
-            let full: Vec<usize> = std::iter::once(n).chain(shape.iter().copied()).collect();
-            unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&full), false) }
-        })
-        .collect();
-    // The arrays are new and C-contiguous; nothing else refers to them yet.
-    let outputs = Outputs(std::array::from_fn(|k| arrays[k].data()));
-    py.detach(|| fill_batch(&q, &qd, &outputs));
-    let dict = PyDict::new(py);
-    for ((key, _), array) in KEYS.iter().zip(arrays) {
-        dict.set_item(*key, array)?;
+    let (q, qd) = (q.as_slice()?, qd.as_slice()?);
+    let shape_of =
+        |k: usize| -> Vec<usize> { std::iter::once(q_rows).chain(KEYS[k].1.iter().copied()).collect() };
+    match out {
+        None => {
+            let arrays: [Bound<'py, PyArrayDyn<f64>>; 9] =
+                std::array::from_fn(|k| unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape_of(k)), false) });
+            // The arrays are new and C-contiguous; nothing else refers to them yet.
+            let outputs = Outputs(std::array::from_fn(|k| arrays[k].data()));
+            py.detach(|| fill_batch(q, qd, &outputs));
+            let dict = PyDict::new(py);
+            for (key, array) in key_strings(py).iter().zip(arrays) {
+                dict.set_item(key.bind(py), array)?;
+            }
+            Ok(dict)
+        }
+        Some(out) => {
+            let dict = out.cast::<PyDict>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "\"out\" must be a dict of float64 arrays, found {}",
+                    out.get_type().name().map(|s| s.to_string()).unwrap_or_default()
+                ))
+            })?;
+            let mut views: Vec<PyReadwriteArrayDyn<'py, f64>> = Vec::with_capacity(9);
+            for (k, (key, _)) in KEYS.iter().enumerate() {
+                let item = dict
+                    .get_item(key)?
+                    .ok_or_else(|| PyValueError::new_err(format!("\"out\" has no \"{key}\"")))?;
+                views.push(writable(&item, &format!("out['{key}']"), &shape_of(k))?);
+            }
+            // Each view is borrowed for writing (the borrows refuse overlaps) and C-contiguous.
+            let outputs = Outputs(std::array::from_fn(|k| views[k].as_array_mut().as_mut_ptr()));
+            py.detach(|| fill_batch(q, qd, &outputs));
+            drop(views);
+            Ok(dict.clone())
+        }
     }
-    Ok(dict)
 }
 
 /// Evaluates every state of the flat `q`, `qd` (18 per state) into `outputs`, on all cores.

@@ -58,6 +58,11 @@ def test_batch_equals_single_calls():
             np.testing.assert_array_equal(batch[key][i], value)
     empty = pushrec.kernels_batch(np.zeros((0, 18)), np.zeros((0, 18)))
     assert empty["M"].shape == (0, 18, 18)
+    # Into the caller's arrays: the same dict back, every array overwritten with the same values.
+    out = {key: np.full_like(value, np.nan) for key, value in batch.items()}
+    assert pushrec.kernels_batch(q, qd, out=out) is out
+    for key, value in batch.items():
+        np.testing.assert_array_equal(out[key], value)
 
 
 def test_batch_releases_the_gil():
@@ -110,10 +115,15 @@ def test_controller_equals_serve(recorded_run, law):
                          input=lines, capture_output=True, text=True, check=True)
     served = [json.loads(line) for line in out.stdout.splitlines()]
     controller = pushrec.Controller(path, law=law)
+    into = pushrec.Controller(path, law=law)
+    buffer = np.full(12, np.nan)
     assert controller.law == law
     for k, reply in enumerate(served):
         tau, diagnostics = controller.tick(q[k], qd[k])
         np.testing.assert_array_equal(tau, np.asarray(reply["tau"]))
+        tau_into, _ = into.tick(q[k], qd[k], out=buffer)
+        assert tau_into is buffer
+        np.testing.assert_array_equal(buffer, np.asarray(reply["tau"]))
         assert diagnostics.to_dict() == reply
         assert diagnostics.qp_iterations == reply["qp_iterations"]
         assert diagnostics.fallback == reply["fallback"]
@@ -163,6 +173,22 @@ def with_value(array, index, value):
     return out
 
 
+BATCH_IN = (np.tile(Q0, (4, 1)), np.zeros((4, 18)))
+
+
+def read_only(array):
+    array.flags.writeable = False
+    return array
+
+
+def batch_out(drop=None, same=(), **replace):
+    """Output arrays for the 4 states of BATCH_IN, one dropped or replaced, or two keys sharing one array."""
+    out = {key: np.zeros((4,) + value.shape) for key, value in pushrec.kernels(Q0, ZERO).items() if key != drop}
+    if same:
+        out[same[1]] = out[same[0]]
+    return {**out, **replace}
+
+
 BAD_KERNEL_CALLS = {
     "short q": (lambda: pushrec.kernels(np.zeros(17), ZERO), ValueError, '"q" must have 18 numbers, found 17'),
     "2-D q": (lambda: pushrec.kernels(np.zeros((2, 18)), ZERO), ValueError, '"q" must have shape (18,), found (2, 18)'),
@@ -183,6 +209,20 @@ BAD_KERNEL_CALLS = {
                       ValueError, "C-contiguous"),
     "batch float32": (lambda: pushrec.kernels_batch(np.zeros((4, 18), np.float32), np.zeros((4, 18))),
                       TypeError, "float64"),
+    "batch out list": (lambda: pushrec.kernels_batch(*BATCH_IN, out=[]), TypeError,
+                       '"out" must be a dict of float64 arrays, found list'),
+    "batch out key": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(drop="L2")), ValueError,
+                      '"out" has no "L2"'),
+    "batch out shape": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(M=np.zeros((3, 18, 18)))),
+                        ValueError, '"out[\'M\']" must have shape (4, 18, 18), found (3, 18, 18)'),
+    "batch out dtype": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(V=np.zeros((4, 18), np.float32))),
+                        TypeError, '"out[\'V\']" must be a float64 array'),
+    "batch out read-only": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(G=read_only(np.zeros((4, 18))))),
+                            ValueError, '"out[\'G\']" is read-only'),
+    "batch out is q": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(V=BATCH_IN[0])), ValueError,
+                       '"out[\'V\']" overlaps another array of the call'),
+    "batch out twice": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(same=("V", "G"))), ValueError,
+                        '"out[\'G\']" overlaps another array of the call'),
 }
 
 
@@ -219,6 +259,13 @@ def bad_controller_calls():
                         '"base_desired" must have 6 numbers, found 5'),
         "tick rate dtype": (lambda: controller.tick(Q0, ZERO, base_rate_desired=np.zeros(6, np.float32)), TypeError,
                             '"base_rate_desired" must be a float64 array'),
+        "tick out short": (lambda: controller.tick(Q0, ZERO, out=np.zeros(18)), ValueError,
+                           '"out" must have 12 numbers, found 18'),
+        "tick out read-only": (lambda: controller.tick(Q0, ZERO, out=read_only(np.zeros(12))), ValueError,
+                               '"out" is read-only'),
+        "tick out strided": (lambda: controller.tick(Q0, ZERO, out=np.zeros(24)[::2]), ValueError, "C-contiguous"),
+        "tick out int": (lambda: controller.tick(Q0, ZERO, out=np.zeros(12, int)), TypeError,
+                         '"out" must be a float64 array'),
         "simulate law": (lambda: pushrec.simulate(case_a, law="none"), ValueError, "law: unknown variant"),
     }
 
@@ -245,4 +292,7 @@ def test_controller_survives_bad_ticks():
     fresh, used = pushrec.Controller(SCENARIOS / "case_a.toml"), pushrec.Controller(SCENARIOS / "case_a.toml")
     with pytest.raises(ValueError):
         used.tick(with_value(Q0, 7, np.inf), ZERO)
+    with pytest.raises(ValueError):
+        used.tick(Q0 + 0.01, ZERO, out=read_only(np.zeros(12)))
+    assert used.held_target is None, "a refused tick holds no target"
     np.testing.assert_array_equal(fresh.tick(Q0, ZERO)[0], used.tick(Q0, ZERO)[0])
