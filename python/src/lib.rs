@@ -88,6 +88,7 @@ fn pushrec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kernels::kernels_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_ns_per_call, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::_rust_ns_each, m)?)?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyDiagnostics>()?;
     m.add("KERNEL_KEYS", kernels::KEYS.map(|(k, _)| k).to_vec())?;
