@@ -2,7 +2,7 @@
 
     .venv/bin/python verify/mujoco/envelope.py [--spec sweeps/quick.toml]
         [--ours out/sweep_quick] [--jobs 2] [--out target/mujoco/envelope]
-        [--every k] [--sweep-criterion-only]
+        [--every k] [--sweep-criterion-only] [--replot]
 
 For every direction and variant of the sweep spec (flat ground only), the
 largest survivable push is bisected exactly as `pushrec sweep` does it (same
@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import copy
 import csv
+import json
 import math
 import multiprocessing
 import subprocess
@@ -234,7 +235,8 @@ def find(rows: list[dict], variant: str, direction: float, criterion: str) -> di
                  and abs(r["direction_deg"] - direction) < 1e-6), None)
 
 
-def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: float, jobs: int):
+def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: float, jobs: int,
+                  keep_ours: bool = False):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -243,14 +245,16 @@ def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: flo
     keys = ["variant", "criterion", "direction_deg", "duration_s", "max_force_N", "fail_force_N", "failed_first",
             "runs", "fail_unloaded_s", "fail_max_rise_mm", "fail_max_slide_mm", "ours_max_force_N",
             "ours_failed_first"]
-    for r in rows:
-        o = ours.get((r["variant"], round(r["direction_deg"], 6)), {})
-        r["ours_max_force_N"] = float(o.get("max_force_N", "nan"))
-        r["ours_failed_first"] = o.get("failed_first", "")
+    if not keep_ours:   # --replot: results.csv already holds our envelope
+        for r in rows:
+            o = ours.get((r["variant"], round(r["direction_deg"], 6)), {})
+            r["ours_max_force_N"] = float(o.get("max_force_N", "nan"))
+            r["ours_failed_first"] = o.get("failed_first", "")
     with open(out / "results.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         w.writerows({k: r[k] for k in keys} for r in rows)
+    (out / "run.json").write_text(json.dumps({"wall_s": wall, "jobs": jobs}) + "\n")
 
     variants = [v["name"] for v in plan["variants"]]
     criteria = [c for c in CRITERIA if any(r["criterion"] == c for r in rows)]
@@ -268,9 +272,10 @@ def write_outputs(plan: dict, rows: list[dict], ours: dict, out: Path, wall: flo
             vals = [r[key] * r["duration_s"] for r in mine]
             ax.plot(ang, vals + vals[:1], style, marker="o", ms=3, label=label)
         ax.set_title(name)
-    np.atleast_1d(axes)[0].legend(loc="lower left", bbox_to_anchor=(-0.1, -0.3), fontsize=8)
+    handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9, frameon=False)
     fig.suptitle(f"{plan['name']}: largest survivable impulse (N·s) per push direction")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     for ext in ("png", "svg"):
         fig.savefig(out / f"envelope.{ext}", dpi=110)
 
@@ -322,6 +327,17 @@ def report_lines(plan, rows, variants, criteria, wall, jobs) -> list[str]:
     return lines
 
 
+def read_results(out: Path) -> tuple[list[dict], float, int]:
+    """The rows of OUT/results.csv and the wall time and pool size of OUT/run.json (for --replot)."""
+    numeric = {"direction_deg", "duration_s", "max_force_N", "fail_force_N", "fail_unloaded_s", "fail_max_rise_mm",
+               "fail_max_slide_mm", "ours_max_force_N"}
+    with open(out / "results.csv") as f:
+        rows = [{k: (float(v) if k in numeric else int(v) if k == "runs" else v) for k, v in r.items()}
+                for r in csv.DictReader(f)]
+    run = json.loads((out / "run.json").read_text())
+    return rows, float(run["wall_s"]), int(run["jobs"])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spec", type=Path, default=common.REPO / "sweeps" / "quick.toml")
@@ -329,11 +345,17 @@ def main():
     ap.add_argument("--jobs", type=int, default=multiprocessing.cpu_count())
     ap.add_argument("--out", type=Path, default=common.REPO / "target" / "mujoco" / "envelope")
     ap.add_argument("--every", type=int, default=1, help="only every k-th direction of the spec (a quick look)")
+    ap.add_argument("--replot", action="store_true",
+                    help="rewrite the plot and table from OUT/results.csv and OUT/run.json, without running MuJoCo")
     ap.add_argument("--sweep-criterion-only", action="store_true",
                     help="skip the second bisection with unloaded feet allowed (half the time)")
     args = ap.parse_args()
     plan = load_plan(args.spec)
     plan["directions"] = plan["directions"][::max(1, args.every)]
+    if args.replot:
+        rows, wall, jobs = read_results(args.out)
+        write_outputs(plan, rows, {}, args.out, wall, jobs, keep_ours=True)
+        return
     ours = our_envelope(args.spec, args.ours, args.out)
     start = time.time()
     rows = run_pool(plan, args.jobs, ["sweep"] if args.sweep_criterion_only else list(CRITERIA))
