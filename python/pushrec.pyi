@@ -26,9 +26,15 @@ def robot() -> Dict[str, Any]:
     masses (body → kg), total_mass, torque_limits (12, N·m; NaN: none),
     joint_ranges (12×2, rad), stance (12, rad), robot_toml, urdf."""
 
-def kernels(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
-    """The kernels at one state, q and qd of shape (18,): M (18×18), V (18),
-    G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6), L1 (4×6), L2 (4)."""
+def kernels(
+    q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None
+) -> Dict[str, FloatArray]:
+    """The kernels at one state, q and qd of shape (18,) (read in place): M
+    (18×18), V (18), G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6),
+    L1 (4×6), L2 (4). out: a dict holding every key with a writeable
+    C-contiguous float64 array of that shape, written into and returned (no
+    array is created); ValueError if one is missing, of the wrong shape,
+    read-only or sharing memory with another."""
 
 def kernels_batch(
     q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None

@@ -69,6 +69,15 @@ fn check_layout(array: &Bound<'_, PyArrayDyn<f64>>, key: &str, want: &[Option<us
     Ok(())
 }
 
+/// [`check_layout`] for an exact `shape` (at most 4 axes), without a heap allocation.
+fn check_exact_layout(array: &Bound<'_, PyArrayDyn<f64>>, key: &str, shape: &[usize]) -> PyResult<()> {
+    let mut want = [None; 4];
+    for (w, &n) in want.iter_mut().zip(shape) {
+        *w = Some(n);
+    }
+    check_layout(array, key, &want[..shape.len().min(4)])
+}
+
 /// The first non-finite value of the row-major `data` (`cols` per row) as the `ValueError` naming it.
 fn check_finite(data: &[f64], key: &str, cols: Option<usize>) -> PyResult<()> {
     match (data.iter().position(|v| !v.is_finite()), cols) {
@@ -96,14 +105,16 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f6
     Ok(out)
 }
 
-/// The caller's `(n,)` float64 array `obj`, checked to be writeable, for [`fill`].
-pub fn writable_vector<'a, 'py>(
+/// The caller's float64 array `obj` of exactly `shape`, checked to be
+/// writeable, for [`fill`]. No NumPy borrow is taken: [`fill`] writes it at
+/// once with the GIL held, after every input has been copied out.
+pub fn writable_unborrowed<'a, 'py>(
     obj: &'a Bound<'py, PyAny>,
     key: &str,
-    n: usize,
+    shape: &[usize],
 ) -> PyResult<&'a Bound<'py, PyArrayDyn<f64>>> {
     let array = float_array(obj, key)?;
-    check_layout(array, key, &[Some(n)])?;
+    check_exact_layout(array, key, shape)?;
     // SAFETY: reads the flags of a live array object.
     if unsafe { (*_PyArray_GET_ITEM_DATA(array.as_array_ptr())).flags } & NPY_ARRAY_WRITEABLE == 0 {
         return Err(PyValueError::new_err(format!("\"{key}\" is read-only")));
@@ -111,7 +122,7 @@ pub fn writable_vector<'a, 'py>(
     Ok(array)
 }
 
-/// Copies `data` into an array checked by [`writable_vector`].
+/// Copies `data` into an array checked by [`writable_unborrowed`].
 pub fn fill(array: &Bound<'_, PyArrayDyn<f64>>, key: &str, data: &[f64]) -> PyResult<()> {
     // SAFETY: the GIL is held for the whole copy and nothing in this
     // extension keeps a view of a caller's array; `as_slice_mut` checks the layout.
@@ -154,8 +165,7 @@ pub fn writable<'py>(
     shape: &[usize],
 ) -> PyResult<PyReadwriteArrayDyn<'py, f64>> {
     let array = float_array(obj, key)?;
-    let want: Vec<Option<usize>> = shape.iter().map(|&n| Some(n)).collect();
-    check_layout(array, key, &want)?;
+    check_exact_layout(array, key, shape)?;
     array.try_readwrite().map_err(|e| {
         PyValueError::new_err(match e {
             numpy::BorrowError::NotWriteable => format!("\"{key}\" is read-only"),

@@ -1,6 +1,6 @@
 //! `Controller`: the controller `serve` runs, one tick per call.
 
-use crate::arrays::{fill, new_array, vector, writable_vector};
+use crate::arrays::{fill, new_array, vector, writable_unborrowed};
 use crate::convert::json_to_py;
 use crate::simulate::load_scenario;
 use nalgebra::Matrix3;
@@ -73,7 +73,7 @@ impl PyController {
             Some(b) => vector::<6>(b, "base_rate_desired")?,
             None => [0.0; 6],
         };
-        let out_array = out.map(|o| writable_vector(o, "out", 12)).transpose()?;
+        let out_array = out.map(|o| writable_unborrowed(o, "out", &[12])).transpose()?;
         self.target.get_or_insert(desired);
         let input =
             TickInput { q, qd, base_desired: desired, base_rate_desired: rate, contact_frames: self.frames };

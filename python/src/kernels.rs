@@ -1,6 +1,6 @@
 //! `kernels` and `kernels_batch`: the generated kernels on NumPy states.
 
-use crate::arrays::{new_array, rows_in_place, vector, writable};
+use crate::arrays::{fill, new_array, rows_in_place, vector, writable, writable_unborrowed};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn};
 use pushrec_codegen::{KernelOutputs, Kernels};
@@ -45,30 +45,114 @@ pub fn fields(o: &KernelOutputs) -> [&[f64]; 9] {
     ]
 }
 
-/// kernels(q, qd) -> dict[str, numpy.ndarray]
+/// kernels(q, qd, out=None) -> dict[str, numpy.ndarray]
 ///
 /// The generated kernels at one state. ``q`` and ``qd`` are C-contiguous
-/// float64 arrays of shape (18,), finite. Returns the keys of ``pushrec
-/// kernels``: ``M`` (18×18), ``V`` (18), ``G`` (18), ``J`` (12×18, world
-/// linear foot velocities), ``Jdot_qd`` (12), ``feet`` (12, world, m), ``S``
-/// (18×6 stance map), ``L1`` (4×6) and ``L2`` (4) edge rows, N·m.
+/// float64 arrays of shape (18,), finite, read in place. Returns the keys of
+/// ``pushrec kernels``: ``M`` (18×18), ``V`` (18), ``G`` (18), ``J`` (12×18,
+/// world linear foot velocities), ``Jdot_qd`` (12), ``feet`` (12, world, m),
+/// ``S`` (18×6 stance map), ``L1`` (4×6) and ``L2`` (4) edge rows, N·m.
+/// ``out``: a dict holding every key with a writeable C-contiguous float64
+/// array of that shape, written into and returned (no array is created).
 ///
-/// Raises TypeError (not a float64 array) or ValueError (shape,
-/// non-contiguous, NaN or ±∞).
+/// Raises TypeError (not a float64 array, ``out`` not a dict) or ValueError
+/// (shape, non-contiguous, NaN or ±∞, a read-only or missing ``out`` array).
 #[pyfunction]
+#[pyo3(signature = (q, qd, out=None))]
 pub fn kernels<'py>(
     py: Python<'py>,
     q: &Bound<'py, PyAny>,
     qd: &Bound<'py, PyAny>,
+    out: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
-    let mut out = Box::<KernelOutputs>::default();
-    Generated.all(&q, &qd, &mut out);
-    let dict = PyDict::new(py);
-    for ((key, (_, shape)), data) in key_strings(py).iter().zip(&KEYS).zip(fields(&out)) {
-        dict.set_item(key.bind(py), new_array(py, shape, data))?;
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut result) => kernels_into(py, &q, &qd, out, &mut result),
+        // Re-entered on this thread (Python code run by a finalizer while the arrays were made).
+        Err(_) => kernels_into(py, &q, &qd, out, &mut Box::default()),
+    })
+}
+
+thread_local! {
+    /// The outputs of one `kernels` call, allocated once per thread (not per call).
+    static SCRATCH: std::cell::RefCell<Box<KernelOutputs>> = std::cell::RefCell::new(Box::default());
+}
+
+/// `kernels` at a checked state, `result` its scratch outputs.
+fn kernels_into<'py>(
+    py: Python<'py>,
+    q: &[f64; 18],
+    qd: &[f64; 18],
+    out: Option<&Bound<'py, PyAny>>,
+    result: &mut KernelOutputs,
+) -> PyResult<Bound<'py, PyDict>> {
+    match out {
+        None => {
+            Generated.all(q, qd, result);
+            let dict = PyDict::new(py);
+            for ((key, (_, shape)), data) in key_strings(py).iter().zip(&KEYS).zip(fields(result)) {
+                dict.set_item(key.bind(py), new_array(py, shape, data))?;
+            }
+            Ok(dict)
+        }
+        Some(out) => {
+            let dict = out_dict(out)?;
+            let mut arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = Vec::with_capacity(9);
+            for ((key, (name, shape)), out_name) in key_strings(py).iter().zip(&KEYS).zip(out_names()) {
+                let item = out_item(dict, key.bind(py), name)?;
+                arrays.push(writable_unborrowed(&item, out_name, shape)?.clone());
+            }
+            refuse_overlaps(&arrays)?;
+            Generated.all(q, qd, result);
+            for ((array, out_name), data) in arrays.iter().zip(out_names()).zip(fields(result)) {
+                fill(array, out_name, data)?;
+            }
+            Ok(dict.clone())
+        }
     }
-    Ok(dict)
+}
+
+/// Refuses two of the (checked, C-contiguous) `out` arrays sharing memory, naming the later one.
+fn refuse_overlaps(arrays: &[Bound<'_, PyArrayDyn<f64>>]) -> PyResult<()> {
+    let range = |a: &Bound<'_, PyArrayDyn<f64>>| {
+        let start = a.data() as usize;
+        (start, start + 8 * numpy::PyUntypedArrayMethods::len(a))
+    };
+    for (k, later) in arrays.iter().enumerate() {
+        let (start, end) = range(later);
+        if arrays[..k].iter().map(range).any(|(s, e)| start < e && s < end) {
+            return Err(PyValueError::new_err(format!(
+                "\"out['{}']\" overlaps another array of the call",
+                KEYS[k].0
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The names of the `out` arrays in messages (`out['M']`, ...), made once.
+fn out_names() -> &'static [String; 9] {
+    static NAMES: std::sync::OnceLock<[String; 9]> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| KEYS.map(|(key, _)| format!("out['{key}']")))
+}
+
+/// `out` as a dict, or the `TypeError` saying what it must be.
+fn out_dict<'a, 'py>(out: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyDict>> {
+    out.cast::<PyDict>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "\"out\" must be a dict of float64 arrays, found {}",
+            out.get_type().name().map(|s| s.to_string()).unwrap_or_default()
+        ))
+    })
+}
+
+/// `out[key]`, or the `ValueError` naming the missing key.
+fn out_item<'py>(
+    dict: &Bound<'py, PyDict>,
+    key: &Bound<'py, PyString>,
+    name: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    dict.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("\"out\" has no \"{name}\"")))
 }
 
 /// Raw output pointers shared by the worker threads; each state writes only its own rows.
@@ -117,18 +201,11 @@ pub fn kernels_batch<'py>(
             Ok(dict)
         }
         Some(out) => {
-            let dict = out.cast::<PyDict>().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "\"out\" must be a dict of float64 arrays, found {}",
-                    out.get_type().name().map(|s| s.to_string()).unwrap_or_default()
-                ))
-            })?;
+            let dict = out_dict(out)?;
             let mut views: Vec<PyReadwriteArrayDyn<'py, f64>> = Vec::with_capacity(9);
-            for (k, (key, _)) in KEYS.iter().enumerate() {
-                let item = dict
-                    .get_item(key)?
-                    .ok_or_else(|| PyValueError::new_err(format!("\"out\" has no \"{key}\"")))?;
-                views.push(writable(&item, &format!("out['{key}']"), &shape_of(k))?);
+            for (k, (key, (name, _))) in key_strings(py).iter().zip(&KEYS).enumerate() {
+                let item = out_item(dict, key.bind(py), name)?;
+                views.push(writable(&item, &out_names()[k], &shape_of(k))?);
             }
             // Each view is borrowed for writing (the borrows refuse overlaps) and C-contiguous.
             let outputs = Outputs(std::array::from_fn(|k| views[k].as_array_mut().as_mut_ptr()));

@@ -1,8 +1,9 @@
 """The Python call overhead of the `pushrec` package (a benchmark, not a test).
 
 Times, side by side in one process, in interleaved rounds:
-* `pushrec.kernels(q, qd)` from Python against `Generated::all` on the same
-  states timed in Rust (`pushrec._rust_ns_each("kernels", ...)`);
+* `pushrec.kernels(q, qd)` (and with `out=`, into reused arrays) from Python
+  against `Generated::all` on the same states timed in Rust
+  (`pushrec._rust_ns_each("kernels", ...)`);
 * `Controller.tick(q, qd)` (and with `out=`, the torques written into a
   reused array) from Python against `Controller::tick` on the same states in
   Rust (case A, a recorded pushed run, a fresh controller per round);
@@ -82,7 +83,8 @@ def summary(samples: list[np.ndarray], clock: float) -> tuple[float, float]:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--states", type=int, default=256)
-    ap.add_argument("--batch", type=int, default=4000)
+    ap.add_argument("--batch", type=int, default=1000)
+    ap.add_argument("--batch-rounds", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "python.md")
     args = ap.parse_args()
@@ -99,7 +101,8 @@ def main():
     py_clock = clock_cost_ns()
     rs_clock = float(pushrec._rust_ns_each("empty", Q, QD).min())
 
-    samples = {k: [] for k in ("kernels_py", "kernels_rs", "tick_py", "tick_out_py", "tick_rs")}
+    samples = {k: [] for k in ("kernels_py", "kernels_out_py", "kernels_rs", "tick_py", "tick_out_py", "tick_rs")}
+    kernel_out = {k: np.empty_like(v) for k, v in pushrec.kernels(states[0][0], states[1][0]).items()}
     batch_py, batch_out_py, batch_rs, batch_one = [], [], [], []
     out_arrays = {k: np.empty_like(v) for k, v in pushrec.kernels_batch(*batch).items()}
     try:
@@ -115,12 +118,18 @@ def main():
     for r in range(args.rounds):
         print(f"round {r + 1}/{args.rounds}", file=sys.stderr)
         samples["kernels_py"].append(each_ns(pushrec.kernels, *states))
+        if has_out:
+            samples["kernels_out_py"].append(each_ns(lambda a, b: pushrec.kernels(a, b, out=kernel_out), *states))
         samples["kernels_rs"].append(pushrec._rust_ns_each("kernels", q, qd))
         samples["tick_py"].append(each_ns(pushrec.Controller(case_a).tick, *ticks))
         if has_out:
             controller = pushrec.Controller(case_a)
             samples["tick_out_py"].append(each_ns(lambda a, b: controller.tick(a, b, out=tau), *ticks))
         samples["tick_rs"].append(pushrec._rust_ns_each("tick", Q, QD, scenario=case_a))
+    # The batch: short calls, many rounds, so that some find both cores free on a shared machine.
+    for r in range(args.batch_rounds):
+        if r % 50 == 0:
+            print(f"batch round {r + 1}/{args.batch_rounds}", file=sys.stderr)
         start = time.perf_counter_ns()
         pushrec.kernels_batch(*batch)
         batch_py.append((time.perf_counter_ns() - start) / args.batch)
@@ -139,8 +148,9 @@ def main():
         if v:
             fast[k], mid[k] = summary(v, rs_clock if k.endswith("_rs") else py_clock)
     if has_out:
-        fast["tick_out_py"] -= lam_cost
-        mid["tick_out_py"] -= lam_cost
+        for k in ("kernels_out_py", "tick_out_py"):
+            fast[k] -= lam_cost
+            mid[k] -= lam_cost
 
     def row(label, py, rs):
         return (f"| {label} | {fast[py]:.0f} [{mid[py]:.0f}] | {fast[rs]:.0f} [{mid[rs]:.0f}] | "
@@ -163,10 +173,11 @@ clock cost taken off ({py_clock:.0f} ns in Python, {rs_clock:.0f} ns in Rust).
 | call, ns per call | from Python | same call in Rust | overhead | goal |
 |---|---|---|---|---|
 {row(f"`kernels(q, qd)` ({args.states} random states)", "kernels_py", "kernels_rs")}
+{row("`kernels(q, qd, out=arrays)` (into reused arrays)", "kernels_out_py", "kernels_rs") if has_out else ""}
 {row(f"`Controller.tick(q, qd)` (case A, {len(Q)} ticks of a pushed run)", "tick_py", "tick_rs")}
 {row("`Controller.tick(q, qd, out=tau)` (torques into a reused array)", "tick_out_py", "tick_rs") if has_out else ""}
 
-| batched kernels, {args.batch} states, ns per state, fastest of {args.rounds} rounds [median] | from Python | Rust, same loop, all {os.cpu_count()} cores | ratio | goal |
+| batched kernels, {args.batch} states, ns per state, fastest of {args.batch_rounds} rounds [median] | from Python | Rust, same loop, all {os.cpu_count()} cores | ratio | goal |
 |---|---|---|---|---|
 | `kernels_batch(q, qd)` (new arrays) | {b_py:.0f} [{np.median(batch_py):.0f}] | {b_rs:.0f} [{np.median(batch_rs):.0f}] | {b_py / b_rs:.2f}× | ≤ 1.5× |
 {out_row}| `Generated::all` one state after another on one core, Rust | | {b_one:.0f} [{np.median(batch_one):.0f}] | | |
@@ -178,7 +189,7 @@ ticks on a fresh controller, and the same rayon loop into buffers written
 once before the timing (so their pages are mapped; new arrays pay for that
 on their first write).
 The single-state `kernels` call returns a dict of 9 new arrays; most of its
-overhead is creating them. `tick` reads q and qd in place (checked, not
+overhead is creating them, which `out=` avoids. `tick` reads q and qd in place (checked, not
 copied into a new array) and returns the torques and a `Diagnostics` object whose
 fields are converted only when read; with `out=` the torques go into the
 caller's array and no array is created.

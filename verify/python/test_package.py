@@ -45,6 +45,12 @@ def test_kernels_equal_cli():
             worst = max(worst, float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want)))))
     print(f"worst relative difference to `pushrec kernels`: {worst:.1e}")
     assert worst <= 1e-15
+    # Into the caller's arrays: the same dict back, holding the same values.
+    out = {key: np.full(value.shape, np.nan) for key, value in pushrec.kernels(q[0], qd[0]).items()}
+    for i in (0, 1, 2):
+        assert pushrec.kernels(q[i], qd[i], out=out) is out
+        for key, want in reference[i].items():
+            np.testing.assert_array_equal(out[key].reshape(want.shape), want)
 
 
 def test_batch_equals_single_calls():
@@ -189,6 +195,14 @@ def batch_out(drop=None, same=(), **replace):
     return {**out, **replace}
 
 
+def single_out(drop=None, same=(), **replace):
+    """Output arrays for one state, one dropped or replaced, or two keys sharing one array."""
+    out = {key: np.zeros(value.shape) for key, value in pushrec.kernels(Q0, ZERO).items() if key != drop}
+    if same:
+        out[same[1]] = out[same[0]]
+    return {**out, **replace}
+
+
 BAD_KERNEL_CALLS = {
     "short q": (lambda: pushrec.kernels(np.zeros(17), ZERO), ValueError, '"q" must have 18 numbers, found 17'),
     "2-D q": (lambda: pushrec.kernels(np.zeros((2, 18)), ZERO), ValueError, '"q" must have shape (18,), found (2, 18)'),
@@ -209,6 +223,14 @@ BAD_KERNEL_CALLS = {
                       ValueError, "C-contiguous"),
     "batch float32": (lambda: pushrec.kernels_batch(np.zeros((4, 18), np.float32), np.zeros((4, 18))),
                       TypeError, "float64"),
+    "out list": (lambda: pushrec.kernels(Q0, ZERO, out=[]), TypeError, '"out" must be a dict of float64 arrays'),
+    "out key": (lambda: pushrec.kernels(Q0, ZERO, out=single_out(drop="S")), ValueError, '"out" has no "S"'),
+    "out shape": (lambda: pushrec.kernels(Q0, ZERO, out=single_out(J=np.zeros((18, 12)))), ValueError,
+                  '"out[\'J\']" must have shape (12, 18), found (18, 12)'),
+    "out read-only": (lambda: pushrec.kernels(Q0, ZERO, out=single_out(L1=read_only(np.zeros((4, 6))))),
+                      ValueError, '"out[\'L1\']" is read-only'),
+    "out twice": (lambda: pushrec.kernels(Q0, ZERO, out=single_out(same=("V", "G"))), ValueError,
+                  '"out[\'G\']" overlaps another array of the call'),
     "batch out list": (lambda: pushrec.kernels_batch(*BATCH_IN, out=[]), TypeError,
                        '"out" must be a dict of float64 arrays, found list'),
     "batch out key": (lambda: pushrec.kernels_batch(*BATCH_IN, out=batch_out(drop="L2")), ValueError,
