@@ -18,7 +18,7 @@ figure of a call is its fastest over the rounds, the least disturbed one on a
 shared machine, and a row is the mean of those over its calls, with the mean
 of the medians in brackets. Writes bench/python.md (or --out).
 
-    .venv/bin/python verify/python/bench_overhead.py [--states 256] [--rounds 15] [--out bench/python.md]
+    .venv/bin/python verify/python/bench_overhead.py [--states 256] [--rounds 25] [--out bench/python.md]
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def main():
     ap.add_argument("--states", type=int, default=256)
     ap.add_argument("--batch", type=int, default=1000)
     ap.add_argument("--batch-rounds", type=int, default=200)
-    ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--rounds", type=int, default=25)
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "python.md")
     args = ap.parse_args()
 
