@@ -128,7 +128,7 @@ fn clarabel_tick_allocates_once_per_solve_and_a_few_more() {
         );
         // One allocation per Clarabel solve (inside `solve`), a few more, and the
         // set-up of the elastic problem's Clarabel solver on the elastic ticks
-        // (measured: 1628 over 1500 ticks with 2 elastic ones, paper law).
+        // (measured: 1629 over 1500 ticks with 3 elastic ones, paper law).
         let bound = solves + solves / 50 + 80 * elastic;
         assert!(n >= inputs.len() && n <= bound, "{law:?}: {n} over {solves} solves ({elastic} elastic)");
     }
