@@ -6,8 +6,10 @@ use crate::outputs::{replay_ground, replay_run, simulate_to_dir, OutputError, Wr
 use crate::progress::RunProgress;
 use crate::report::{self, ConeStats, Interval, Metrics};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::sweep::bisect::{bisect_limit, judge, verdict, Limit};
+use crate::sweep::spec::Criterion;
 use pushrec_codegen::Robot;
-use pushrec_control::{Backend, TorqueLaw};
+use pushrec_control::{Backend, StabilityModel, TorqueLaw};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -28,6 +30,9 @@ pub enum ReproduceError {
     /// Writing the report failed.
     #[error("{0}: {1}")]
     Io(String, std::io::Error),
+    /// A run of a study's bisection failed to run.
+    #[error("study {0}: {1}")]
+    Study(String, String),
 }
 
 /// One finished run, named.
@@ -379,12 +384,59 @@ fn studies(
         );
         let _ = writeln!(md, "![gains](gains_overlay.png)\n");
     }
+    stability_models(md, scenarios, robot, out)
+}
+
+/// Bisection of the stability-model study: force range and tolerance, N.
+const FIG8_RANGE: (f64, f64, f64) = (0.0, 1000.0, 2.0);
+
+/// The largest lateral push `scenario` survives (the sweep's criterion over its duration).
+fn lateral_limit(scenario: &Scenario, robot: &Robot) -> Result<Limit, ReproduceError> {
+    let criterion = Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true };
+    let (lower, upper, tolerance) = FIG8_RANGE;
+    bisect_limit(lower, upper, tolerance, |force| {
+        let mut s = scenario.clone();
+        s.snapshots.clear();
+        if let Some(p) = s.push.as_mut() {
+            p.force = force;
+        }
+        judge(&s, robot, &criterion)
+    })
+    .map_err(|e| ReproduceError::Study(scenario.name.clone(), e))
+}
+
+/// Paper Fig. 8: the full edge moments against the point-mass ZMP, where the
+/// stability rows bind. Bisects the lateral push both survive (and with no
+/// stability rows), then runs both at a force between their limits.
+fn stability_models(
+    md: &mut String,
+    scenarios: &Path,
+    robot: &Robot,
+    out: &Path,
+) -> Result<(), ReproduceError> {
     let full = Scenario::load(&scenarios.join("stability_full.toml"))?;
     let zmp = Scenario::load(&scenarios.join("stability_zmp.toml"))?;
-    let full_run = run_one(&full, robot, &out.join(&full.name))?;
-    let zmp_run = run_one(&zmp, robot, &out.join(&zmp.name))?;
+    let mut none = full.clone();
+    none.control.stability = StabilityModel::None;
+    let limits = [lateral_limit(&full, robot)?, lateral_limit(&zmp, robot)?, lateral_limit(&none, robot)?];
+    let (weaker, stronger) = match limits[0].max_force <= limits[1].max_force {
+        true => (&limits[0], &limits[1]),
+        false => (&limits[1], &limits[0]),
+    };
+    let between =
+        weaker.fail_force.filter(|&f| f <= stronger.max_force).map(|f| 0.5 * (f + stronger.max_force));
+    let force = between.or(full.push.as_ref().map(|p| p.force)).unwrap_or(0.0);
+    let at_force = |s: &Scenario| {
+        let mut s = s.clone();
+        if let Some(p) = s.push.as_mut() {
+            p.force = force;
+        }
+        s
+    };
+    let full_run = run_one(&at_force(&full), robot, &out.join(&full.name))?;
+    let zmp_run = run_one(&at_force(&zmp), robot, &out.join(&zmp.name))?;
     let stem = out.join("stability_overlay");
-    report::plot_overlay(
+    report::plot_overlay_lateral(
         &[("full (leg masses)", &full_run.output.samples), ("ZMP point mass", &zmp_run.output.samples)],
         &stem,
     )
@@ -392,22 +444,54 @@ fn studies(
     let _ =
         writeln!(md, "## Stability models (paper Fig. 8): full edge moments against the point-mass ZMP\n");
     let _ = writeln!(md, "{}\n", full.description);
+    fig8_limits(md, &limits);
+    let _ = writeln!(md, "\nBoth models at {force:.1} N:\n");
     let _ = writeln!(md, "| model | y max (m) | roll max (rad) | min edge moment of its own model (N·m) | outcome |\n|---|---|---|---|---|");
     for (label, run) in [("full", &full_run), ("zmp", &zmp_run)] {
         let y = run.output.samples.iter().map(|s| (s.q[1] - s.base_desired[1]).abs()).fold(0.0, f64::max);
         let roll = run.output.samples.iter().map(|s| (s.q[3] - s.base_desired[3]).abs()).fold(0.0, f64::max);
-        let outcome = run.output.ended_early.as_deref().unwrap_or("completed");
+        let outcome = verdict(
+            &run.output,
+            &Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true },
+        )
+        .map_or("survived".to_string(), |f| format!("failed: {}", f.name()));
         let _ =
             writeln!(md, "| {label} | {y:.4} | {roll:.4} | {:.1} | {outcome} |", run.metrics.stability.min);
     }
-    let base_mass = robot.model.segments.first().map_or(0.0, |&b| robot.model.bodies[b].mass.mass);
-    let leg_share = 100.0 * (1.0 - base_mass / robot.model.total_mass());
+    fig8_findings(md, robot, &limits);
+    let _ = writeln!(md, "\n![stability](stability_overlay.png)\n");
+    Ok(())
+}
+
+/// The three bisected limits as a table.
+fn fig8_limits(md: &mut String, limits: &[Limit; 3]) {
+    let (lower, upper, tolerance) = FIG8_RANGE;
     let _ = writeln!(
         md,
-        "\nThe legs carry {leg_share:.0}% of the mass, so the two models' edge moments differ little (least {:.1} against {:.1} N·m) and, \
-         with these gains, the torque limits bind before the stability rows do: the paper's Fig. 8 difference does not appear for this robot.\n\n![stability](stability_overlay.png)\n",
-        full_run.metrics.stability.min,
-        zmp_run.metrics.stability.min
+        "Largest lateral push survived (bisection in [{lower:.0}, {upper:.0}] N to {tolerance:.0} N; survival as in `sweeps/quick.toml`: no fall, no true-force cone violation, back within 1 cm / 0.01 rad for the last 0.5 s):\n"
     );
-    Ok(())
+    let _ = writeln!(md, "| stability rows | survived (N) | failed at (N) | failure |\n|---|---|---|---|");
+    for (label, l) in ["full", "zmp", "none"].iter().zip(limits) {
+        let fail = l.fail_force.map_or("–".to_string(), |f| format!("{f:.1}"));
+        let why = l.failed_first.map_or("–", |f| f.name());
+        let _ = writeln!(md, "| {label} | {:.1} | {fail} | {why} |", l.max_force);
+    }
+}
+
+/// What the limits say about the paper's claim.
+fn fig8_findings(md: &mut String, robot: &Robot, limits: &[Limit; 3]) {
+    let base_mass = robot.model.segments.first().map_or(0.0, |&b| robot.model.bodies[b].mass.mass);
+    let leg_share = 100.0 * (1.0 - base_mass / robot.model.total_mass());
+    let [full, zmp, none] = limits;
+    let gain = 100.0 * (full.max_force / zmp.max_force.max(1e-9) - 1.0);
+    let verdict = match full.max_force.total_cmp(&zmp.max_force) {
+        std::cmp::Ordering::Greater => format!("the full model survives a {gain:.1} % larger push than the ZMP model, as the paper's Fig. 8 claims"),
+        std::cmp::Ordering::Less => format!("the ZMP model survives a larger push than the full model ({:.1} % less for full), against the paper's claim", -gain),
+        std::cmp::Ordering::Equal => "the two models survive the same push: the paper's Fig. 8 difference does not appear here".to_string(),
+    };
+    let _ = writeln!(
+        md,
+        "\nWith this margin the stability rows bind (without them the robot survives {:.1} N); {verdict}. The legs carry {leg_share:.0}% of the mass, which the full model's edge moments include and the point mass at the base origin does not.",
+        none.max_force
+    );
 }

@@ -21,7 +21,7 @@ pub use metrics::{
     compute_metrics, write_summary, ConeStats, ErrorStats, Interval, Metrics, MetricsError, QpStats, RunInfo,
     StabilityMargin, Summary, Tolerance, TorquePeak, LIFT_OFF_FORCE,
 };
-pub use overlay::plot_overlay;
+pub use overlay::{plot_overlay, plot_overlay_lateral};
 pub use replay::{write_replay, ReplayGround, ReplayRun, REPLAY_RATE_HZ};
 pub use snapshots::{plot_snapshots, snapshot_poses, LegPoints, SnapshotParams, SnapshotPose};
 

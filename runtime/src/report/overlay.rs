@@ -17,6 +17,23 @@ const MORE: [RGBColor; 4] =
 /// push shaded, to `<path_stem>.png` and `<path_stem>.svg`. No runs, or a
 /// run without samples, is an error.
 pub fn plot_overlay(runs: &[(&str, &[Sample])], path_stem: &Path) -> Result<(), ReportError> {
+    overlay_of(runs, &[(0, "x", "m"), (2, "z", "m"), (4, "pitch", "rad")], false, path_stem)
+}
+
+/// The same for a sideways push: base y and roll against their targets, and
+/// each run's least edge moment (of the stability model it used).
+pub fn plot_overlay_lateral(runs: &[(&str, &[Sample])], path_stem: &Path) -> Result<(), ReportError> {
+    overlay_of(runs, &[(1, "y", "m"), (3, "roll", "rad")], true, path_stem)
+}
+
+/// Base coordinates `axes` (index into q, name, unit) of `runs`, one panel
+/// each, and (if `edge_moments`) a panel of each run's least edge moment.
+fn overlay_of(
+    runs: &[(&str, &[Sample])],
+    axes: &[(usize, &str, &str)],
+    edge_moments: bool,
+    path_stem: &Path,
+) -> Result<(), ReportError> {
     let png = with_ext(path_stem, "png");
     let first = runs.first().ok_or_else(|| ReportError::empty(&png))?.1;
     if runs.iter().any(|(_, s)| s.is_empty()) {
@@ -24,10 +41,11 @@ pub fn plot_overlay(runs: &[(&str, &[Sample])], path_stem: &Path) -> Result<(), 
     }
     let t0 = runs.iter().map(|(_, s)| s[0].t).fold(f64::INFINITY, f64::min);
     let t1 = runs.iter().map(|(_, s)| s[s.len() - 1].t).fold(f64::NEG_INFINITY, f64::max);
-    let panels = [(0, "x", "m"), (2, "z", "m"), (4, "pitch", "rad")]
-        .iter()
-        .map(|&(i, name, unit)| overlay_panel(runs, first, i, name, unit))
-        .collect();
+    let mut panels: Vec<Panel> =
+        axes.iter().map(|&(i, name, unit)| overlay_panel(runs, first, i, name, unit)).collect();
+    if edge_moments {
+        panels.push(edge_moment_panel(runs));
+    }
     let labels: Vec<&str> = runs.iter().map(|(l, _)| *l).collect();
     let fig = Figure {
         title: format!("Base motion: {}", labels.join(" vs ")),
@@ -38,6 +56,18 @@ pub fn plot_overlay(runs: &[(&str, &[Sample])], path_stem: &Path) -> Result<(), 
         shade: push_interval(first),
     };
     render(&fig, path_stem)
+}
+
+fn edge_moment_panel(runs: &[(&str, &[Sample])]) -> Panel {
+    let color = |k: usize| if k < 4 { COLORS[k] } else { MORE[(k - 4) % MORE.len()] };
+    let traces = runs
+        .iter()
+        .enumerate()
+        .map(|(k, (label, samples))| {
+            Trace::new(*label, color(k), false, series(samples, |s| s.min_edge_moment()))
+        })
+        .collect();
+    Panel::new("Least edge moment of the run's own model".to_string(), "M_e (N·m)".to_string(), traces)
 }
 
 fn overlay_panel(runs: &[(&str, &[Sample])], first: &[Sample], i: usize, name: &str, unit: &str) -> Panel {
