@@ -53,6 +53,22 @@ def simulate(
     Returns {"log": column → array with a leading axis over ticks,
     "summary": what summary.json holds}."""
 
+def write_replay(
+    path: Union[str, "os.PathLike[str]"],
+    scenario: ScenarioSource,
+    runs: List[Mapping[str, Any]],
+    title: Optional[str] = None,
+) -> None:
+    """Writes the replay page (replay.html, as `pushrec simulate` writes it)
+    of runs recorded elsewhere, e.g. in MuJoCo, on the scenario's ground;
+    several runs are drawn overlaid or side by side. Each run: label (str),
+    t (N,) s strictly increasing, q (N, 18), force_true (N, 4, 3; ground on
+    each foot, world, N); optional force_predicted (N, 4, 3), edge_moments
+    (N, 4, N·m), push (N, 3, world, N) (not drawn when absent), base_desired
+    (N, 6; default: the first base pose held), push_point (3, base frame;
+    default: the scenario's). Slip and lift-off are judged as the report
+    judges them. TypeError/ValueError for bad runs, OSError if unwritable."""
+
 class Diagnostics:
     """What one tick did."""
 

@@ -174,3 +174,24 @@ pub fn writable<'py>(
         })
     })
 }
+
+/// Reads an `(N, *tail)` float64 array of finite numbers (`N` ≥ 0 free), copied
+/// out flat in row-major order; returns `N` and the numbers.
+pub fn stacked(obj: &Bound<'_, PyAny>, key: &str, tail: &[usize]) -> PyResult<(usize, Vec<f64>)> {
+    let array = float_array(obj, key)?;
+    let want: Vec<Option<usize>> = std::iter::once(None).chain(tail.iter().map(|&n| Some(n))).collect();
+    check_layout(array, key, &want)?;
+    // SAFETY: read at once with the GIL held; `as_slice` checks alignment and contiguity.
+    let slice = unsafe { array.as_slice() }.map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
+    if let Some(k) = slice.iter().position(|v| !v.is_finite()) {
+        let mut index = Vec::with_capacity(want.len());
+        let mut rest = k;
+        for &n in array.shape().iter().rev() {
+            index.push((rest % n).to_string());
+            rest /= n;
+        }
+        index.reverse();
+        return Err(PyValueError::new_err(format!("\"{key}\"[{}] is not finite", index.join(", "))));
+    }
+    Ok((array.shape()[0], slice.to_vec()))
+}

@@ -14,6 +14,7 @@ mod bench;
 mod controller;
 mod convert;
 mod kernels;
+mod replay;
 mod simulate;
 
 use pushrec_codegen::Robot;
@@ -87,6 +88,7 @@ fn pushrec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kernels::kernels, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::kernels_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(replay::write_replay, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_ns_per_call, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_ns_each, m)?)?;
     m.add_class::<controller::PyController>()?;
