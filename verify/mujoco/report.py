@@ -12,7 +12,8 @@ simulator's run of the same (temp) scenario, and
   scenario's duration (and at t = 3 s when the run is longer);
 * one overlay plot per case (x, z, pitch, foot sliding; all laws).
 With --bisect: the push-magnitude bisection in MuJoCo and in ours (bisect_push.py).
-Writes OUT/report.md, OUT/<case>_<law>.csv and OUT/<case>.png.
+Writes OUT/report.md, OUT/<case>_<law>.csv, its replay page OUT/<case>_<law>.replay.html
+(and .vs_ours.replay.html with our run overlaid, unless --no-ours) and OUT/<case>.png.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import common
-from run_case import modified_scenario, run_case, summary_line
+from run_case import modified_scenario, replay_path, run_case, summary_line
 
 SLIDE_OK = 0.005
 
@@ -107,6 +108,9 @@ def main(argv=None):
         for law in a.laws.split(","):
             mj = run_case(path, law=law, stop_on_fall=True)
             mj.write_csv(out / f"{case}_{law}.csv")
+            mj.write_replay(replay_path(out / f"{case}_{law}.csv"))
+            if ours_ok:
+                mj.write_replay(replay_path(out / f"{case}_{law}.csv", with_ours=True), with_ours=True)
             print(summary_line(mj), flush=True)
             our, cmp, surv = None, {}, ("", "")
             if ours_ok:

@@ -23,7 +23,15 @@ CSV columns: t, x, y, z, roll, pitch, yaw; per foot (LF, LH, RH, RF) the
 displacement from the start (dx, dy, dz, world, m) and its tangential norm
 (slide, m, in the ground plane); the contact force on each foot (fx, fy, fz,
 world, N, from mj_contactForce); tau_<joint> (N m, as sent by the controller);
-qp_status, fallback, min_edge_moment.
+min_edge_moment; push_fx; q_<joint> (rad); the push force (push_fx, push_fy,
+push_fz, world, N); the controller's predicted force on each foot
+(<leg>_fx_pred, ..., world, N) and its edge moments (edge_41, edge_34,
+edge_23, edge_12, N m); qp_status, fallback.
+
+Beside the CSV, `write_replay` writes the run's replay page (<csv stem>.replay.html,
+`pushrec.write_replay`: the same page `pushrec simulate` writes), and with
+`--with-ours` a second page with our simulator's run of the same scenario
+overlaid (<csv stem>.vs_ours.replay.html).
 
 Fall detection (the run stops): base height drop > FALL_HEIGHT or base tilt
 (roll / pitch away from the start) > FALL_TILT, as runtime/src/run.rs, or a
@@ -53,6 +61,7 @@ FALL_HEIGHT = 0.15
 FALL_TILT = 0.6
 SLIDE_LIMIT = 0.02
 LEGS = ("LF", "LH", "RH", "RF")
+EDGES = ("41", "34", "23", "12")
 
 
 # ----------------------------------------------------------------------------- scenario files
@@ -133,6 +142,12 @@ def foot_contact_forces(scene, data) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- the run
 
+def _finite_rows(rows: np.ndarray) -> int:
+    """The number of leading rows with every number finite."""
+    bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
+    return int(bad[0]) if bad.size else len(rows)
+
+
 @dataclasses.dataclass
 class CaseResult:
     name: str
@@ -149,9 +164,50 @@ class CaseResult:
     peak_tau: float
     not_ok: int                      # controller answers with ok = false
     wall: float
+    scenario: dict | None = None     # the scenario as run (overrides applied)
+    joint_names: tuple[str, ...] = ()
+    feet0: np.ndarray | None = None  # MuJoCo's foot sites at the start (4, 3), world, m
 
     def col(self, name: str) -> np.ndarray:
         return self.rows[:, self.columns.index(name)]
+
+    def cols(self, names: list[str]) -> np.ndarray:
+        return self.rows[:, [self.columns.index(n) for n in names]]
+
+    def replay_run(self, label: str | None = None) -> dict:
+        """The run for `pushrec.write_replay`: MuJoCo's base pose, joints and
+        foot forces up to the first non-finite one (a run that blew up); the
+        controller's predicted forces and edge moments and the push where
+        every value of theirs is finite."""
+        axes = ("x", "y", "z")
+        names = {
+            "q": (["x", "y", "z", "roll", "pitch", "yaw"] + [f"q_{j}" for j in self.joint_names], (18,)),
+            "force_true": ([f"{l}_f{a}" for l in LEGS for a in axes], (4, 3)),
+            "force_predicted": ([f"{l}_f{a}_pred" for l in LEGS for a in axes], (4, 3)),
+            "edge_moments": ([f"edge_{e}" for e in EDGES], (4,)),
+            "push": ([f"push_f{a}" for a in axes], (3,)),
+        }
+        n = _finite_rows(self.cols(["t"] + names["q"][0] + names["force_true"][0]))
+        run = {"label": label or f"MuJoCo, {self.law}", "t": np.ascontiguousarray(self.col("t")[:n])}
+        for key, (columns, shape) in names.items():
+            values = self.cols(columns)[:n]
+            if key in ("q", "force_true") or np.isfinite(values).all():
+                run[key] = np.ascontiguousarray(values.reshape((n, *shape)))
+        return run
+
+    def write_replay(self, path: Path, with_ours: bool = False) -> Path:
+        """Writes this run's replay page to `path`; with `with_ours`, our
+        simulator's run of the same scenario (`pushrec.simulate`) overlaid."""
+        import pushrec
+        runs = [self.replay_run()]
+        if with_ours:
+            log = pushrec.simulate(self.scenario)["log"]
+            runs.insert(0, {"label": f"ours, {self.law}", **{k: log[k] for k in (
+                "t", "q", "force_true", "force_predicted", "edge_moments", "push", "base_desired")}})
+        title = f"{self.name} in MuJoCo ({self.law})" + (" and ours" if with_ours else "")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pushrec.write_replay(path, self.scenario, runs, title=title)
+        return path
 
     @property
     def recovered(self) -> bool:
@@ -200,6 +256,8 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
     for leg in LEGS:
         columns += [f"{leg}_fx", f"{leg}_fy", f"{leg}_fz"]
     columns += [f"tau_{j}" for j in joint_names] + ["min_edge_moment", "push_fx"]
+    columns += [f"q_{j}" for j in joint_names] + ["push_fy", "push_fz"]
+    columns += [f"{leg}_f{a}_pred" for leg in LEGS for a in "xyz"] + [f"edge_{e}" for e in EDGES]
     rows, status = [], []
     fell = None
     not_ok = 0
@@ -220,11 +278,12 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
                     print("controller:", ans.get("error"))
             tau = np.array(ans["tau"], float)
             d.ctrl[:] = tau
+            mujoco.mj_kinematics(m, d)   # site_xpos of this state, not of the last substep's start
             feet = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
             disp = feet - feet0
             slide = np.linalg.norm(disp - np.outer(disp @ n, n), axis=1)
             max_slide_foot = np.maximum(max_slide_foot, slide)
-            applied = 0.0
+            applied = np.zeros(3)
             row = [t, *q[:6]]
             for l in range(4):
                 row += [*disp[l], slide[l]]
@@ -236,13 +295,16 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
                     arm = R @ (ppoint - m.body_ipos[base_id])   # push point - base CoM, world
                     d.xfrc_applied[base_id, :3] = pforce
                     d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
-                    applied = pforce[0]
+                    applied = pforce
                 else:
                     d.xfrc_applied[base_id] = 0.0
                 mujoco.mj_step(m, d)
             # Contact forces of the last substep (computed with this tick's torques).
             row += list(foot_contact_forces(scene, d).reshape(12))
-            row += list(tau) + [float(ans.get("min_edge_moment", math.nan) or math.nan), applied]
+            row += list(tau) + [float(ans.get("min_edge_moment", math.nan) or math.nan), applied[0]]
+            row += list(q[6:]) + list(applied[1:])
+            row += list(ans.get("forces_predicted") or [math.nan] * 12)
+            row += list(ans.get("edge_moments") or [math.nan] * 4)
             rows.append(row)
             status.append((str(ans.get("qp_status", "")), str(ans.get("fallback", ""))))
             if fell is None:
@@ -270,7 +332,12 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
     taus = rows[:, [columns.index(f"tau_{j}") for j in joint_names]]
     return CaseResult(scenario["name"], path, scenario["control"].get("torque_law", "paper"), columns, rows,
                       status, fell, float(max_slide_foot.max()), max_slide_foot, final, at3,
-                      float(np.abs(taus).max()), not_ok, time.time() - t0)
+                      float(np.abs(taus).max()), not_ok, time.time() - t0, scenario, tuple(joint_names), feet0)
+
+
+def replay_path(csv_path: Path, with_ours: bool = False) -> Path:
+    """Where the replay page of the run logged at `csv_path` goes (beside it)."""
+    return csv_path.with_name(csv_path.stem + (".vs_ours" if with_ours else "") + ".replay.html")
 
 
 def summary_line(r: CaseResult) -> str:
@@ -291,6 +358,8 @@ def main():
     ap.add_argument("--controller", choices=["package", "serve"], default="package",
                     help="pushrec.Controller in-process, or `pushrec serve --stdio`")
     ap.add_argument("--out", type=Path, help="CSV path (default target/mujoco/<name>_<law>.csv)")
+    ap.add_argument("--with-ours", action="store_true",
+                    help="also write a replay page with our simulator's run of the same scenario overlaid")
     args = ap.parse_args()
     r = run_case(args.scenario, law=args.law, force=args.force, duration=args.duration,
                  settings=SceneSettings(soft_model=args.soft_model), verbose=True, controller=args.controller)
@@ -298,6 +367,9 @@ def main():
     r.write_csv(out)
     print(summary_line(r))
     print("csv:", out)
+    print("replay:", r.write_replay(replay_path(out)))
+    if args.with_ours:
+        print("replay with ours:", r.write_replay(replay_path(out, with_ours=True), with_ours=True))
 
 
 if __name__ == "__main__":
