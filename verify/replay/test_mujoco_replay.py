@@ -17,6 +17,7 @@ CSV that MuJoCo's state was logged to:
 from __future__ import annotations
 
 import csv
+import shutil
 import sys
 from pathlib import Path
 
@@ -47,9 +48,13 @@ def mujoco_run(tmp_path_factory):
     with open(log, newline="") as f:
         rows = list(csv.DictReader(f))
     columns = {k: np.array([float(r[k]) for r in rows]) for k in rows[0] if k not in ("qp_status", "fallback")}
-    with Browser() as browser:
-        browser.open(page.as_uri(), READY)
-        yield browser, run, columns, overlay
+    try:
+        with Browser() as browser:
+            browser.open(page.as_uri(), READY)
+            yield browser, run, columns, overlay
+    finally:
+        if run.scenario_path.parent.name.startswith("pushrec_mj_"):   # run_case's copy with the law set
+            shutil.rmtree(run.scenario_path.parent, ignore_errors=True)
 
 
 def logged_at(columns: dict, shown: float) -> int:
