@@ -26,13 +26,17 @@ def robot() -> Dict[str, Any]:
     masses (body → kg), total_mass, torque_limits (12, N·m; NaN: none),
     joint_ranges (12×2, rad), stance (12, rad), robot_toml, urdf."""
 
-def kernels(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
+def kernels(
+    q: FloatArray, qd: FloatArray, normals: Optional[FloatArray] = None
+) -> Dict[str, FloatArray]:
     """The kernels at one state, q and qd of shape (18,): M (18×18), V (18),
-    G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6), L1 (4×6), L2 (4)."""
+    G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6), L1 (4×6), L2 (4).
+    normals (12,): the unit ground normal under each foot (world, leg order),
+    which places ball feet's contact points; world z when omitted."""
 
 def kernels_batch(q: FloatArray, qd: FloatArray) -> Dict[str, FloatArray]:
     """The kernels at N states, q and qd of shape (N, 18), on all cores with
-    the GIL released; each key of `kernels` with a leading axis N."""
+    the GIL released, on level ground; each key of `kernels` with a leading axis N."""
 
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None

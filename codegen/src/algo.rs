@@ -4,7 +4,7 @@
 //! (Featherstone's conventions); kinematic outputs are in the world frame.
 
 use crate::linalg::{Mat3, Vec3};
-use crate::model::{JointMotion, Model, EDGES, GRAVITY, LEGS, NV};
+use crate::model::{Foot, JointMotion, Model, EDGES, GRAVITY, LEGS, NV};
 use crate::scalar::Scalar;
 
 /// A body frame's pose in its parent (or the world): `x_parent = rotation·x + translation`.
@@ -64,11 +64,11 @@ pub struct Dynamics<S> {
     pub coriolis: Vec<S>,
     /// Gravity terms `G(q)`, 18.
     pub gravity: Vec<S>,
-    /// Foot positions, world, m.
+    /// Foot contact points, world, m.
     pub feet: [Vec3<S>; LEGS],
-    /// Foot Jacobians, 12×18 (world linear velocity per foot).
+    /// Contact Jacobians, 12×18 (world velocity of each foot's material contact point).
     pub foot_jacobian: Vec<Vec<S>>,
-    /// `J̇ q̇`, 12, m/s².
+    /// `J̇ q̇` of the contact Jacobians, 12, m/s².
     pub foot_bias: Vec<S>,
     /// Stance map `S`, 18×6.
     pub stance_map: Vec<[S; 6]>,
@@ -303,7 +303,17 @@ pub fn point_jacobian<S: Scalar>(
     body: usize,
     point: [f64; 3],
 ) -> [Vec<S>; 3] {
-    let p = point_position(kin, body, point);
+    world_point_jacobian(model, kin, body, &point_position(kin, body, point))
+}
+
+/// World linear-velocity Jacobian (3 × 18) of the material point of `body`
+/// that is at the world position `p` now.
+fn world_point_jacobian<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    body: usize,
+    p: &Vec3<S>,
+) -> [Vec<S>; 3] {
     let mut jac: [Vec<S>; 3] = std::array::from_fn(|_| vec![S::zero(); NV]);
     for j in model.chain(body) {
         let pose = &kin.world[j];
@@ -318,6 +328,32 @@ pub fn point_jacobian<S: Scalar>(
         }
     }
     jac
+}
+
+/// World position of a foot's contact point, m: the foot point, less `r n` for
+/// a ball of radius `r` on ground of unit normal `normal` (world).
+pub fn contact_point<S: Scalar>(kin: &Kinematics<S>, foot: &Foot, normal: &Vec3<S>) -> Vec3<S> {
+    let centre = point_position(kin, foot.body, foot.point);
+    if foot.radius == 0.0 {
+        centre
+    } else {
+        centre.sub(&normal.scale(S::from_f64(foot.radius)))
+    }
+}
+
+/// Contact Jacobian `J_c` (3 × 18, world) of a foot: the velocity of the
+/// foot's material point at the contact point. For a ball this is
+/// `J_v + r [n]× J_ω` (`J_v` of the centre, `J_ω` the foot body's angular
+/// Jacobian), the rolling-without-slipping constraint; for a point foot `J_v`.
+pub fn contact_jacobian<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    foot: &Foot,
+    normal: &Vec3<S>,
+) -> [Vec<S>; 3] {
+    // J_v + r [n]× J_ω has, per revolute joint of axis a at o, the column
+    // a × (p − o) + r n × a = a × (p − r n − o): the point Jacobian at p_c.
+    world_point_jacobian(model, kin, foot.body, &contact_point(kin, foot, normal))
 }
 
 /// `J̇ q̇` of a point fixed in `body`: its classical acceleration (world) at `q̈ = 0`,
@@ -336,10 +372,29 @@ fn point_bias<S: Scalar>(
     kin.world[body].rotation.mul_vec(&local)
 }
 
-/// `J̇ q̇` of every foot, 12 (world, m/s²).
-pub fn foot_bias<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S]) -> Vec<S> {
+/// `J̇_c q̇` of every foot, 12 (world, m/s²), for the ground normals `normals`
+/// (fixed in the world): `J̇_v q̇ + r n × (J̇_ω q̇)`, where `J̇_ω q̇` is the foot
+/// body's angular acceleration at `q̈ = 0`.
+pub fn foot_bias<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    qd: &[S],
+    normals: &[Vec3<S>; LEGS],
+) -> Vec<S> {
     let (vel, bias) = motion_pass(model, kin, qd, &[S::zero(); NV], [0.0; 3]);
-    model.feet.iter().flat_map(|f| point_bias(kin, &vel, &bias, f.body, f.point).0).collect()
+    model
+        .feet
+        .iter()
+        .zip(normals)
+        .flat_map(|(f, n)| {
+            let centre = point_bias(kin, &vel, &bias, f.body, f.point);
+            if f.radius == 0.0 {
+                return centre.0;
+            }
+            let angular = kin.world[f.body].rotation.mul_vec(&bias[f.body].angular);
+            centre.add(&n.scale(S::from_f64(f.radius)).cross(&angular)).0
+        })
+        .collect()
 }
 
 /// The stance map `S` (18 × 6) and offset `c` (18) with every foot held:
@@ -471,14 +526,15 @@ pub fn edge_rows<S: Scalar>(
     (gain, offset)
 }
 
-/// Every kernel for one state `(q, q̇)`.
-pub fn dynamics<S: Scalar>(model: &Model, q: &[S], qd: &[S]) -> Dynamics<S> {
+/// Every kernel for one state `(q, q̇)` and the ground normals under the feet
+/// (unit, world; they matter only for ball feet).
+pub fn dynamics<S: Scalar>(model: &Model, q: &[S], qd: &[S], normals: &[Vec3<S>; LEGS]) -> Dynamics<S> {
     let kin = forward_kinematics(model, q);
     let zero = [S::zero(); NV];
-    let feet = std::array::from_fn(|l| point_position(&kin, model.feet[l].body, model.feet[l].point));
+    let feet = std::array::from_fn(|l| contact_point(&kin, &model.feet[l], &normals[l]));
     let foot_jacobian: Vec<Vec<S>> =
-        model.feet.iter().flat_map(|f| point_jacobian(model, &kin, f.body, f.point)).collect();
-    let foot_bias = foot_bias(model, &kin, qd);
+        model.feet.iter().zip(normals).flat_map(|(f, n)| contact_jacobian(model, &kin, f, n)).collect();
+    let foot_bias = foot_bias(model, &kin, qd, normals);
     let stance = stance_map(&foot_jacobian, &foot_bias);
     let (edge_gain, edge_offset) = edge_rows(model, &kin, qd, &feet, &stance);
     Dynamics {

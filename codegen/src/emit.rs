@@ -3,7 +3,8 @@
 //! `prettyplease`), under a `tera`-rendered provenance header.
 
 use crate::algo;
-use crate::model::{EDGE_NAMES, NV};
+use crate::linalg::Vec3;
+use crate::model::{EDGE_NAMES, LEGS, NV};
 use crate::robot::Robot;
 use crate::sym::{Expr, Graph, Node, OpCounts};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -60,10 +61,10 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
     Graph::begin();
     let names = robot.model.coordinate_names();
     let q: Vec<Expr> =
-        (0..NV).map(|i| Graph::input(&format!("q_{}", ident_text(&names[i])), "q", i)).collect();
+        (0..NV).map(|i| Graph::input(&format!("q_{}", ident_text(&names[i])), "q", &[i])).collect();
     let qd: Vec<Expr> =
-        (0..NV).map(|i| Graph::input(&format!("qd_{}", ident_text(&names[i])), "qd", i)).collect();
-    let dynamics = algo::dynamics(&robot.model, &q, &qd);
+        (0..NV).map(|i| Graph::input(&format!("qd_{}", ident_text(&names[i])), "qd", &[i])).collect();
+    let dynamics = algo::dynamics(&robot.model, &q, &qd, &normal_inputs(robot));
     let graph = Graph::take();
     let specs = kernel_specs(&dynamics);
     let mut items = Vec::new();
@@ -82,9 +83,25 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
     Generated { source: format!("{header}\n{body}"), kernels }
 }
 
+/// The ground normals as inputs `n_<leg>_x…z` (read from `normals[leg][axis]`)
+/// for the ball feet. A point foot does not use its normal, so it gets no input
+/// and point-foot robots record exactly the graph they did before normals existed.
+fn normal_inputs(robot: &Robot) -> [Vec3<Expr>; LEGS] {
+    std::array::from_fn(|l| {
+        if robot.model.feet[l].radius == 0.0 {
+            return Vec3::constant([0.0, 0.0, 1.0]);
+        }
+        let leg = ident_text(&robot.model.legs[l].name);
+        Vec3(std::array::from_fn(|a| {
+            Graph::input(&format!("n_{leg}_{}", ["x", "y", "z"][a]), "normals", &[l, a])
+        }))
+    })
+}
+
 fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
     let q_param = quote!(q: &[f64; 18]);
     let qd_param = quote!(qd: &[f64; 18]);
+    let n_param = quote!(normals: &[[f64; 3]; 4]);
     let matrix = |prefix: TokenStream, rows: &[Vec<Expr>]| -> Vec<Output> {
         rows.iter()
             .enumerate()
@@ -147,30 +164,30 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
         },
         KernelSpec {
             name: "feet",
-            doc: "Foot contact points in the world frame (m), leg order.".into(),
-            params: quote!(#q_param, out: &mut [[f64; 3]; 4]),
-            args: quote!(q, out),
+            doc: "Foot contact points in the world frame (m), leg order, for the ground normals `normals` (unit, world).".into(),
+            params: quote!(#q_param, #n_param, out: &mut [[f64; 3]; 4]),
+            args: quote!(q, normals, out),
             outputs: matrix(quote!(out), &feet),
         },
         KernelSpec {
             name: "foot_jacobian",
-            doc: "Foot Jacobians `J` (12×18): world linear velocity of each foot.".into(),
-            params: quote!(#q_param, out: &mut [[f64; 18]; 12]),
-            args: quote!(q, out),
+            doc: "Contact Jacobians `J` (12×18): world velocity of each foot's material contact point (`J_v + r [n]× J_ω`).".into(),
+            params: quote!(#q_param, #n_param, out: &mut [[f64; 18]; 12]),
+            args: quote!(q, normals, out),
             outputs: matrix(quote!(out), &d.foot_jacobian),
         },
         KernelSpec {
             name: "foot_bias",
-            doc: "`J̇ q̇` (12, m/s², world): foot accelerations at zero `q̈`.".into(),
-            params: quote!(#q_param, #qd_param, out: &mut [f64; 12]),
-            args: quote!(q, qd, out),
+            doc: "`J̇ q̇` (12, m/s², world) of the contact Jacobians, the ground normals held fixed.".into(),
+            params: quote!(#q_param, #qd_param, #n_param, out: &mut [f64; 12]),
+            args: quote!(q, qd, normals, out),
             outputs: vector(quote!(out), &d.foot_bias),
         },
         KernelSpec {
             name: "stance_map",
             doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
-            params: quote!(#q_param, #qd_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
-            args: quote!(q, qd, s, c),
+            params: quote!(#q_param, #qd_param, #n_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
+            args: quote!(q, qd, normals, s, c),
             outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
         },
         KernelSpec {
@@ -178,15 +195,15 @@ fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
             doc: format!(
                 "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
             ),
-            params: quote!(#q_param, #qd_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
-            args: quote!(q, qd, gain, offset),
+            params: quote!(#q_param, #qd_param, #n_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
+            args: quote!(q, qd, normals, gain, offset),
             outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
         },
         KernelSpec {
             name: "all",
             doc: "Every kernel at once, sharing the kinematics between them.".into(),
-            params: quote!(#q_param, #qd_param, out: &mut pushrec_codegen::KernelOutputs),
-            args: quote!(q, qd, out),
+            params: quote!(#q_param, #qd_param, #n_param, out: &mut pushrec_codegen::KernelOutputs),
+            args: quote!(q, qd, normals, out),
             outputs: all_outputs,
         },
     ]
@@ -251,8 +268,8 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
             Node::Input(n) => {
                 let input = &graph.inputs[n as usize];
                 let array = Ident::new(&input.array, Span::call_site());
-                let index = Literal::usize_unsuffixed(input.index);
-                inputs.push(quote!(let #ident = #array[#index];));
+                let index = input.index.iter().map(|&i| Literal::usize_unsuffixed(i));
+                inputs.push(quote!(let #ident = #array #([#index])*;));
             }
             _ => {
                 let value = r.tokens;
@@ -274,6 +291,9 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     let portable_doc =
         format!("`{}` as `a * b + c`, without target features (what CPUs without FMA run).", spec.name);
     let args = &spec.args;
+    let takes_normals = spec.args.to_string().contains("normals");
+    let reads_normals = graph_reads(graph, &live, "normals");
+    let unused = if takes_normals && !reads_normals { quote!(let _ = normals;) } else { quote!() };
     let tokens = quote! {
         #[doc = #doc]
         ///
@@ -303,12 +323,18 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
 
         #[inline(always)]
         fn #body<const F: bool>(#params) {
+            #unused
             #(#inputs)*
             #(#lets)*
             #(#assignments)*
         }
     };
     (tokens, ops)
+}
+
+/// Whether any of the nodes `live` is an input read from `array`.
+fn graph_reads(graph: &Graph, live: &[Expr], array: &str) -> bool {
+    live.iter().any(|&e| matches!(graph.node(e), Node::Input(n) if graph.inputs[n as usize].array == array))
 }
 
 /// For a live `sin a` whose `cos a` is live too: the cosine node.

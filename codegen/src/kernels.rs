@@ -9,6 +9,13 @@ use crate::model::NV;
 /// Generalized positions or velocities, 18.
 pub type State = [f64; NV];
 
+/// The unit ground normal under each foot, world frame, leg order. Ball feet
+/// touch the ground at `p_centre − r n`; point feet ignore it.
+pub type Normals = [[f64; 3]; 4];
+
+/// Level ground: every normal is the world's z axis.
+pub const FLAT_GROUND: Normals = [[0.0, 0.0, 1.0]; 4];
+
 /// Every kernel's output for one state. Create it with `Default` and reuse it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct KernelOutputs {
@@ -20,9 +27,10 @@ pub struct KernelOutputs {
     pub gravity: [f64; NV],
     /// Foot contact points in the world frame, m, leg order.
     pub feet: [[f64; 3]; 4],
-    /// Foot Jacobians `J`, 12×18: world linear velocity of each foot, leg order.
+    /// Contact Jacobians `J`, 12×18: world velocity of each foot's material
+    /// point at its contact point (`J_v + r [n]× J_ω` for a ball), leg order.
     pub foot_jacobian: [[f64; NV]; 12],
-    /// `J̇ q̇`, 12, m/s², world frame.
+    /// `J̇ q̇`, 12, m/s², world frame (ground normals held fixed).
     pub foot_bias: [f64; 12],
     /// Stance map `S`, 18×6: `q̈ = S β̈ + c` with every foot held.
     pub stance_map: [[f64; 6]; NV],
@@ -37,6 +45,10 @@ pub struct KernelOutputs {
 /// The dynamics kernels of one robot. Implemented by the generated kernels
 /// (`pushrec_generated::Generated`) and by the generic reference
 /// ([`crate::reference::GenericKernels`]), so callers can swap them.
+///
+/// The foot kernels take the ground normal under each foot ([`Normals`], unit,
+/// world; [`FLAT_GROUND`] on level ground): with ball feet the contact point,
+/// its Jacobian and everything built on them depend on it.
 pub trait Kernels {
     /// `M(q)`.
     fn mass_matrix(&self, q: &State, out: &mut [[f64; NV]; NV]);
@@ -44,18 +56,25 @@ pub trait Kernels {
     fn coriolis(&self, q: &State, qd: &State, out: &mut [f64; NV]);
     /// `G(q)`.
     fn gravity(&self, q: &State, out: &mut [f64; NV]);
-    /// Foot positions, world, m.
-    fn feet(&self, q: &State, out: &mut [[f64; 3]; 4]);
-    /// Foot Jacobians, 12×18.
-    fn foot_jacobian(&self, q: &State, out: &mut [[f64; NV]; 12]);
+    /// Foot contact points, world, m.
+    fn feet(&self, q: &State, normals: &Normals, out: &mut [[f64; 3]; 4]);
+    /// Contact Jacobians, 12×18.
+    fn foot_jacobian(&self, q: &State, normals: &Normals, out: &mut [[f64; NV]; 12]);
     /// `J̇ q̇`, 12.
-    fn foot_bias(&self, q: &State, qd: &State, out: &mut [f64; 12]);
+    fn foot_bias(&self, q: &State, qd: &State, normals: &Normals, out: &mut [f64; 12]);
     /// `S` and `c`.
-    fn stance_map(&self, q: &State, qd: &State, s: &mut [[f64; 6]; NV], c: &mut [f64; NV]);
+    fn stance_map(&self, q: &State, qd: &State, normals: &Normals, s: &mut [[f64; 6]; NV], c: &mut [f64; NV]);
     /// `L¹` and `L²`.
-    fn edge_rows(&self, q: &State, qd: &State, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]);
+    fn edge_rows(
+        &self,
+        q: &State,
+        qd: &State,
+        normals: &Normals,
+        gain: &mut [[f64; 6]; 4],
+        offset: &mut [f64; 4],
+    );
     /// Everything at once, sharing the kinematics.
-    fn all(&self, q: &State, qd: &State, out: &mut KernelOutputs);
+    fn all(&self, q: &State, qd: &State, normals: &Normals, out: &mut KernelOutputs);
 }
 
 /// Cost of one generated kernel, counted on the expression graph.

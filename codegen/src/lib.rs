@@ -33,6 +33,6 @@ pub mod emit;
 pub mod sym;
 
 pub use error::RobotError;
-pub use kernels::{KernelCost, KernelOutputs, Kernels};
+pub use kernels::{KernelCost, KernelOutputs, Kernels, Normals, FLAT_GROUND};
 pub use robot::Robot;
 pub use scalar::Scalar;

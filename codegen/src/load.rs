@@ -246,7 +246,6 @@ impl<'a> Builder<'a> {
         let mut torque_limits = [None; 12];
         let mut joint_ranges = [None; 12];
         let mut stance = [0.0; 12];
-        let mut foot_radii = [0.0; LEGS];
         let mut leg_joints: Vec<&str> = Vec::new();
         for (i, leg) in config.legs.iter().enumerate() {
             let element = format!("legs[{i}] ('{}')", leg.name);
@@ -286,9 +285,10 @@ impl<'a> Builder<'a> {
                 parent_frame_link = joint.child.clone();
                 leg_joints.push(joint_name);
             }
-            feet.push(self.foot(leg, &parent_frame_link, parent_body, toml_path, &element)?);
+            let foot = self.foot(leg, &parent_frame_link, parent_body, toml_path, &element)?;
+            let radius = self.checked_foot_radius(config, leg, toml_path, &element)?;
+            feet.push(Foot { radius, ..foot });
             stance[3 * i..3 * i + 3].copy_from_slice(&leg.stance.unwrap_or([0.0; 3]));
-            foot_radii[i] = self.checked_foot_radius(config, leg, toml_path, &element)?;
             legs.push(Leg { name: leg.name.clone(), joints: [0, 1, 2].map(|j| leg.joints[j].clone()) });
         }
         self.check_no_stray_joints(&leg_joints)?;
@@ -302,7 +302,6 @@ impl<'a> Builder<'a> {
             torque_limits,
             joint_ranges,
             stance,
-            foot_radius: foot_radii,
         })
     }
 
@@ -370,7 +369,7 @@ impl<'a> Builder<'a> {
                 ),
             ));
         }
-        Ok(Foot { name: leg.foot.clone(), body, point: welded.pose.translation })
+        Ok(Foot { name: leg.foot.clone(), body, point: welded.pose.translation, radius: 0.0 })
     }
 
     fn check_no_stray_joints(&self, leg_joints: &[&str]) -> Result<(), RobotError> {

@@ -78,8 +78,11 @@ pub struct Foot {
     pub name: String,
     /// The body it is fixed to.
     pub body: usize,
-    /// The contact point in that body's frame, m.
+    /// The foot point in that body's frame, m: the contact point of a point
+    /// foot, the ball's centre of a spherical one.
     pub point: [f64; 3],
+    /// Radius of the spherical foot, m (0 = a point foot).
+    pub radius: f64,
 }
 
 /// A leg: its name and joints, as robot.toml gives them.

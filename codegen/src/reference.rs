@@ -3,7 +3,8 @@
 //! to compare, not in a control loop).
 
 use crate::algo::{self, Dynamics};
-use crate::kernels::{KernelOutputs, Kernels, State};
+use crate::kernels::{KernelOutputs, Kernels, Normals, State};
+use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, NV};
 use crate::robot::Robot;
 
@@ -20,9 +21,13 @@ impl GenericKernels {
         GenericKernels { model: robot.model.clone() }
     }
 
-    fn dynamics(&self, q: &State, qd: &State) -> Dynamics<f64> {
-        algo::dynamics(&self.model, q, qd)
+    fn dynamics(&self, q: &State, qd: &State, normals: &Normals) -> Dynamics<f64> {
+        algo::dynamics(&self.model, q, qd, &vectors(normals))
     }
+}
+
+fn vectors(normals: &Normals) -> [Vec3<f64>; 4] {
+    normals.map(Vec3)
 }
 
 fn copy_rows<const C: usize>(rows: &[Vec<f64>], out: &mut [[f64; C]]) {
@@ -43,42 +48,53 @@ impl Kernels for GenericKernels {
         let kin = algo::forward_kinematics(&self.model, q);
         out.copy_from_slice(&algo::rnea(&self.model, &kin, &[0.0; NV], &[0.0; NV], GRAVITY));
     }
-    fn feet(&self, q: &State, out: &mut [[f64; 3]; 4]) {
+    fn feet(&self, q: &State, normals: &Normals, out: &mut [[f64; 3]; 4]) {
         let kin = algo::forward_kinematics(&self.model, q);
-        for (dst, foot) in out.iter_mut().zip(&self.model.feet) {
-            *dst = algo::point_position(&kin, foot.body, foot.point).0;
+        for ((dst, foot), n) in out.iter_mut().zip(&self.model.feet).zip(vectors(normals)) {
+            *dst = algo::contact_point(&kin, foot, &n).0;
         }
     }
-    fn foot_jacobian(&self, q: &State, out: &mut [[f64; NV]; 12]) {
+    fn foot_jacobian(&self, q: &State, normals: &Normals, out: &mut [[f64; NV]; 12]) {
         let kin = algo::forward_kinematics(&self.model, q);
-        for (l, foot) in self.model.feet.iter().enumerate() {
-            copy_rows(
-                &algo::point_jacobian(&self.model, &kin, foot.body, foot.point),
-                &mut out[3 * l..3 * l + 3],
-            );
+        for ((l, foot), n) in self.model.feet.iter().enumerate().zip(vectors(normals)) {
+            copy_rows(&algo::contact_jacobian(&self.model, &kin, foot, &n), &mut out[3 * l..3 * l + 3]);
         }
     }
-    fn foot_bias(&self, q: &State, qd: &State, out: &mut [f64; 12]) {
+    fn foot_bias(&self, q: &State, qd: &State, normals: &Normals, out: &mut [f64; 12]) {
         let kin = algo::forward_kinematics(&self.model, q);
-        out.copy_from_slice(&algo::foot_bias(&self.model, &kin, qd));
+        out.copy_from_slice(&algo::foot_bias(&self.model, &kin, qd, &vectors(normals)));
     }
-    fn stance_map(&self, q: &State, qd: &State, s: &mut [[f64; 6]; NV], c: &mut [f64; NV]) {
+    fn stance_map(
+        &self,
+        q: &State,
+        qd: &State,
+        normals: &Normals,
+        s: &mut [[f64; 6]; NV],
+        c: &mut [f64; NV],
+    ) {
         let mut jac = [[0.0; NV]; 12];
         let mut bias = [0.0; 12];
-        self.foot_jacobian(q, &mut jac);
-        self.foot_bias(q, qd, &mut bias);
+        self.foot_jacobian(q, normals, &mut jac);
+        self.foot_bias(q, qd, normals, &mut bias);
         let rows: Vec<Vec<f64>> = jac.iter().map(|r| r.to_vec()).collect();
         let (map, offset) = algo::stance_map(&rows, &bias);
         s.copy_from_slice(&map);
         c.copy_from_slice(&offset);
     }
-    fn edge_rows(&self, q: &State, qd: &State, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]) {
-        let d = self.dynamics(q, qd);
+    fn edge_rows(
+        &self,
+        q: &State,
+        qd: &State,
+        normals: &Normals,
+        gain: &mut [[f64; 6]; 4],
+        offset: &mut [f64; 4],
+    ) {
+        let d = self.dynamics(q, qd, normals);
         *gain = d.edge_gain;
         *offset = d.edge_offset;
     }
-    fn all(&self, q: &State, qd: &State, out: &mut KernelOutputs) {
-        let d = self.dynamics(q, qd);
+    fn all(&self, q: &State, qd: &State, normals: &Normals, out: &mut KernelOutputs) {
+        let d = self.dynamics(q, qd, normals);
         copy_rows(&d.mass_matrix, &mut out.mass_matrix);
         out.coriolis.copy_from_slice(&d.coriolis);
         out.gravity.copy_from_slice(&d.gravity);

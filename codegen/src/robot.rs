@@ -22,10 +22,6 @@ pub struct Robot {
     pub joint_ranges: [Option<[f64; 2]>; 12],
     /// Nominal standing joint angles, rad (12).
     pub stance: [f64; 12],
-    /// Radius of each leg's spherical foot, m (leg order; 0 = a point foot).
-    /// Read by [`crate::load`]; the kernels, controller and simulator still
-    /// take every foot as the point at the foot frame's origin.
-    pub foot_radius: [f64; crate::model::LEGS],
 }
 
 impl Robot {
@@ -35,5 +31,10 @@ impl Robot {
         q[..6].copy_from_slice(&base);
         q[6..].copy_from_slice(&self.stance);
         q
+    }
+
+    /// Radius of each leg's spherical foot, m (leg order; 0 = a point foot).
+    pub fn foot_radius(&self) -> [f64; crate::model::LEGS] {
+        std::array::from_fn(|l| self.model.feet[l].radius)
     }
 }

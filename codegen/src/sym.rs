@@ -63,8 +63,8 @@ pub struct Input {
     pub name: String,
     /// Array parameter it comes from, e.g. `q`.
     pub array: String,
-    /// Index into that array.
-    pub index: usize,
+    /// Indices into that array, one per dimension (`[i]` or `[leg, axis]`).
+    pub index: Vec<usize>,
 }
 
 /// The expression arena.
@@ -94,12 +94,12 @@ impl Graph {
         GRAPH.with(|g| std::mem::take(&mut *g.borrow_mut()))
     }
 
-    /// A new input read from `array[index]`, named `name` in generated code.
-    pub fn input(name: &str, array: &str, index: usize) -> Expr {
+    /// A new input read from `array[index[0]][index[1]]…`, named `name` in generated code.
+    pub fn input(name: &str, array: &str, index: &[usize]) -> Expr {
         GRAPH.with(|g| {
             let mut g = g.borrow_mut();
             let n = g.inputs.len() as u32;
-            g.inputs.push(Input { name: name.to_string(), array: array.to_string(), index });
+            g.inputs.push(Input { name: name.to_string(), array: array.to_string(), index: index.to_vec() });
             g.intern(Node::Input(n))
         })
     }

@@ -34,26 +34,26 @@ fn toml_with_leg_line(leg: &str, line: &str) -> String {
 
 #[test]
 fn without_any_radius_the_feet_are_points() {
-    assert_eq!(load(TOML, URDF).expect("loads").foot_radius, [0.0; 4]);
+    assert_eq!(load(TOML, URDF).expect("loads").foot_radius(), [0.0; 4]);
 }
 
 #[test]
 fn the_urdf_sphere_centred_on_the_foot_frame_gives_the_radius() {
     let robot = load(TOML, &with_foot_spheres(0.02175, "0 0 0")).expect("loads");
-    assert_eq!(robot.foot_radius, [0.02175; 4]);
+    assert_eq!(robot.foot_radius(), [0.02175; 4]);
 }
 
 #[test]
 fn a_sphere_off_the_foot_frame_is_not_taken() {
     let robot = load(TOML, &with_foot_spheres(0.031, "0 0 0.02325")).expect("loads");
-    assert_eq!(robot.foot_radius, [0.0; 4]);
+    assert_eq!(robot.foot_radius(), [0.0; 4]);
 }
 
 #[test]
 fn robot_toml_wins_over_the_urdf_and_a_leg_over_the_robot() {
     let toml = format!("foot_radius = 0.01\n{}", toml_with_leg_line("RH", "foot_radius = 0.03"));
     let robot = load(&toml, &with_foot_spheres(0.02, "0 0 0")).expect("loads");
-    assert_eq!(robot.foot_radius, [0.01, 0.01, 0.03, 0.01]);
+    assert_eq!(robot.foot_radius(), [0.01, 0.01, 0.03, 0.01]);
 }
 
 #[test]

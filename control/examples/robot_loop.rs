@@ -9,7 +9,7 @@ use nalgebra::Matrix3;
 use pushrec_control::{
     torque_limits, Backend, Controller, ControllerSettings, StabilityModel, StateBounds, TickInput, TorqueLaw,
 };
-use pushrec_generated::{built_robot, Generated, Kernels};
+use pushrec_generated::{built_robot, Generated, Kernels, FLAT_GROUND};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let robot = built_robot()?;
@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Nominal stance with the feet on flat ground (z = 0).
     let mut q = robot.stance_q([0.0; 6]);
     let mut feet = [[0.0; 3]; 4];
-    Generated.feet(&q, &mut feet);
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
     q[2] = -feet.iter().map(|f| f[2]).fold(f64::INFINITY, f64::min);
     let target: [f64; 6] = std::array::from_fn(|i| q[i]);
     let ground = [Matrix3::identity(); 4]; // contact frames: columns t1, t2, normal (world)

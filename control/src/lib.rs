@@ -46,6 +46,14 @@ pub struct TickInput {
     pub contact_frames: [Matrix3<f64>; 4],
 }
 
+impl TickInput {
+    /// The ground normal under each foot (the `n` column of its contact frame),
+    /// which places a ball foot's contact point and its rolling constraint.
+    pub fn ground_normals(&self) -> pushrec_codegen::Normals {
+        self.contact_frames.map(|f| [f[(0, 2)], f[(1, 2)], f[(2, 2)]])
+    }
+}
+
 /// What the controller did when the QP gave no answer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -239,7 +247,7 @@ impl<K: Kernels> Controller<K> {
             return Err(TickError::NonFiniteState);
         }
         check_bounds(&self.settings.state_bounds, input)?;
-        self.kernels.all(&input.q, &input.qd, &mut self.outputs);
+        self.kernels.all(&input.q, &input.qd, &input.ground_normals(), &mut self.outputs);
         check_legs(&self.outputs)?;
         let reduced = Reduced::new(&self.outputs);
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;

@@ -2,7 +2,7 @@
 //! and in random stance states.
 
 use nalgebra::{Matrix3, SMatrix, SVector};
-use pushrec_codegen::{KernelOutputs, Kernels, Robot};
+use pushrec_codegen::{KernelOutputs, Kernels, Robot, FLAT_GROUND};
 use pushrec_control::{Backend, StabilityModel, TorqueLaw};
 use pushrec_control::{Controller, ControllerSettings, Fallback, TickInput};
 use pushrec_generated::Generated;
@@ -15,7 +15,7 @@ fn robot() -> Robot {
 fn standing(robot: &Robot) -> [f64; 18] {
     let mut q = robot.stance_q([0.0; 6]);
     let mut feet = [[0.0; 3]; 4];
-    Generated.feet(&q, &mut feet);
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
     q[2] = -feet.iter().map(|f| f[2]).sum::<f64>() / 4.0;
     q
 }

@@ -27,7 +27,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use pushrec_codegen::algo;
 use pushrec_codegen::model::{GRAVITY, NV};
 use pushrec_codegen::reference::GenericKernels;
-use pushrec_codegen::{KernelOutputs, Kernels, Robot};
+use pushrec_codegen::{KernelOutputs, Kernels, Robot, FLAT_GROUND};
 use pushrec_generated::{kernels, Generated};
 
 type State = [f64; NV];
@@ -225,11 +225,11 @@ fn kernels_bench(c: &mut Criterion) {
     {
         let mut g = c.benchmark_group("foot_jacobian");
         bench!(g, "generated", states, |q, _qd| {
-            kernels::foot_jacobian(q, &mut j12);
+            kernels::foot_jacobian(q, &FLAT_GROUND, &mut j12);
             j12[0][0]
         });
         bench!(g, "generic", states, |q, _qd| {
-            generic.foot_jacobian(q, &mut j12);
+            generic.foot_jacobian(q, &FLAT_GROUND, &mut j12);
             j12[0][0]
         });
         bench!(g, "algo", states, |q, _qd| {
@@ -241,11 +241,11 @@ fn kernels_bench(c: &mut Criterion) {
     {
         let mut g = c.benchmark_group("foot_bias");
         bench!(g, "generated", states, |q, qd| {
-            kernels::foot_bias(q, qd, &mut b12);
+            kernels::foot_bias(q, qd, &FLAT_GROUND, &mut b12);
             b12[0]
         });
         bench!(g, "generic", states, |q, qd| {
-            generic.foot_bias(q, qd, &mut b12);
+            generic.foot_bias(q, qd, &FLAT_GROUND, &mut b12);
             b12[0]
         });
         g.finish();
@@ -253,11 +253,11 @@ fn kernels_bench(c: &mut Criterion) {
     {
         let mut g = c.benchmark_group("stance_map");
         bench!(g, "generated", states, |q, qd| {
-            kernels::stance_map(q, qd, &mut s, &mut c18);
+            kernels::stance_map(q, qd, &FLAT_GROUND, &mut s, &mut c18);
             s[6][0]
         });
         bench!(g, "generic", states, |q, qd| {
-            generic.stance_map(q, qd, &mut s, &mut c18);
+            generic.stance_map(q, qd, &FLAT_GROUND, &mut s, &mut c18);
             s[6][0]
         });
         g.finish();
@@ -265,11 +265,11 @@ fn kernels_bench(c: &mut Criterion) {
     {
         let mut g = c.benchmark_group("edge_rows");
         bench!(g, "generated", states, |q, qd| {
-            kernels::edge_rows(q, qd, &mut gain, &mut off);
+            kernels::edge_rows(q, qd, &FLAT_GROUND, &mut gain, &mut off);
             off[0]
         });
         bench!(g, "generic", states, |q, qd| {
-            generic.edge_rows(q, qd, &mut gain, &mut off);
+            generic.edge_rows(q, qd, &FLAT_GROUND, &mut gain, &mut off);
             off[0]
         });
         g.finish();
@@ -277,11 +277,11 @@ fn kernels_bench(c: &mut Criterion) {
     {
         let mut g = c.benchmark_group("all");
         bench!(g, "generated", states, |q, qd| {
-            gen.all(q, qd, &mut all);
+            gen.all(q, qd, &FLAT_GROUND, &mut all);
             all.edge_offset[0]
         });
         bench!(g, "generic", states, |q, qd| {
-            generic.all(q, qd, &mut all);
+            generic.all(q, qd, &FLAT_GROUND, &mut all);
             all.edge_offset[0]
         });
         g.finish();

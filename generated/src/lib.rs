@@ -11,7 +11,7 @@
 
 #![allow(clippy::all, clippy::pedantic, unused_parens)]
 
-pub use pushrec_codegen::{KernelCost, KernelOutputs, Kernels};
+pub use pushrec_codegen::{KernelCost, KernelOutputs, Kernels, Normals, FLAT_GROUND};
 
 /// The generated functions and robot constants.
 pub mod kernels {
@@ -52,27 +52,41 @@ impl Kernels for Generated {
         kernels::gravity(q, out)
     }
     #[inline]
-    fn feet(&self, q: &[f64; 18], out: &mut [[f64; 3]; 4]) {
-        kernels::feet(q, out)
+    fn feet(&self, q: &[f64; 18], normals: &Normals, out: &mut [[f64; 3]; 4]) {
+        kernels::feet(q, normals, out)
     }
     #[inline]
-    fn foot_jacobian(&self, q: &[f64; 18], out: &mut [[f64; 18]; 12]) {
-        kernels::foot_jacobian(q, out)
+    fn foot_jacobian(&self, q: &[f64; 18], normals: &Normals, out: &mut [[f64; 18]; 12]) {
+        kernels::foot_jacobian(q, normals, out)
     }
     #[inline]
-    fn foot_bias(&self, q: &[f64; 18], qd: &[f64; 18], out: &mut [f64; 12]) {
-        kernels::foot_bias(q, qd, out)
+    fn foot_bias(&self, q: &[f64; 18], qd: &[f64; 18], normals: &Normals, out: &mut [f64; 12]) {
+        kernels::foot_bias(q, qd, normals, out)
     }
     #[inline]
-    fn stance_map(&self, q: &[f64; 18], qd: &[f64; 18], s: &mut [[f64; 6]; 18], c: &mut [f64; 18]) {
-        kernels::stance_map(q, qd, s, c)
+    fn stance_map(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        normals: &Normals,
+        s: &mut [[f64; 6]; 18],
+        c: &mut [f64; 18],
+    ) {
+        kernels::stance_map(q, qd, normals, s, c)
     }
     #[inline]
-    fn edge_rows(&self, q: &[f64; 18], qd: &[f64; 18], gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]) {
-        kernels::edge_rows(q, qd, gain, offset)
+    fn edge_rows(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        normals: &Normals,
+        gain: &mut [[f64; 6]; 4],
+        offset: &mut [f64; 4],
+    ) {
+        kernels::edge_rows(q, qd, normals, gain, offset)
     }
     #[inline]
-    fn all(&self, q: &[f64; 18], qd: &[f64; 18], out: &mut KernelOutputs) {
-        kernels::all(q, qd, out)
+    fn all(&self, q: &[f64; 18], qd: &[f64; 18], normals: &Normals, out: &mut KernelOutputs) {
+        kernels::all(q, qd, normals, out)
     }
 }

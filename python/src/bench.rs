@@ -4,7 +4,7 @@
 use crate::arrays::rows;
 use crate::kernels::{batch_in_rust, KEYS};
 use crate::simulate::load_scenario;
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_control::TickInput;
 use pushrec_generated::Generated;
 use pyo3::exceptions::PyValueError;
@@ -38,7 +38,7 @@ pub fn _rust_ns_per_call(
             let mut out = Box::<KernelOutputs>::default();
             for _ in 0..repeats {
                 for (q, qd) in states() {
-                    Generated.all(black_box(&q), black_box(&qd), &mut out);
+                    Generated.all(black_box(&q), black_box(&qd), &FLAT_GROUND, &mut out);
                     black_box(&out);
                 }
             }

@@ -3,7 +3,7 @@
 use crate::arrays::{new_array, rows, vector};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods};
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_generated::Generated;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -37,10 +37,12 @@ pub fn fields(o: &KernelOutputs) -> [&[f64]; 9] {
     ]
 }
 
-/// kernels(q, qd) -> dict[str, numpy.ndarray]
+/// kernels(q, qd, normals=None) -> dict[str, numpy.ndarray]
 ///
 /// The generated kernels at one state. ``q`` and ``qd`` are C-contiguous
-/// float64 arrays of shape (18,), finite. Returns the keys of ``pushrec
+/// float64 arrays of shape (18,), finite. ``normals`` (optional, shape (12,):
+/// the unit ground normal under each foot, world, leg order) places ball feet's
+/// contact points; world z for every foot when omitted. Returns the keys of ``pushrec
 /// kernels``: ``M`` (18×18), ``V`` (18), ``G`` (18), ``J`` (12×18, world
 /// linear foot velocities), ``Jdot_qd`` (12), ``feet`` (12, world, m), ``S``
 /// (18×6 stance map), ``L1`` (4×6) and ``L2`` (4) edge rows, N·m.
@@ -48,14 +50,23 @@ pub fn fields(o: &KernelOutputs) -> [&[f64]; 9] {
 /// Raises TypeError (not a float64 array) or ValueError (shape,
 /// non-contiguous, NaN or ±∞).
 #[pyfunction]
+#[pyo3(signature = (q, qd, normals = None))]
 pub fn kernels<'py>(
     py: Python<'py>,
     q: &Bound<'py, PyAny>,
     qd: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
+    let normals = match normals {
+        None => FLAT_GROUND,
+        Some(n) => {
+            let flat = vector::<12>(n, "normals")?;
+            std::array::from_fn(|l| [flat[3 * l], flat[3 * l + 1], flat[3 * l + 2]])
+        }
+    };
     let mut out = Box::<KernelOutputs>::default();
-    Generated.all(&q, &qd, &mut out);
+    Generated.all(&q, &qd, &normals, &mut out);
     let dict = PyDict::new(py);
     for ((key, shape), data) in KEYS.iter().zip(fields(&out)) {
         dict.set_item(*key, new_array(py, shape, data))?;
@@ -74,7 +85,8 @@ unsafe impl Sync for Outputs {}
 /// The kernels at N states at once, in parallel on all cores with the GIL
 /// released. ``q`` and ``qd`` are C-contiguous float64 arrays of shape
 /// (N, 18), finite. Returns the keys of :func:`kernels`, each with a leading
-/// axis N (``M`` is N×18×18, ...). Raises like :func:`kernels`.
+/// axis N (``M`` is N×18×18, ...), on level ground (normals world z). Raises
+/// like :func:`kernels`.
 #[pyfunction]
 pub fn kernels_batch<'py>(
     py: Python<'py>,
@@ -114,7 +126,7 @@ fn fill_batch(q: &[f64], qd: &[f64], outputs: &Outputs) {
         Box::<KernelOutputs>::default,
         |out, (i, (q, qd))| {
             let (q, qd): (&[f64; 18], &[f64; 18]) = (q.try_into().unwrap(), qd.try_into().unwrap());
-            Generated.all(q, qd, out);
+            Generated.all(q, qd, &FLAT_GROUND, out);
             for (k, data) in fields(out).into_iter().enumerate() {
                 // SAFETY: row i of output k is `sizes[k]` values at offset i·sizes[k], inside the array.
                 unsafe {

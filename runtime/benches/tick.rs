@@ -5,7 +5,7 @@
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
 use pushrec::scenario::Scenario;
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_control::{Backend, TorqueLaw};
 use pushrec_control::{Controller, TickInput};
 use pushrec_generated::Generated;
@@ -70,7 +70,7 @@ fn kernels_median(inputs: &[TickInput]) -> f64 {
     for k in 0..TICKS {
         let x = &inputs[k % inputs.len()];
         let started = Instant::now();
-        Generated.all(&x.q, &x.qd, &mut out);
+        Generated.all(&x.q, &x.qd, &FLAT_GROUND, &mut out);
         std::hint::black_box(&out);
         t.push(started.elapsed().as_nanos() as u64);
     }

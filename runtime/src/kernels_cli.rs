@@ -1,6 +1,6 @@
 //! `pushrec kernels`: evaluates the kernels on states read as JSON Lines.
 
-use crate::protocol::{numbered_lines, parse_state, LineError};
+use crate::protocol::{numbered_lines, parse_kernel_state, LineError};
 use pushrec_codegen::{KernelOutputs, Kernels};
 use serde::Serialize;
 use std::io::{BufRead, Write};
@@ -38,7 +38,8 @@ pub enum KernelsError {
     Io(#[from] std::io::Error),
 }
 
-/// Reads states from `input` and writes one JSON line per state to `output`.
+/// Reads states from `input` (with optional ground normals, see
+/// [`parse_kernel_state`]) and writes one JSON line per state to `output`.
 /// Stops at the first bad line. Blank lines are skipped.
 pub fn run(
     kernels: &dyn Kernels,
@@ -53,8 +54,8 @@ pub fn run(
         if line.trim().is_empty() {
             continue;
         }
-        let (q, qd) = parse_state(&line, number)?;
-        kernels.all(&q, &qd, &mut out);
+        let (q, qd, normals) = parse_kernel_state(&line, number)?;
+        kernels.all(&q, &qd, &normals, &mut out);
         serde_json::to_writer(&mut output, &to_line(&out)).map_err(std::io::Error::other)?;
         output.write_all(b"\n")?;
         count += 1;

@@ -16,11 +16,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Evaluate the kernels on JSON Lines states from stdin: {"q": [18], "qd": [18]} per line.
+    /// Evaluate the kernels on JSON Lines states from stdin: {"q": [18], "qd": [18]} per line,
+    /// with an optional "normals": [12] (the ground normal under each foot; world z if absent).
     Kernels {
         /// Evaluate the generic f64 algorithms instead of the generated code.
         #[arg(long)]
         generic: bool,
+        /// With --generic: give every foot this ball radius (m) instead of the robot's own.
+        #[arg(long, requires = "generic")]
+        foot_radius: Option<f64>,
     },
     /// Run one scenario and write log.csv, summary.json, figures and snapshots.
     Simulate {
@@ -89,7 +93,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Kernels { generic } => kernels(generic),
+        Command::Kernels { generic, foot_radius } => kernels(generic, foot_radius),
         Command::Simulate { scenario, out, law } => simulate(&scenario, &out, law.as_deref()),
         Command::Reproduce { out, scenarios } => reproduce(&scenarios, &out),
         Command::Serve { stdio: _, scenario, law } => serve(&scenario, law.as_deref()),
@@ -106,13 +110,19 @@ fn main() -> ExitCode {
     }
 }
 
-fn kernels(generic: bool) -> Result<(), String> {
+fn kernels(generic: bool, foot_radius: Option<f64>) -> Result<(), String> {
     let input = stdin().lock();
     let output = std::io::BufWriter::new(stdout().lock());
     let result = if generic {
-        let reference = pushrec_generated::built_robot()
+        let mut reference = pushrec_generated::built_robot()
             .map(|r| pushrec_codegen::reference::GenericKernels::new(&r))
             .map_err(|e| e.to_string())?;
+        if let Some(radius) = foot_radius {
+            if !(radius.is_finite() && radius >= 0.0) {
+                return Err(format!("--foot-radius {radius}: must be a finite number >= 0 (m)"));
+            }
+            reference.model.feet.iter_mut().for_each(|f| f.radius = radius);
+        }
         pushrec::kernels_cli::run(&reference, input, output)
     } else {
         pushrec::kernels_cli::run(&pushrec_generated::Generated, input, output)

@@ -99,6 +99,25 @@ pub fn parse_state(text: &str, line: usize) -> Result<([f64; 18], [f64; 18]), Li
     Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?))
 }
 
+/// A line of `pushrec kernels`: `{"q": [18], "qd": [18]}` with an optional
+/// `"normals": [12]`, the unit ground normal under each foot (world, leg order,
+/// three numbers per foot; world z for every foot when absent).
+pub fn parse_kernel_state(
+    text: &str,
+    line: usize,
+) -> Result<([f64; 18], [f64; 18], pushrec_codegen::Normals), LineError> {
+    let object = parse_object(text, line)?;
+    only_keys(&object, &["q", "qd", "normals"], line)?;
+    let normals = match object.contains_key("normals") {
+        false => pushrec_codegen::FLAT_GROUND,
+        true => {
+            let flat: [f64; 12] = finite_array(&object, "normals", line)?;
+            std::array::from_fn(|l| [flat[3 * l], flat[3 * l + 1], flat[3 * l + 2]])
+        }
+    };
+    Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?, normals))
+}
+
 /// One input line: its 1-based number and its text, or why it is not text.
 pub type NumberedLine = (usize, Result<String, LineError>);
 

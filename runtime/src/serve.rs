@@ -78,7 +78,8 @@ pub fn scenario_controller(
     let settings = scenario.controller_settings(robot)?;
     let ground = pushrec_sim::Ground::new(&scenario.terrain);
     let standing = pushrec_sim::standing_state(robot, &ground);
-    let safe = pushrec_sim::holding_torques(&standing).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
+    let safe =
+        pushrec_sim::holding_torques(&standing, &ground.normals()).map(|(tau, _)| tau).unwrap_or([0.0; 12]);
     Ok((Controller::new(settings, Generated, safe), scenario.pyramid_frames(&ground)))
 }
 

@@ -3,7 +3,7 @@
 //! from a pushed-robot simulation.
 
 use pushrec::scenario::Scenario;
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_control::{Backend, TorqueLaw};
 use pushrec_control::{Controller, Fallback, TickError, TickInput};
 use pushrec_generated::Generated;
@@ -103,10 +103,10 @@ fn generated_kernels_allocate_nothing() {
     let mut out = Box::<KernelOutputs>::default();
     let n = count_allocations(|| {
         for _ in 0..100 {
-            Generated.all(&q, &qd, &mut out);
+            Generated.all(&q, &qd, &FLAT_GROUND, &mut out);
             Generated.mass_matrix(&q, &mut out.mass_matrix);
             Generated.coriolis(&q, &qd, &mut out.coriolis);
-            Generated.edge_rows(&q, &qd, &mut out.edge_gain, &mut out.edge_offset);
+            Generated.edge_rows(&q, &qd, &FLAT_GROUND, &mut out.edge_gain, &mut out.edge_offset);
         }
     });
     assert_eq!(n, 0);

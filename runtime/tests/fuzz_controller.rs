@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use pushrec::scenario::Scenario;
 use pushrec::sweep::bisect::{Job, Plan};
 use pushrec::sweep::spec::SweepSpec;
-use pushrec_codegen::{Kernels, Robot};
+use pushrec_codegen::{Kernels, Robot, FLAT_GROUND};
 use pushrec_control::{Backend, TorqueLaw};
 use pushrec_control::{Controller, ControllerSettings, Fallback, TickError, TickInput, TickOutput};
 use pushrec_generated::Generated;
@@ -40,7 +40,7 @@ fn controller_on(
 fn standing() -> [f64; 18] {
     let mut q = robot().stance_q([0.0; 6]);
     let mut feet = [[0.0; 3]; 4];
-    Generated.feet(&q, &mut feet);
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
     q[2] = -feet.iter().map(|f| f[2]).sum::<f64>() / 4.0;
     q
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::Matrix3;
 use pushrec::scenario::Scenario;
-use pushrec_codegen::Kernels;
+use pushrec_codegen::{Kernels, FLAT_GROUND};
 use pushrec_control::{Controller, Fallback, TickError, TickInput, TorqueLaw};
 use pushrec_generated::Generated;
 
@@ -16,7 +16,7 @@ fn standing() -> TickInput {
     let robot = pushrec_generated::built_robot().expect("robot");
     let mut q = robot.stance_q([0.0; 6]);
     let mut feet = [[0.0; 3]; 4];
-    Generated.feet(&q, &mut feet);
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
     q[2] = -feet.iter().map(|f| f[2]).sum::<f64>() / 4.0;
     let base_desired = std::array::from_fn(|i| q[i]);
     TickInput {

@@ -10,7 +10,7 @@ mod common;
 use common::{kkt_error, quadprog_solve};
 use nalgebra::SMatrix;
 use pushrec::scenario::Scenario;
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_control::qp_rows::{write_cost, write_rows, RowData, RowGroups, ROWS};
 use pushrec_control::reduced::{Affine12, Reduced};
 use pushrec_control::{pd_law, ControllerSettings, TickInput, TorqueLaw};
@@ -40,7 +40,7 @@ fn widen<const N: usize>(map: &Affine12<6>) -> Affine12<N> {
 /// The full QP (all row groups) the controller builds for `input`.
 fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> QpProblem<N, ROWS> {
     let mut k = Box::<KernelOutputs>::default();
-    Generated.all(&input.q, &input.qd, &mut k);
+    Generated.all(&input.q, &input.qd, &FLAT_GROUND, &mut k);
     let reduced = Reduced::new(&k);
     let min_norm = reduced.min_norm_forces().expect("support");
     let (forces, torques): (Affine12<N>, Affine12<N>) = if N == 12 {

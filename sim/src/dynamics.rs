@@ -31,6 +31,8 @@ pub(crate) struct Contacts {
     pub model: ContactModel,
     pub ground: Ground,
     pub anchors: [[f64; 3]; 4],
+    /// Foot radii, m (leg order; 0 = point foot).
+    pub radius: [f64; 4],
     /// Baumgarte natural frequency, rad/s.
     pub omega: f64,
 }
@@ -51,7 +53,13 @@ struct Terms {
     feet: [[f64; 3]; 4],
 }
 
-fn terms(q: &[f64; 18], qd: &[f64; 18], tau: &[f64; 12], q_push: &[f64; 18], contact: bool) -> Terms {
+fn terms(
+    q: &[f64; 18],
+    qd: &[f64; 18],
+    tau: &[f64; 12],
+    q_push: &[f64; 18],
+    contact: Option<&Ground>,
+) -> Terms {
     let k = Generated;
     let (mut v, mut g) = ([0.0; 18], [0.0; 18]);
     let mut t = Terms {
@@ -65,10 +73,11 @@ fn terms(q: &[f64; 18], qd: &[f64; 18], tau: &[f64; 12], q_push: &[f64; 18], con
     k.coriolis(q, qd, &mut v);
     k.gravity(q, &mut g);
     t.rhs = std::array::from_fn(|i| q_push[i] - v[i] - g[i] + if i >= 6 { tau[i - 6] } else { 0.0 });
-    if contact {
-        k.foot_jacobian(q, &mut t.jac);
-        k.foot_bias(q, qd, &mut t.bias);
-        k.feet(q, &mut t.feet);
+    if let Some(ground) = contact {
+        let normals = ground.normals();
+        k.foot_jacobian(q, &normals, &mut t.jac);
+        k.foot_bias(q, qd, &normals, &mut t.bias);
+        k.feet(q, &normals, &mut t.feet);
     }
     t
 }
@@ -117,7 +126,8 @@ pub(crate) fn evaluate(
     time: f64,
 ) -> Result<([f64; 18], [[f64; 3]; 4]), SimError> {
     let (q, qd) = state;
-    let mut t = terms(q, qd, tau, q_push, c.model != ContactModel::Free);
+    let ground = (c.model != ContactModel::Free).then_some(&c.ground);
+    let mut t = terms(q, qd, tau, q_push, ground);
     let mut forces = match c.model {
         ContactModel::Soft => add_springs(c, &mut t, qd),
         _ => [[0.0; 3]; 4],
@@ -181,11 +191,20 @@ fn multipliers(
     Some(lambda[..m].to_vec())
 }
 
-/// `−d·J̇q̇ − 2ω d·(J q̇) − ω² d·(p − p_anchor)` for one held direction with row `dᵀJ`.
+/// `−d·J̇q̇ − 2ω d·(J q̇) − ω² d·e` for one held direction with row `dᵀJ`, with
+/// the position error `e = p − p_anchor` of the contact point. A rolling ball's
+/// contact point moves along the ground by `r·Δθ` while its material point is
+/// held (`J q̇ = 0`), so for a ball only the error along the normal is
+/// corrected and the tangential constraint is held at the velocity level.
 fn baumgarte_rhs(c: &Contacts, t: &Terms, h: &Held, row: &[f64; 18], qd: &[f64; 18]) -> f64 {
     let f = h.foot;
     let bias: f64 = (0..3).map(|r| h.dir[r] * t.bias[3 * f + r]).sum();
-    let error: f64 = (0..3).map(|r| h.dir[r] * (t.feet[f][r] - c.anchors[f][r])).sum();
+    let mut e = Vector3::from(t.feet[f]) - Vector3::from(c.anchors[f]);
+    if c.radius[f] != 0.0 {
+        let n = c.ground.normal();
+        e = n * n.dot(&e);
+    }
+    let error = h.dir.dot(&e);
     let w = c.omega;
     -bias - 2.0 * w * dot(row, qd) - w * w * error
 }

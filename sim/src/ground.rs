@@ -2,6 +2,7 @@
 
 use crate::settings::{Terrain, TerrainKind};
 use nalgebra::{Matrix3, Vector3};
+use pushrec_generated::Normals;
 
 /// The ground plane through the origin and its contact properties.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,6 +42,12 @@ impl Ground {
     /// Outward unit normal, world.
     pub fn normal(&self) -> Vector3<f64> {
         self.frame.column(2).into_owned()
+    }
+
+    /// The normal under each of the four feet, for the kernels (ball feet touch
+    /// the plane at `p_centre − r n`).
+    pub fn normals(&self) -> Normals {
+        [self.normal().into(); 4]
     }
 
     /// Signed height of a point above the ground along the normal, m.

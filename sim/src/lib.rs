@@ -56,7 +56,7 @@ use dynamics::Contacts;
 use nalgebra::Vector3;
 use push::ActivePush;
 use pushrec_codegen::Robot;
-use pushrec_generated::{Generated, Kernels};
+use pushrec_generated::{Generated, Kernels, Normals};
 
 /// What one control period ([`Simulator::step`]) did to the contacts.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -117,12 +117,13 @@ impl Simulator {
     ) -> Result<Simulator, SimError> {
         let (q0, qd0) = state;
         check_inputs(&ground, model, settings, &q0, &qd0)?;
-        check_robot(robot, &q0)?;
+        check_robot(robot, &q0, &ground.normals())?;
         let mut anchors = [[0.0; 3]; 4];
-        Generated.feet(&q0, &mut anchors);
+        Generated.feet(&q0, &ground.normals(), &mut anchors);
+        let radius = robot.foot_radius();
         let omega = 2.0 * std::f64::consts::PI * settings.baumgarte_hz;
         Ok(Simulator {
-            contacts: Contacts { model, ground, anchors, omega },
+            contacts: Contacts { model, ground, anchors, radius, omega },
             push: push.map(ActivePush::new).transpose()?,
             substeps: settings.substeps,
             on_violation: settings.on_violation,
@@ -165,10 +166,10 @@ impl Simulator {
         &self.contacts.anchors
     }
 
-    /// Current foot positions, world, m.
+    /// Current foot contact points on the ground's plane, world, m.
     pub fn feet(&self) -> [[f64; 3]; 4] {
         let mut feet = [[0.0; 3]; 4];
-        Generated.feet(&self.q, &mut feet);
+        Generated.feet(&self.q, &self.contacts.ground.normals(), &mut feet);
         feet
     }
 
@@ -355,10 +356,10 @@ fn check_inputs(
 }
 
 /// The simulator integrates the generated kernels: `robot` must be their robot.
-fn check_robot(robot: &Robot, q0: &[f64; 18]) -> Result<(), SimError> {
+fn check_robot(robot: &Robot, q0: &[f64; 18], normals: &Normals) -> Result<(), SimError> {
     let mut generated = [[0.0; 3]; 4];
-    Generated.feet(q0, &mut generated);
-    let generic = feet_of(robot, q0);
+    Generated.feet(q0, normals, &mut generated);
+    let generic = feet_of(robot, q0, normals);
     let gap = (0..4).map(|l| (Vector3::from(generated[l]) - generic[l]).norm()).fold(0.0, f64::max);
     if gap > 1e-9 {
         return Err(SimError::RobotMismatch(format!("feet differ by {gap:.3e} m at q0")));

@@ -4,10 +4,11 @@ use super::SimError;
 use crate::ground::Ground;
 use crate::settings::TerrainKind;
 use nalgebra::{SMatrix, SVector, Vector3};
-use pushrec_codegen::algo::{forward_kinematics, point_position};
+use pushrec_codegen::algo::{contact_point, forward_kinematics};
+use pushrec_codegen::linalg::Vec3;
 use pushrec_codegen::model::GRAVITY;
 use pushrec_codegen::Robot;
-use pushrec_generated::{Generated, Kernels};
+use pushrec_generated::{Generated, Kernels, Normals};
 
 /// The nominal standing configuration `q` (18) on `ground`.
 ///
@@ -22,7 +23,7 @@ use pushrec_generated::{Generated, Kernels};
 pub fn standing_state(robot: &Robot, ground: &Ground) -> [f64; 18] {
     let mut q = robot.stance_q([0.0, 0.0, 0.0, 0.0, ground.base_pitch(), 0.0]);
     let n = ground.normal();
-    let mean_height = feet_of(robot, &q).iter().map(|p| n.dot(p)).sum::<f64>() / 4.0;
+    let mean_height = feet_of(robot, &q, &ground.normals()).iter().map(|p| n.dot(p)).sum::<f64>() / 4.0;
     let sink = match ground.kind {
         TerrainKind::Soft => static_share(robot) / ground.stiffness,
         _ => 0.0,
@@ -37,24 +38,22 @@ pub fn static_share(robot: &Robot) -> f64 {
     robot.model.total_mass() * GRAVITY[2].abs() / 4.0
 }
 
-/// Foot positions (world, m) of `robot` at `q` from the generic algorithms.
-pub fn feet_of(robot: &Robot, q: &[f64; 18]) -> [Vector3<f64>; 4] {
+/// Foot contact points (world, m) of `robot` at `q` on ground of normals
+/// `normals`, from the generic algorithms.
+pub fn feet_of(robot: &Robot, q: &[f64; 18], normals: &Normals) -> [Vector3<f64>; 4] {
     let kin = forward_kinematics(&robot.model, q);
-    std::array::from_fn(|l| {
-        let foot = &robot.model.feet[l];
-        Vector3::from(point_position(&kin, foot.body, foot.point).0)
-    })
+    std::array::from_fn(|l| Vector3::from(contact_point(&kin, &robot.model.feet[l], &Vec3(normals[l])).0))
 }
 
 /// Joint torques (12, N·m) that hold the robot still at `q` with `q̇ = 0` and
-/// all four feet in contact: the base rows `G_b = J_bᵀ F` are solved for the
+/// all four feet in contact on ground of normals `normals`: the base rows `G_b = J_bᵀ F` are solved for the
 /// minimum-norm contact forces `F` (12, world, N), then `τ = G_j − J_jᵀ F`.
 /// Returns `(τ, F)`; fails if the feet span no support (singular `J_bᵀ J_b`).
-pub fn holding_torques(q: &[f64; 18]) -> Result<([f64; 12], [[f64; 3]; 4]), SimError> {
+pub fn holding_torques(q: &[f64; 18], normals: &Normals) -> Result<([f64; 12], [[f64; 3]; 4]), SimError> {
     let k = Generated;
     let (mut g, mut j) = ([0.0; 18], [[0.0; 18]; 12]);
     k.gravity(q, &mut g);
-    k.foot_jacobian(q, &mut j);
+    k.foot_jacobian(q, normals, &mut j);
     let jac = SMatrix::<f64, 12, 18>::from_fn(|r, c| j[r][c]);
     let jb = jac.fixed_columns::<6>(0).into_owned();
     let gb = SVector::<f64, 6>::from_fn(|i, _| g[i]);

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use pushrec_codegen::Robot;
 use pushrec_generated::built_robot;
-use pushrec_generated::{Generated, Kernels};
+use pushrec_generated::{Generated, Kernels, FLAT_GROUND};
 use pushrec_sim::Ground;
 use pushrec_sim::{holding_torques, point_force, standing_state, SimError, Simulator};
 use pushrec_sim::{OnViolation, Push, SimSettings, Terrain, TerrainKind};
@@ -35,7 +35,7 @@ fn standing_feet_lie_on_the_ground() {
         let g = ground(TerrainKind::Incline, incline, 0.8);
         let q = standing_state(&robot, &g);
         let mut feet = [[0.0; 3]; 4];
-        Generated.feet(&q, &mut feet);
+        Generated.feet(&q, &FLAT_GROUND, &mut feet);
         for foot in feet {
             assert!(
                 g.height(&Vector3::from(foot)).abs() < 1e-12,
@@ -53,7 +53,7 @@ fn holding_torques_keep_the_robot_still() {
         let mut sim =
             standing(&robot, ground(TerrainKind::Incline, incline, 0.8), &SimSettings::default(), None);
         let q0 = *sim.q();
-        let (tau, _) = holding_torques(&q0).unwrap();
+        let (tau, _) = holding_torques(&q0, &FLAT_GROUND).unwrap();
         for _ in 0..1000 {
             let report = sim.step(&tau, 1e-3).unwrap();
             assert!(!report.lift_off.iter().chain(&report.slip).any(|&v| v));
@@ -77,7 +77,7 @@ fn holding_torques_keep_the_robot_still() {
 fn baumgarte_keeps_feet_on_their_anchors_under_random_torques() {
     let robot = built_robot().unwrap();
     let mut sim = standing(&robot, ground(TerrainKind::Flat, 0.0, 0.8), &SimSettings::default(), None);
-    let (hold, _) = holding_torques(sim.q()).unwrap();
+    let (hold, _) = holding_torques(sim.q(), &sim.ground().normals()).unwrap();
     let mut seed = 11;
     let mut worst: f64 = 0.0;
     for _ in 0..2000 {
@@ -110,7 +110,7 @@ fn contact_forces_satisfy_the_equations_of_motion() {
         &SimSettings::default(),
         Some(push.clone()),
     );
-    let (hold, _) = holding_torques(sim.q()).unwrap();
+    let (hold, _) = holding_torques(sim.q(), &sim.ground().normals()).unwrap();
     let mut seed = 5;
     for _ in 0..200 {
         let tau: [f64; 12] =
@@ -124,7 +124,7 @@ fn contact_forces_satisfy_the_equations_of_motion() {
     Generated.mass_matrix(q, &mut m);
     Generated.coriolis(q, qd, &mut v);
     Generated.gravity(q, &mut g);
-    Generated.foot_jacobian(q, &mut j);
+    Generated.foot_jacobian(q, &FLAT_GROUND, &mut j);
     let q_push = point_force(q, &push.point, &Vector3::from(e.push));
     let mut worst: f64 = 0.0;
     for i in 0..18 {
@@ -142,7 +142,7 @@ fn run(settings: &SimSettings) -> (Vec<[f64; 18]>, Vec<[[f64; 3]; 4]>) {
     let robot = built_robot().unwrap();
     let push = Push { force: 250.0, direction: [1.0, 0.0, 0.0], point: [0.0; 3], start: 0.05, duration: 0.1 };
     let mut sim = standing(&robot, ground(TerrainKind::Flat, 0.0, 0.8), settings, Some(push));
-    let (hold, _) = holding_torques(sim.q()).unwrap();
+    let (hold, _) = holding_torques(sim.q(), &sim.ground().normals()).unwrap();
     let mut seed = 99;
     let mut states = Vec::new();
     let mut forces = Vec::new();
@@ -171,7 +171,7 @@ fn slip_is_recorded_and_stop_ends_the_run() {
     let robot = built_robot().unwrap();
     // μ = 0.1 on a 10° slope: the holding forces need |f_t|/f_n ≈ tan 10° = 0.18 > μ.
     let mut sim = standing(&robot, ground(TerrainKind::Incline, 10.0, 0.1), &SimSettings::default(), None);
-    let (tau, _) = holding_torques(sim.q()).unwrap();
+    let (tau, _) = holding_torques(sim.q(), &sim.ground().normals()).unwrap();
     for _ in 0..10 {
         let report = sim.step(&tau, 1e-3).unwrap();
         assert!(report.slip.iter().all(|&s| s) && !report.failed);
@@ -195,7 +195,7 @@ fn slip_is_recorded_and_stop_ends_the_run() {
 fn pulling_feet_are_lift_offs_and_intervals_close() {
     let robot = built_robot().unwrap();
     let mut sim = standing(&robot, ground(TerrainKind::Flat, 0.0, 0.8), &SimSettings::default(), None);
-    let (hold, _) = holding_torques(sim.q()).unwrap();
+    let (hold, _) = holding_torques(sim.q(), &sim.ground().normals()).unwrap();
     // Reversed holding torques from 10 ms to 30 ms: the legs pull the feet up,
     // so the held feet must pull on the ground.
     let mut lifted = [false; 4];

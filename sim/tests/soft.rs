@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 use pushrec_generated::built_robot;
-use pushrec_generated::{Generated, Kernels};
+use pushrec_generated::{Generated, Kernels, FLAT_GROUND};
 use pushrec_sim::Ground;
 use pushrec_sim::{holding_torques, standing_state, static_share, ContactModel, Simulator};
 use pushrec_sim::{SimSettings, Terrain, TerrainKind};
@@ -31,7 +31,7 @@ fn soft_standing_is_precompressed_by_the_static_share() {
     assert!((rigid[2] - q0[2] - share / 1e5).abs() < 1e-12, "sink {}", rigid[2] - q0[2]);
     let mut sim = Simulator::new(&robot, ground, &settings(), None, q0, [0.0; 18]).unwrap();
     assert_eq!(sim.contact_model(), ContactModel::Soft);
-    let (tau, split) = holding_torques(&q0).unwrap();
+    let (tau, split) = holding_torques(&q0, &FLAT_GROUND).unwrap();
     for _ in 0..1000 {
         let report = sim.step(&tau, 1e-3).unwrap();
         assert!(!report.lift_off.iter().chain(&report.slip).any(|&v| v));
@@ -61,11 +61,11 @@ fn spring_force_is_stiffness_times_depth_minus_damping() {
     q[2] += 0.0005;
     qd[2] = -0.01;
     let sim = Simulator::new(&robot, ground.clone(), &settings(), None, q, qd).unwrap();
-    let (tau, _) = holding_torques(&q0).unwrap();
+    let (tau, _) = holding_torques(&q0, &FLAT_GROUND).unwrap();
     let e = sim.evaluate(&tau).unwrap();
     let (mut feet, mut jac) = ([[0.0; 3]; 4], [[0.0; 18]; 12]);
-    Generated.feet(&q, &mut feet);
-    Generated.foot_jacobian(&q, &mut jac);
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
+    Generated.foot_jacobian(&q, &FLAT_GROUND, &mut jac);
     for l in 0..4 {
         let depth = -ground.height(&Vector3::from(feet[l]));
         let speed: f64 = (0..18).map(|i| jac[3 * l + 2][i] * qd[i]).sum();
@@ -90,7 +90,7 @@ fn soft_vertical_bounce_has_the_spring_frequency() {
     start[2] += 0.001;
     let one = SimSettings { substeps: 1, ..settings() };
     let mut sim = Simulator::new(&robot, ground, &one, None, start, [0.0; 18]).unwrap();
-    let (hold, _) = holding_torques(&q0).unwrap();
+    let (hold, _) = holding_torques(&q0, &FLAT_GROUND).unwrap();
     let (mut crossings, mut last_z, dt) = (Vec::new(), start[2] - q0[2], 1e-4);
     for k in 0..4000 {
         let (q, qd) = (*sim.q(), *sim.qd());
@@ -115,7 +115,7 @@ fn soft_feet_can_leave_the_ground() {
     let ground = soft();
     let q0 = standing_state(&robot, &ground);
     let mut sim = Simulator::new(&robot, ground, &settings(), None, q0, [0.0; 18]).unwrap();
-    let (hold, _) = holding_torques(&q0).unwrap();
+    let (hold, _) = holding_torques(&q0, &FLAT_GROUND).unwrap();
     // Reversed holding torques pull the feet up off the springs.
     let mut lifted = [false; 4];
     for _ in 0..30 {

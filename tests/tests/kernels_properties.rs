@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use pushrec_codegen::algo::{forward_kinematics, point_jacobian, point_position};
 use pushrec_codegen::model::{EDGES, GRAVITY};
 use pushrec_codegen::reference::GenericKernels;
-use pushrec_codegen::{KernelOutputs, Kernels, Robot};
+use pushrec_codegen::{KernelOutputs, Kernels, Robot, FLAT_GROUND};
 use pushrec_generated::{kernels, Generated};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -45,7 +45,7 @@ fn state() -> impl Strategy<Value = ([f64; 18], [f64; 18])> {
 
 fn eval(k: &dyn Kernels, q: &[f64; 18], qd: &[f64; 18]) -> Box<KernelOutputs> {
     let mut out = Box::<KernelOutputs>::default();
-    k.all(q, qd, &mut out);
+    k.all(q, qd, &FLAT_GROUND, &mut out);
     out
 }
 
@@ -101,7 +101,7 @@ proptest! {
     fn portable_build_equals_generic((q, qd) in state()) {
         let generic = GenericKernels::new(robot());
         let mut a = Box::<KernelOutputs>::default();
-        kernels::all_portable(&q, &qd, &mut a);
+        kernels::all_portable(&q, &qd, &FLAT_GROUND, &mut a);
         let b = eval(&generic, &q, &qd);
         for ((name, x), (_, y)) in flat(&a).iter().zip(flat(&b).iter()) {
             let scale = max_abs(y).max(1e-300);
@@ -147,10 +147,10 @@ proptest! {
     fn foot_jacobian_matches_finite_differences((q, qd) in state()) {
         let h = 1e-6;
         let (mut fp, mut fm) = ([[0.0; 3]; 4], [[0.0; 3]; 4]);
-        Generated.feet(&advance(&q, &qd, h), &mut fp);
-        Generated.feet(&advance(&q, &qd, -h), &mut fm);
+        Generated.feet(&advance(&q, &qd, h), &FLAT_GROUND, &mut fp);
+        Generated.feet(&advance(&q, &qd, -h), &FLAT_GROUND, &mut fm);
         let mut j = [[0.0; 18]; 12];
-        Generated.foot_jacobian(&q, &mut j);
+        Generated.foot_jacobian(&q, &FLAT_GROUND, &mut j);
         for r in 0..12 {
             let fd = (fp[r / 3][r % 3] - fm[r / 3][r % 3]) / (2.0 * h);
             let jq: f64 = (0..18).map(|c| j[r][c] * qd[c]).sum();
@@ -162,10 +162,10 @@ proptest! {
     fn foot_bias_matches_finite_differences((q, qd) in state()) {
         let h = 1e-6;
         let (mut jp, mut jm) = ([[0.0; 18]; 12], [[0.0; 18]; 12]);
-        Generated.foot_jacobian(&advance(&q, &qd, h), &mut jp);
-        Generated.foot_jacobian(&advance(&q, &qd, -h), &mut jm);
+        Generated.foot_jacobian(&advance(&q, &qd, h), &FLAT_GROUND, &mut jp);
+        Generated.foot_jacobian(&advance(&q, &qd, -h), &FLAT_GROUND, &mut jm);
         let mut bias = [0.0; 12];
-        Generated.foot_bias(&q, &qd, &mut bias);
+        Generated.foot_bias(&q, &qd, &FLAT_GROUND, &mut bias);
         for r in 0..12 {
             let fd: f64 = (0..18).map(|c| (jp[r][c] - jm[r][c]) / (2.0 * h) * qd[c]).sum();
             prop_assert!((fd - bias[r]).abs() <= 1e-5 * (1.0 + bias[r].abs()), "row {}: {} vs {}", r, fd, bias[r]);
@@ -235,11 +235,11 @@ proptest! {
             k.mass_matrix(&q, &mut one.mass_matrix);
             k.coriolis(&q, &qd, &mut one.coriolis);
             k.gravity(&q, &mut one.gravity);
-            k.feet(&q, &mut one.feet);
-            k.foot_jacobian(&q, &mut one.foot_jacobian);
-            k.foot_bias(&q, &qd, &mut one.foot_bias);
-            k.stance_map(&q, &qd, &mut one.stance_map, &mut one.stance_offset);
-            k.edge_rows(&q, &qd, &mut one.edge_gain, &mut one.edge_offset);
+            k.feet(&q, &FLAT_GROUND, &mut one.feet);
+            k.foot_jacobian(&q, &FLAT_GROUND, &mut one.foot_jacobian);
+            k.foot_bias(&q, &qd, &FLAT_GROUND, &mut one.foot_bias);
+            k.stance_map(&q, &qd, &FLAT_GROUND, &mut one.stance_map, &mut one.stance_offset);
+            k.edge_rows(&q, &qd, &FLAT_GROUND, &mut one.edge_gain, &mut one.edge_offset);
             for ((kernel, x), (_, y)) in flat(&one).iter().zip(flat(&fused).iter()) {
                 let scale = max_abs(y).max(1e-300);
                 let err = x.iter().zip(y).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
