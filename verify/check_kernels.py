@@ -9,6 +9,14 @@ for it), draw random states with a fixed seed, pipe them through
 CasADi is also compared with Pinocchio, which validates the references
 themselves even when no binary exists.
 
+Ball feet: a robot whose feet have a radius (robot.toml or the URDF's foot
+sphere) gets a random ground normal under each foot in every state (tilted up
+to ~27 degrees from z), sent to the kernels as ``"normals"``.  Every robot is
+also checked with ``pushrec kernels --generic --foot-radius 0.02`` against
+Pinocchio with 0.02 m balls (no rebuild); ``--ball-variants`` additionally
+builds each robot with ``foot_radius = 0.02`` in a copy of its robot.toml and
+checks the generated kernels (opt-in: one more build per robot).
+
 Acceptance per kernel: max abs error <= tol * max |entry| of the reference
 over the sample (tol = 1e-9).  Exit status 1 on any FAIL.
 
@@ -39,6 +47,7 @@ MAX_LEG_COND = 1e4          # states with a near-singular leg Jacobian are redra
 BIN_DIR = REPO_DIR / "target" / "verify-bin"
 PAPER_ROBOT = "starleth18"
 DEFAULT_SEED = 20240611
+BALL_RADIUS = 0.02          # m, the radius of the --foot-radius and ball-variant checks
 
 
 @dataclasses.dataclass
@@ -76,6 +85,13 @@ def stance_state(robot: Robot) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     q = np.concatenate([[0, 0, 0.5, 0, 0, 0], [a for leg in robot.legs for a in leg.stance]])
     return q, np.zeros(18)
+
+
+def draw_normals(n: int, seed: int) -> np.ndarray:
+    """(n, 4, 3) random unit ground normals, each within ~27 degrees of world z."""
+    rng = np.random.default_rng(seed + 1)
+    v = np.concatenate([rng.uniform(-0.5, 0.5, (n, 4, 2)), np.ones((n, 4, 1))], axis=2)
+    return v / np.linalg.norm(v, axis=2, keepdims=True)
 
 
 def draw_states(robot: Robot, n: int, seed: int, pin_model: PinModel):
@@ -127,6 +143,22 @@ def build_binary(robot: Robot) -> str:
     return ""
 
 
+def run_rolling_sim_test(robot: Robot) -> str:
+    """``cargo test -p pushrec-sim --test rolling`` for robot (ball feet held at
+    their contact points in our simulator); '' on success, else the failure.
+    Run it right after :func:`build_binary` of the same robot: it then compiles
+    only the test."""
+    env = dict(os.environ, PUSHREC_ROBOT=str(robot.toml_path))
+    cmd = ["cargo", "test", "--release", "-p", "pushrec-sim", "--test", "rolling", "--", "--nocapture"]
+    print(f"[test] PUSHREC_ROBOT={robot.toml_path} {' '.join(cmd)}", flush=True)
+    proc = subprocess.run(cmd, cwd=REPO_DIR, env=env, capture_output=True, text=True, timeout=3600)
+    print("\n".join(l for l in proc.stdout.splitlines() if l.startswith(("rigid", "soft", "test "))),
+          flush=True)
+    if proc.returncode != 0:
+        return (proc.stdout + proc.stderr).strip()[-1500:]
+    return ""
+
+
 def find_binary(robot: Robot) -> Path | None:
     """Binary for robot without building (paper robot falls back to target/release)."""
     path = binary_path(robot)
@@ -136,10 +168,19 @@ def find_binary(robot: Robot) -> Path | None:
     return release if robot.name == PAPER_ROBOT and release.exists() else None
 
 
-def run_binary(binary: Path, Q: np.ndarray, QD: np.ndarray, generic: bool) -> dict[str, np.ndarray]:
-    """Pipe all states through ``pushrec kernels [--generic]``; kernels as (N, ...) arrays."""
-    lines = "".join(json.dumps({"q": q.tolist(), "qd": qd.tolist()}) + "\n" for q, qd in zip(Q, QD))
+def run_binary(binary: Path, Q: np.ndarray, QD: np.ndarray, generic: bool,
+               normals: np.ndarray | None = None, foot_radius: float | None = None):
+    """Pipe all states through ``pushrec kernels [--generic [--foot-radius r]]``
+    (with the ground normals, if given); kernels as (N, ...) arrays."""
+    def line(i):
+        state = {"q": Q[i].tolist(), "qd": QD[i].tolist()}
+        if normals is not None:
+            state["normals"] = normals[i].reshape(12).tolist()
+        return json.dumps(state) + "\n"
+    lines = "".join(line(i) for i in range(len(Q)))
     cmd = [str(binary), "kernels"] + (["--generic"] if generic else [])
+    if foot_radius is not None:
+        cmd += ["--foot-radius", repr(foot_radius)]
     proc = subprocess.run(cmd, input=lines, capture_output=True, text=True, timeout=600)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}: {proc.stderr.strip()[-500:]}")
@@ -178,44 +219,89 @@ def failed_row(robot: str, subject: str, note: str) -> Row:
     return Row(robot, subject, "*", "-", note=note)
 
 
-def references(robot: Robot, n_states: int, seed: int):
-    """Random states and the Pinocchio and CasADi kernels at them."""
-    pin_model, cas_model = PinModel(robot), CasadiModel(robot)
+def pin_kernels(pin_model: PinModel, Q, QD, normals) -> dict[str, np.ndarray]:
+    """Pinocchio's kernels at every state, as (N, ...) arrays."""
+    per_state = [pin_model.kernels(q, qd, n) for q, qd, n in zip(Q, QD, normals)]
+    return {name: np.array([k[name] for k in per_state]) for name in KERNEL_SHAPES}
+
+
+def references(robot: Robot, n_states: int, seed: int, casadi: bool = True):
+    """Random states, ground normals (world z for point feet) and the
+    Pinocchio and CasADi kernels at them."""
+    pin_model = PinModel(robot)
     Q, QD, redrawn = draw_states(robot, n_states, seed, pin_model)
-    print(f"[{robot.name}] {n_states} states (seed {seed}, {redrawn} near-singular redrawn)",
-          flush=True)
-    per_state = [pin_model.kernels(q, qd) for q, qd in zip(Q, QD)]
-    ref_pin = {name: np.array([k[name] for k in per_state]) for name in KERNEL_SHAPES}
-    return Q, QD, ref_pin, cas_model.kernels_batch(Q, QD)
+    balls = any(robot.foot_radii)
+    normals = draw_normals(n_states, seed) if balls else np.tile([0.0, 0.0, 1.0], (n_states, 4, 1))
+    feet = ", ".join(f"{r:g}" for r in robot.foot_radii)
+    print(f"[{robot.name}] {n_states} states (seed {seed}, {redrawn} near-singular redrawn), "
+          f"foot radii [{feet}] m", flush=True)
+    ref_cas = CasadiModel(robot).kernels_batch(Q, QD, normals) if casadi else None
+    return Q, QD, normals, pin_kernels(pin_model, Q, QD, normals), ref_cas
 
 
 def check_references(robot: Robot, n_states: int, seed: int) -> list[Row]:
     """CasADi against Pinocchio only (no Rust needed)."""
-    _, _, ref_pin, ref_cas = references(robot, n_states, seed)
+    _, _, _, ref_pin, ref_cas = references(robot, n_states, seed)
     return compare(robot.name, "casadi", "pin", ref_cas, ref_pin)
 
 
+def run_rows(robot: str, subject: str, binary: Path | None, error: str, refs: dict, **run_args):
+    """Rows of one binary run against each reference in ``refs``."""
+    if error:
+        return [failed_row(robot, subject, error)]
+    try:
+        got = run_binary(binary, **run_args)
+    except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as exc:
+        print(f"[{robot}] {subject}: {exc}", flush=True)
+        return [failed_row(robot, subject, str(exc).splitlines()[0][:160])]
+    return [row for name, ref in refs.items() for row in compare(robot, subject, name, got, ref)]
+
+
 def check_robot(robot: Robot, n_states: int, seed: int, build: bool) -> list[Row]:
-    """All comparisons for one robot: CasADi vs Pinocchio, Rust vs both."""
-    Q, QD, ref_pin, ref_cas = references(robot, n_states, seed)
+    """All comparisons for one robot: CasADi vs Pinocchio, Rust vs both, and the
+    generic reference with 0.02 m balls vs Pinocchio."""
+    Q, QD, normals, ref_pin, ref_cas = references(robot, n_states, seed)
     rows = compare(robot.name, "casadi", "pin", ref_cas, ref_pin)
     error = build_binary(robot) if build else ""
     binary = None if error else find_binary(robot)
     if binary is None and not error:
         error = f"no binary {binary_path(robot)} (run without --skip-build)"
+    refs = {"pin": ref_pin, "casadi": ref_cas}
     for generic in (False, True):
         subject = "rust --generic" if generic else "rust"
-        if error:
-            rows.append(failed_row(robot.name, subject, error))
-            continue
-        try:
-            got = run_binary(binary, Q, QD, generic)
-        except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as exc:
-            print(f"[{robot.name}] {subject}: {exc}", flush=True)
-            rows.append(failed_row(robot.name, subject, str(exc).splitlines()[0][:160]))
-            continue
-        rows += compare(robot.name, subject, "pin", got, ref_pin)
-        rows += compare(robot.name, subject, "casadi", got, ref_cas)
+        rows += run_rows(robot.name, subject, binary, error, refs,
+                         Q=Q, QD=QD, generic=generic, normals=normals)
+    balls = robot.with_foot_radius(BALL_RADIUS)
+    ball_normals = draw_normals(n_states, seed)
+    ball_pin = pin_kernels(PinModel(balls), Q, QD, ball_normals)
+    rows += run_rows(robot.name, f"rust --generic r={BALL_RADIUS:g}", binary, error,
+                     {"pin": ball_pin}, Q=Q, QD=QD, generic=True, normals=ball_normals,
+                     foot_radius=BALL_RADIUS)
+    return rows
+
+
+def ball_variant(robot: Robot, radius: float) -> Robot:
+    """A copy of robot.toml with ``foot_radius = radius`` (URDF path absolute),
+    under target/verify/robots/<name>_r<mm>/."""
+    folder = REPO_DIR / "target" / "verify" / "robots" / f"{robot.name}_r{radius * 1000:g}mm"
+    folder.mkdir(parents=True, exist_ok=True)
+    # Top-level urdf and every foot_radius (a leg's own would win) are replaced.
+    kept = [line for line in robot.toml_path.read_text().splitlines()
+            if not line.startswith("urdf") and not line.strip().startswith("foot_radius")]
+    text = f'urdf = "{robot.urdf_path}"\nfoot_radius = {radius!r}\n' + "\n".join(kept)
+    (folder / "robot.toml").write_text(text + "\n")
+    return load_robot(folder / "robot.toml")
+
+
+def check_ball_variant(robot: Robot, radius: float, n_states: int, seed: int) -> list[Row]:
+    """The generated kernels of robot with every foot a ball of ``radius``."""
+    variant = ball_variant(robot, radius)
+    Q, QD, normals, ref_pin, ref_cas = references(variant, n_states, seed)
+    rows = compare(variant.name, "casadi", "pin", ref_cas, ref_pin)
+    error = build_binary(variant)
+    binary = None if error else binary_path(variant)
+    rows += run_rows(variant.name, "rust", binary, error, {"pin": ref_pin, "casadi": ref_cas},
+                     Q=Q, QD=QD, generic=False, normals=normals)
     return rows
 
 
@@ -262,10 +348,15 @@ def select_robots(names: list[str] | None) -> list[Robot]:
     return sorted(robots, key=lambda r: r.name == PAPER_ROBOT)
 
 
-def run(names=None, n_states=1000, seed=DEFAULT_SEED, build=True, out_md=None) -> list[Row]:
+def run(names=None, n_states=1000, seed=DEFAULT_SEED, build=True, out_md=None,
+        ball_variants=False) -> list[Row]:
     """Check the given robots; print the table, write markdown; return all rows."""
     rows = []
-    for robot in select_robots(names):
+    robots = select_robots(names)
+    if ball_variants:
+        for robot in robots:
+            rows += check_ball_variant(robot, BALL_RADIUS, n_states, seed)
+    for robot in robots:
         rows += check_robot(robot, n_states, seed, build)
     print_table(rows)
     if out_md:
@@ -281,10 +372,12 @@ def main(argv=None) -> int:
     parser.add_argument("--robots", nargs="+", help="robot names or robot.toml paths")
     parser.add_argument("--skip-build", action="store_true", help="use the binaries as they are")
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    parser.add_argument("--ball-variants", action="store_true",
+                        help=f"also build each robot with {BALL_RADIUS} m ball feet and check it")
     parser.add_argument("--out-md", default=str(REPO_DIR / "target" / "verify" / "kernels.md"))
     args = parser.parse_args(argv)
     rows = run(args.robots, 100 if args.quick else args.states, args.seed,
-               not args.skip_build, args.out_md)
+               not args.skip_build, args.out_md, args.ball_variants)
     failed = [r for r in rows if not r.passed]
     print(f"{len(rows) - len(failed)}/{len(rows)} checks passed")
     return 1 if failed else 0

@@ -8,7 +8,10 @@ and the dynamics follow from the Lagrangian:
   with its own inertial; fixed links move with their parent),
 * ``M = d^2 T / d qd^2``, ``G = dU/dq`` with ``U = -sum m g . p_c``,
 * ``V = d(M qd)/dq . qd - dT/dq`` (directional derivatives, ``jtimes``),
-* ``J = d feet / dq``, ``Jdot_qd = d(J qd)/dq . qd``,
+* ``J = d feet / dq``, ``Jdot_qd = d(J qd)/dq . qd``; for a ball foot of
+  radius r on ground of normal n (a symbolic input) the contact point is
+  ``p - r n`` and ``J qd`` is the velocity of the shank's material point
+  there, ``v_p + w x (-r n)`` with ``w = vee(Rdot R^T)``,
 * S from J (paper Eqs. 7-8) and the edge moments M_e (Eqs. 26-30) over the
   folded bodies (a movable joint's child plus its fixed descendants);
   ``L1 = dM_e/d beta_dd``, ``L2 = M_e(beta_dd = 0)``.
@@ -252,15 +255,27 @@ def build_function(robot: Robot) -> ca.Function:
     M = ca.hessian(T, qd)[0]
     V = ca.jtimes(M @ qd, q, qd) - ca.gradient(T, q)
     G = ca.gradient(U, q)
-    feet = ca.vertcat(*[poses[name][0] for name in robot.foot_names])
-    J = ca.jacobian(feet, q)
+    normals = ca.SX.sym("normals", 12)
+    feet, contact_vel = [], []
+    for i, (name, r) in enumerate(zip(robot.foot_names, robot.foot_radii)):
+        p, R = poses[name]
+        n = normals[3 * i:3 * i + 3]
+        v = ca.jtimes(p, q, qd)
+        if r:
+            w = vee(ca.reshape(ca.jtimes(ca.reshape(R, 9, 1), q, qd), 3, 3) @ R.T)
+            p, v = p - r * n, v + ca.cross(w, -r * n)
+        feet.append(p)
+        contact_vel.append(v)
+    feet, contact_vel = ca.vertcat(*feet), ca.vertcat(*contact_vel)
+    J = ca.jacobian(contact_vel, qd)
     Jdot_qd = ca.jtimes(J @ qd, q, qd)
     S, c = stance_terms(J, Jdot_qd)
     Me = edge_moments(feet, segments(urdf, poses, body_of), q, qd, S @ beta_dd + c)
     L1 = ca.jacobian(Me, beta_dd)
     L2 = ca.substitute(Me, beta_dd, ca.SX.zeros(6))
     outputs = [M, V, G, J, Jdot_qd, feet, S, L1, L2]
-    return ca.Function(f"kernels_{robot.name}", [q, qd], outputs, ["q", "qd"], list(KERNELS))
+    return ca.Function(f"kernels_{robot.name}", [q, qd, normals], outputs, ["q", "qd", "normals"],
+                       list(KERNELS))
 
 
 class CasadiModel:
@@ -270,10 +285,14 @@ class CasadiModel:
         self.robot = robot
         self.function = build_function(robot)
 
-    def kernels_batch(self, Q: np.ndarray, QD: np.ndarray) -> dict[str, np.ndarray]:
-        """Kernels for N states: arrays of shape (N, *kernel shape)."""
+    def kernels_batch(self, Q: np.ndarray, QD: np.ndarray,
+                      normals: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Kernels for N states: arrays of shape (N, *kernel shape); ``normals``
+        (N, 4, 3) are the ground normals under the feet (world z by default)."""
         n = len(Q)
-        results = self.function.map(n)(Q.T, QD.T)
+        if normals is None:
+            normals = np.tile([0.0, 0.0, 1.0], (n, 4, 1))
+        results = self.function.map(n)(Q.T, QD.T, np.asarray(normals).reshape(n, 12).T)
         out = {}
         for name, value in zip(KERNELS, results):
             shape = KERNEL_SHAPES[name]

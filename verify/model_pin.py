@@ -9,6 +9,12 @@ M, V, G, J, Jdot_qd and feet come straight from Pinocchio algorithms.  S, L1
 and L2 (which Pinocchio does not have) are assembled with numpy from
 Pinocchio's frame Jacobians and classical accelerations, using one extra
 frame at the centre of mass of every body with mass.
+
+Ball feet (radius r, ground normal n under the foot): the contact point is
+``p_foot - r n``, ``J = J_foot + r [n]x J_shank`` with J_foot the foot frame's
+linear and J_shank the shank joint's angular Jacobian (both LOCAL_WORLD_ALIGNED),
+and ``Jdot_qd = a_foot + r n x alpha_shank`` (classical acceleration of the foot
+frame and angular acceleration of the shank at qdd = 0).
 """
 
 from __future__ import annotations
@@ -43,6 +49,8 @@ class PinModel:
         if missing:
             raise ValueError(f"{robot.urdf_path}: no link/joint named {missing}")
         self.foot_frames = [model.getFrameId(name) for name in robot.foot_names]
+        self.shank_joints = [model.frames[f].parentJoint for f in self.foot_frames]
+        self.radii = np.array(robot.foot_radii)
         self.com_frames, self.masses = self._add_com_frames(model)
         self.model, self.data = model, model.createData()
         # perm[k] = Pinocchio index of project coordinate k.
@@ -79,8 +87,26 @@ class PinModel:
                         for f in frames])
         return pos, jac, acc
 
-    def kernels(self, q: np.ndarray, qd: np.ndarray) -> dict[str, np.ndarray]:
-        """All kernels at one state (project coordinates)."""
+    def _contact_terms(self, normals: np.ndarray):
+        """Contact points, rolling Jacobians and their Jdot_qd of the four feet."""
+        model, data = self.model, self.data
+        pos, jac, acc = self._point_terms(self.foot_frames)
+        for i, (joint, r) in enumerate(zip(self.shank_joints, self.radii)):
+            if r == 0:
+                continue
+            n = normals[i]
+            n_x = np.array([[0, -n[2], n[1]], [n[2], 0, -n[0]], [-n[1], n[0], 0]])
+            j_w = pin.getJointJacobian(model, data, joint, LWA)[3:, self.perm]
+            alpha = pin.getAcceleration(model, data, joint, LWA).angular
+            pos[i] = pos[i] - r * n
+            jac[i] = jac[i] + r * n_x @ j_w
+            acc[i] = acc[i] + r * np.cross(n, alpha)
+        return pos, jac, acc
+
+    def kernels(self, q: np.ndarray, qd: np.ndarray,
+                normals: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """All kernels at one state (project coordinates); ``normals`` (4, 3)
+        are the ground normals under the feet (world z by default)."""
         model, data = self.model, self.data
         qp, vp = self.to_pin(q), self.to_pin(qd)
         ix = np.ix_(self.perm, self.perm)
@@ -91,7 +117,8 @@ class PinModel:
         pin.forwardKinematics(model, data, qp, vp, np.zeros(18))
         pin.computeJointJacobians(model, data, qp)
         pin.updateFramePlacements(model, data)
-        feet, J, Jdot_qd = self._point_terms(self.foot_frames)
+        normals = np.tile([0.0, 0.0, 1.0], (4, 1)) if normals is None else np.asarray(normals)
+        feet, J, Jdot_qd = self._contact_terms(normals)
         out = {"M": M[ix], "V": V[self.perm], "G": G[self.perm], "J": J.reshape(12, 18),
                "Jdot_qd": Jdot_qd.reshape(12), "feet": feet.reshape(12)}
         out.update(stability_rows(feet, J, Jdot_qd, self.masses, *self._point_terms(self.com_frames)))

@@ -17,6 +17,7 @@ import dataclasses
 import importlib.metadata
 import shutil
 import tomllib
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 VERIFY_DIR = Path(__file__).resolve().parent
@@ -39,6 +40,7 @@ class Leg:
     joints: tuple[str, str, str]
     foot: str
     stance: tuple[float, float, float] | None
+    foot_radius: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +55,16 @@ class Robot:
     def joint_names(self) -> list[str]:
         """The 12 leg joint names in generalized-coordinate order."""
         return [j for leg in self.legs for j in leg.joints]
+
+    @property
+    def foot_radii(self) -> list[float]:
+        """Ball radius of each foot, m, leg order (0 = point foot)."""
+        return [leg.foot_radius for leg in self.legs]
+
+    def with_foot_radius(self, radius: float) -> "Robot":
+        """The same robot with every foot a ball of ``radius`` (m)."""
+        legs = tuple(dataclasses.replace(leg, foot_radius=radius) for leg in self.legs)
+        return dataclasses.replace(self, legs=legs)
 
     @property
     def foot_names(self) -> list[str]:
@@ -83,22 +95,45 @@ def materialize_urdf(toml_path: Path) -> None:
         shutil.copyfile(src, target)
 
 
+def urdf_foot_sphere(urdf_path: Path, link: str) -> float | None:
+    """Radius of the collision sphere of ``link`` centred on its frame, if any."""
+    root = ET.parse(urdf_path).getroot()
+    for elem in root.findall("link"):
+        if elem.get("name") != link:
+            continue
+        for collision in elem.findall("collision"):
+            sphere = collision.find("geometry/sphere")
+            origin = collision.find("origin")
+            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+            if sphere is not None and all(abs(v) < 1e-12 for v in xyz):
+                return float(sphere.get("radius"))
+    return None
+
+
 def load_robot(toml_path: str | Path) -> Robot:
     """Parse ``robot.toml`` (materializing its URDF if needed) into a :class:`Robot`."""
     toml_path = Path(toml_path).resolve()
     materialize_urdf(toml_path)
     with open(toml_path, "rb") as f:
         data = tomllib.load(f)
+    urdf_path = (toml_path.parent / data["urdf"]).resolve()
+    if not urdf_path.exists():
+        raise FileNotFoundError(f"{toml_path}: URDF {urdf_path} does not exist")
+
+    def radius(leg) -> float:
+        # The leg's foot_radius, else the top level's, else the URDF sphere (conventions).
+        for value in (leg.get("foot_radius"), data.get("foot_radius")):
+            if value is not None:
+                return float(value)
+        return urdf_foot_sphere(urdf_path, leg["foot"]) or 0.0
+
     legs = tuple(
         Leg(name=leg["name"], joints=tuple(leg["joints"]), foot=leg["foot"],
-            stance=tuple(leg["stance"]) if "stance" in leg else None)
+            stance=tuple(leg["stance"]) if "stance" in leg else None, foot_radius=radius(leg))
         for leg in data["legs"])
     names = tuple(leg.name for leg in legs)
     if names != LEG_NAMES or any(len(leg.joints) != 3 for leg in legs):
         raise ValueError(f"{toml_path}: need legs {LEG_NAMES} with 3 joints each, got {names}")
-    urdf_path = (toml_path.parent / data["urdf"]).resolve()
-    if not urdf_path.exists():
-        raise FileNotFoundError(f"{toml_path}: URDF {urdf_path} does not exist")
     return Robot(name=toml_path.parent.name, toml_path=toml_path,
                  urdf_path=urdf_path, legs=legs)
 

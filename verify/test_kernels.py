@@ -5,7 +5,9 @@
 * ``test_stance_is_stable[robot]`` - at the robot.toml stance, at rest, every
   edge moment L2 is positive (edge orientation as in the conventions).
 * ``test_kernels[robot]`` - builds ``pushrec`` for the robot and checks
-  ``pushrec kernels`` and ``--generic`` against both references.
+  ``pushrec kernels`` and ``--generic`` against both references; for a robot
+  with ball feet (HyQ) it then runs the simulator's rolling-contact test
+  (``sim/tests/rolling.rs``) for that robot while its build is current.
 
 Environment: ``VERIFY_STATES`` (default 1000), ``VERIFY_SKIP_BUILD=1`` to use
 the binaries already in target/verify-bin/.  The paper's robot is built last.
@@ -52,3 +54,6 @@ def test_kernels(robot):
     rows = check_kernels.check_robot(model, STATES, check_kernels.DEFAULT_SEED, BUILD)
     check_kernels.print_table(rows)
     assert not _failures(rows), "\n" + _failures(rows)
+    if BUILD and any(model.foot_radii):
+        failure = check_kernels.run_rolling_sim_test(model)
+        assert not failure, failure

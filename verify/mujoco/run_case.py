@@ -46,7 +46,7 @@ import numpy as np
 
 import common
 from common import PackageController, Server
-from scene import SceneSettings, build_scene, initial_state, load_scenario, terrain_of
+from scene import SceneSettings, build_scene, initial_state, load_robot, load_scenario, terrain_of
 from state import rot_zyx, to_q, foot_positions
 
 FALL_HEIGHT = 0.15
@@ -171,11 +171,11 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
              duration: float | None = None, push_duration: float | None = None,
              settings: SceneSettings | None = None, stop_on_fall: bool = True,
              slide_limit: float = SLIDE_LIMIT, verbose: bool = False,
-             controller: str = "package") -> CaseResult:
+             controller: str = "package", robot: Path | None = None) -> CaseResult:
     scenario, path = modified_scenario(Path(scenario_path), law=law, force=force, duration=duration,
                                        push_duration=push_duration)
     terrain = terrain_of(scenario)
-    scene = build_scene(terrain, settings=settings)
+    scene = build_scene(terrain, robot=load_robot(robot) if robot else None, settings=settings)
     m = scene.model
     d = mujoco.MjData(m)
     q0, d.qpos[:], d.qvel[:] = initial_state(scene)
@@ -290,10 +290,16 @@ def main():
     ap.add_argument("--soft-model", choices=["pad", "solref"], default="pad")
     ap.add_argument("--controller", choices=["package", "serve"], default="package",
                     help="pushrec.Controller in-process, or `pushrec serve --stdio`")
+    ap.add_argument("--robot", type=Path,
+                    help="robot.toml of the scene (default: the paper's robot); the controller "
+                         "must be built for the same robot (PUSHREC_BIN / the package)")
+    ap.add_argument("--foot-radius", type=float,
+                    help="MuJoCo foot sphere radius, m (default: the robot's own, 0.001 for point feet)")
     ap.add_argument("--out", type=Path, help="CSV path (default target/mujoco/<name>_<law>.csv)")
     args = ap.parse_args()
+    settings = SceneSettings(soft_model=args.soft_model, foot_radius=args.foot_radius)
     r = run_case(args.scenario, law=args.law, force=args.force, duration=args.duration,
-                 settings=SceneSettings(soft_model=args.soft_model), verbose=True, controller=args.controller)
+                 settings=settings, verbose=True, controller=args.controller, robot=args.robot)
     out = args.out or common.REPO / "target" / "mujoco" / f"{r.name}_{r.law}.csv"
     r.write_csv(out)
     print(summary_line(r))

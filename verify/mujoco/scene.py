@@ -11,10 +11,14 @@ Scene settings (see ``SceneSettings``; measured in ``test_state.py``):
 
 * timestep 0.5 ms, ``implicitfast`` integrator, Newton solver;
 * ``cone = elliptic``, ``impratio = 10``;
-* foot sphere radius r = 0.001 m *centred at the foot point* (the contact point
-  of our model); the floor plane is offset by r along its normal, so the foot
-  point of a touching foot lies exactly on the project's ground plane through
-  the origin.  A sphere centred at the foot point transmits no moment about it,
+* foot spheres *centred at the foot point*.  A robot with ball feet
+  (``foot_radius`` in robot.toml or the URDF's foot sphere, see the
+  conventions) gets spheres of its own radius and the floor through the origin:
+  the model's contact point ``p - r n`` and MuJoCo's lowest sphere point are the
+  same point.  A point-foot robot gets r = 0.001 m (``SceneSettings.foot_radius``
+  overrides either) and the floor plane is offset by ``r_mujoco - r_model``
+  along its normal, so the model's contact point of a touching foot lies
+  exactly on the project's ground plane through the origin.  For point feet:  A sphere centred at the foot point transmits no moment about it,
   so the foot acts as a point contact at the foot point -- but it *rolls*: when
   the shank pitches by dtheta the sphere centre (the foot point) moves by
   r*dtheta without any slip.  With the r = 0.01 m of the notes that rolling
@@ -75,6 +79,7 @@ import dataclasses
 import math
 import tomllib
 import xml.etree.ElementTree as ET
+import sys
 from pathlib import Path
 
 import mujoco
@@ -82,6 +87,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
+sys.path.insert(0, str(HERE.parent))
+from robot_toml import load_robot as load_robot_toml  # noqa: E402
 ROBOT_TOML = REPO / "robots" / "starleth18" / "robot.toml"
 LEG_NAMES = ("LF", "LH", "RH", "RF")
 GRAVITY = 9.81
@@ -190,6 +197,7 @@ class RobotInfo:
     toml_path: Path
     urdf_path: Path
     legs: tuple[tuple[str, tuple[str, str, str], str, tuple[float, float, float]], ...]
+    foot_radii: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)   # m, the model's ball feet (0 = point)
 
     @property
     def joint_names(self) -> list[str]:
@@ -208,7 +216,8 @@ def load_robot(toml_path: Path = ROBOT_TOML) -> RobotInfo:
     data = tomllib.loads(Path(toml_path).read_text())
     legs = tuple((l["name"], tuple(l["joints"]), l["foot"], tuple(l["stance"])) for l in data["legs"])
     assert tuple(l[0] for l in legs) == LEG_NAMES, legs
-    return RobotInfo(Path(toml_path), Path(toml_path).parent / data["urdf"], legs)
+    radii = tuple(load_robot_toml(toml_path).foot_radii)
+    return RobotInfo(Path(toml_path), Path(toml_path).parent / data["urdf"], legs, radii)
 
 
 @dataclasses.dataclass
@@ -248,7 +257,7 @@ def terrain_of(scenario: dict) -> Terrain:
 @dataclasses.dataclass
 class SceneSettings:
     timestep: float = 0.0005
-    foot_radius: float = 0.001
+    foot_radius: float | None = None  # m; None: the robot's own, 0.001 for point feet
     solref: tuple[float, float] = (0.002, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.99, 0.99, 0.001, 0.5, 2.0)
     impratio: float = 10.0
@@ -268,6 +277,18 @@ class SceneSettings:
 
 
 # ----------------------------------------------------------------------------- building
+
+def sphere_radius(robot: RobotInfo, settings: SceneSettings) -> tuple[float, float]:
+    """(MuJoCo foot sphere radius, floor offset along the normal), m: the robot's
+    own radius and no offset for ball feet, else 0.001 m (or the setting) and an
+    offset that puts the model's contact points on the project's plane."""
+    model = set(robot.foot_radii)
+    if len(model) != 1:
+        raise ValueError(f"the scene needs one foot radius for all feet, robot has {robot.foot_radii}")
+    model_r = model.pop()
+    r = settings.foot_radius if settings.foot_radius is not None else (model_r or 0.001)
+    return r, r - model_r
+
 
 @dataclasses.dataclass
 class Scene:
@@ -307,7 +328,7 @@ def build_scene(terrain: Terrain, robot: RobotInfo | None = None,
     opt.tolerance = settings.tolerance
     opt.noslip_iterations = settings.noslip_iterations
 
-    r = settings.foot_radius
+    r, offset = sphere_radius(robot, settings)
     mu = terrain.mu
     friction = [mu, 0.005, 0.0001]
     foot_set = set(robot.foot_names)
@@ -425,7 +446,7 @@ def build_scene(terrain: Terrain, robot: RobotInfo | None = None,
         g.name = "floor"
         g.type = mujoco.mjtGeom.mjGEOM_PLANE
         g.size = [5, 5, 0.1]
-        g.pos = -r * n
+        g.pos = -offset * n
         g.quat = quat_ground
         g.friction = friction
         g.condim = 3
@@ -448,9 +469,9 @@ def build_scene(terrain: Terrain, robot: RobotInfo | None = None,
             for fname, fp in zip(robot.foot_names, feet):
                 pad = spec.worldbody.add_body()
                 pad.name = fname + "_pad"
-                # Pad top at -r along n (foot point on the plane at zero spring deflection).
+                # Pad top at -offset along n (contact point on the plane at zero spring deflection).
                 on_plane = fp - (n @ fp) * n
-                pad.pos = on_plane - (r + 0.02) * n
+                pad.pos = on_plane - (offset + 0.02) * n
                 pad.quat = quat_ground
                 pad.mass = settings.pad_mass
                 pad.fullinertia = [1e-4, 1e-4, 1e-4, 0, 0, 0]
@@ -512,7 +533,8 @@ def standing_q(model: mujoco.MjModel, robot: RobotInfo, terrain: Terrain,
     data.qpos[:], _ = from_q(q, np.zeros(18), joint_qpos, model)
     mujoco.mj_kinematics(model, data)
     n = terrain.normal
-    heights = [n @ data.site_xpos[model.site(f).id] for f in robot.foot_names]
+    heights = [n @ data.site_xpos[model.site(f).id] - r
+               for f, r in zip(robot.foot_names, robot.foot_radii)]
     mass = float(sum(model.body_mass[b] for b in range(1, model.nbody)
                      if not model.body(b).name.endswith("_pad")))
     sink = mass * GRAVITY / 4.0 / terrain.stiffness if terrain.kind == "soft" else 0.0
