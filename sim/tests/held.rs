@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use pushrec_codegen::Robot;
 use pushrec_generated::built_robot;
-use pushrec_generated::{Generated, Kernels, FLAT_GROUND};
+use pushrec_generated::{Generated, Kernels};
 use pushrec_sim::Ground;
 use pushrec_sim::{holding_torques, point_force, standing_state, SimError, Simulator};
 use pushrec_sim::{OnViolation, Push, SimSettings, Terrain, TerrainKind};
@@ -35,7 +35,7 @@ fn standing_feet_lie_on_the_ground() {
         let g = ground(TerrainKind::Incline, incline, 0.8);
         let q = standing_state(&robot, &g);
         let mut feet = [[0.0; 3]; 4];
-        Generated.feet(&q, &FLAT_GROUND, &mut feet);
+        Generated.feet(&q, &g.normals(), &mut feet);
         for foot in feet {
             assert!(
                 g.height(&Vector3::from(foot)).abs() < 1e-12,
@@ -53,7 +53,7 @@ fn holding_torques_keep_the_robot_still() {
         let mut sim =
             standing(&robot, ground(TerrainKind::Incline, incline, 0.8), &SimSettings::default(), None);
         let q0 = *sim.q();
-        let (tau, _) = holding_torques(&q0, &FLAT_GROUND).unwrap();
+        let (tau, _) = holding_torques(&q0, &sim.ground().normals()).unwrap();
         for _ in 0..1000 {
             let report = sim.step(&tau, 1e-3).unwrap();
             assert!(!report.lift_off.iter().chain(&report.slip).any(|&v| v));
@@ -124,7 +124,7 @@ fn contact_forces_satisfy_the_equations_of_motion() {
     Generated.mass_matrix(q, &mut m);
     Generated.coriolis(q, qd, &mut v);
     Generated.gravity(q, &mut g);
-    Generated.foot_jacobian(q, &FLAT_GROUND, &mut j);
+    Generated.foot_jacobian(q, &sim.ground().normals(), &mut j);
     let q_push = point_force(q, &push.point, &Vector3::from(e.push));
     let mut worst: f64 = 0.0;
     for i in 0..18 {
