@@ -199,12 +199,13 @@ fn multipliers(
 fn baumgarte_rhs(c: &Contacts, t: &Terms, h: &Held, row: &[f64; 18], qd: &[f64; 18]) -> f64 {
     let f = h.foot;
     let bias: f64 = (0..3).map(|r| h.dir[r] * t.bias[3 * f + r]).sum();
-    let mut e = Vector3::from(t.feet[f]) - Vector3::from(c.anchors[f]);
-    if c.radius[f] != 0.0 {
+    let error: f64 = if c.radius[f] == 0.0 {
+        (0..3).map(|r| h.dir[r] * (t.feet[f][r] - c.anchors[f][r])).sum()
+    } else {
         let n = c.ground.normal();
-        e = n * n.dot(&e);
-    }
-    let error = h.dir.dot(&e);
+        let e = Vector3::from(t.feet[f]) - Vector3::from(c.anchors[f]);
+        h.dir.dot(&(n * n.dot(&e)))
+    };
     let w = c.omega;
     -bias - 2.0 * w * dot(row, qd) - w * w * error
 }
