@@ -27,24 +27,29 @@ def robot() -> Dict[str, Any]:
     joint_ranges (12×2, rad), stance (12, rad), robot_toml, urdf."""
 
 def kernels(
-    q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None
+    q: FloatArray,
+    qd: FloatArray,
+    normals: Optional[FloatArray] = None,
+    out: Optional[Dict[str, FloatArray]] = None,
 ) -> Dict[str, FloatArray]:
     """The kernels at one state, q and qd of shape (18,) (read in place): M
     (18×18), V (18), G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6),
-    L1 (4×6), L2 (4). out: a dict holding every key with a writeable
-    C-contiguous float64 array of that shape, written into and returned (no
-    array is created); ValueError if one is missing, of the wrong shape,
-    read-only or sharing memory with another."""
+    L1 (4×6), L2 (4). normals (12,): the unit ground normal under each foot
+    (world, leg order), which places ball feet's contact points; world z when
+    omitted. out: a dict holding every key with a writeable C-contiguous
+    float64 array of that shape, written into and returned (no array is
+    created); ValueError if one is missing, of the wrong shape, read-only or
+    sharing memory with another."""
 
 def kernels_batch(
     q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None
 ) -> Dict[str, FloatArray]:
     """The kernels at N states, q and qd of shape (N, 18) (read in place), on
-    all cores with the GIL released; each key of `kernels` with a leading axis
-    N. out: a dict holding every key with a writeable C-contiguous float64
-    array of that shape, written into and returned (no array is created);
-    ValueError if one has the wrong shape, is read-only or overlaps another
-    array of the call."""
+    all cores with the GIL released, on level ground (normals world z); each
+    key of `kernels` with a leading axis N. out: a dict holding every key with
+    a writeable C-contiguous float64 array of that shape, written into and
+    returned (no array is created); ValueError if one has the wrong shape, is
+    read-only or overlaps another array of the call."""
 
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None

@@ -4,7 +4,7 @@
 //! against its definition (orthonormal, no net wrench on the base).
 
 use nalgebra::{SMatrix, SVector};
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
 use pushrec_control::reduced::Reduced;
 use pushrec_control::TorqueLaw;
 use pushrec_generated::Generated;
@@ -49,7 +49,7 @@ fn structured_assembly_equals_the_dense_products() {
     let mut k = Box::<KernelOutputs>::default();
     let mut worst = 0.0_f64;
     for (q, qd) in states() {
-        Generated.all(&q, &qd, &mut k);
+        Generated.all(&q, &qd, &FLAT_GROUND, &mut k);
         let r = Reduced::new(&k);
         let m = SMatrix::<f64, 18, 18>::from_fn(|i, j| k.mass_matrix[i][j]);
         let s = SMatrix::<f64, 18, 6>::from_fn(|i, j| k.stance_map[i][j]);
@@ -93,7 +93,7 @@ fn structured_assembly_equals_the_dense_products() {
 fn internal_force_basis_is_orthonormal_and_wrench_free() {
     let mut k = Box::<KernelOutputs>::default();
     for (q, qd) in states() {
-        Generated.all(&q, &qd, &mut k);
+        Generated.all(&q, &qd, &FLAT_GROUND, &mut k);
         let r = Reduced::new(&k);
         let n = r.internal_force_basis().expect("full-rank support");
         let gram = n.transpose() * n - SMatrix::<f64, 6, 6>::identity();
@@ -107,7 +107,7 @@ fn internal_force_basis_is_orthonormal_and_wrench_free() {
 fn a_rank_deficient_support_has_no_basis_and_no_forces() {
     let robot = pushrec_generated::built_robot().expect("the built robot loads");
     let mut k = Box::<KernelOutputs>::default();
-    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &mut k);
+    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
     // Every foot at the same point: the feet cannot resist a moment about it.
     for row in 0..12 {
         let foot0 = k.foot_jacobian[row % 3];

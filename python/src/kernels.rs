@@ -3,7 +3,7 @@
 use crate::arrays::{fill, new_array, rows_in_place, vector, writable, writable_unborrowed};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadwriteArrayDyn};
-use pushrec_codegen::{KernelOutputs, Kernels};
+use pushrec_codegen::{KernelOutputs, Kernels, Normals, FLAT_GROUND};
 use pushrec_generated::Generated;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -45,31 +45,42 @@ pub fn fields(o: &KernelOutputs) -> [&[f64]; 9] {
     ]
 }
 
-/// kernels(q, qd, out=None) -> dict[str, numpy.ndarray]
+/// kernels(q, qd, normals=None, out=None) -> dict[str, numpy.ndarray]
 ///
 /// The generated kernels at one state. ``q`` and ``qd`` are C-contiguous
-/// float64 arrays of shape (18,), finite, read in place. Returns the keys of
-/// ``pushrec kernels``: ``M`` (18×18), ``V`` (18), ``G`` (18), ``J`` (12×18,
-/// world linear foot velocities), ``Jdot_qd`` (12), ``feet`` (12, world, m),
-/// ``S`` (18×6 stance map), ``L1`` (4×6) and ``L2`` (4) edge rows, N·m.
-/// ``out``: a dict holding every key with a writeable C-contiguous float64
-/// array of that shape, written into and returned (no array is created).
+/// float64 arrays of shape (18,), finite, read in place. ``normals``
+/// (optional, shape (12,): the unit ground normal under each foot, world, leg
+/// order) places ball feet's contact points; world z for every foot when
+/// omitted. Returns the keys of ``pushrec kernels``: ``M`` (18×18), ``V``
+/// (18), ``G`` (18), ``J`` (12×18, world linear velocities of the contact
+/// points), ``Jdot_qd`` (12), ``feet`` (12, contact points, world, m), ``S``
+/// (18×6 stance map), ``L1`` (4×6) and ``L2`` (4) edge rows, N·m. ``out``: a
+/// dict holding every key with a writeable C-contiguous float64 array of that
+/// shape, written into and returned (no array is created).
 ///
 /// Raises TypeError (not a float64 array, ``out`` not a dict) or ValueError
 /// (shape, non-contiguous, NaN or ±∞, a read-only or missing ``out`` array).
 #[pyfunction]
-#[pyo3(signature = (q, qd, out=None))]
+#[pyo3(signature = (q, qd, normals=None, out=None))]
 pub fn kernels<'py>(
     py: Python<'py>,
     q: &Bound<'py, PyAny>,
     qd: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
     out: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
+    let normals: Normals = match normals {
+        None => FLAT_GROUND,
+        Some(n) => {
+            let flat = vector::<12>(n, "normals")?;
+            std::array::from_fn(|l| [flat[3 * l], flat[3 * l + 1], flat[3 * l + 2]])
+        }
+    };
     SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut result) => kernels_into(py, &q, &qd, out, &mut result),
+        Ok(mut result) => kernels_into(py, &q, &qd, &normals, out, &mut result),
         // Re-entered on this thread (Python code run by a finalizer while the arrays were made).
-        Err(_) => kernels_into(py, &q, &qd, out, &mut Box::default()),
+        Err(_) => kernels_into(py, &q, &qd, &normals, out, &mut Box::default()),
     })
 }
 
@@ -83,12 +94,13 @@ fn kernels_into<'py>(
     py: Python<'py>,
     q: &[f64; 18],
     qd: &[f64; 18],
+    normals: &Normals,
     out: Option<&Bound<'py, PyAny>>,
     result: &mut KernelOutputs,
 ) -> PyResult<Bound<'py, PyDict>> {
     match out {
         None => {
-            Generated.all(q, qd, result);
+            Generated.all(q, qd, normals, result);
             let dict = PyDict::new(py);
             for ((key, (_, shape)), data) in key_strings(py).iter().zip(&KEYS).zip(fields(result)) {
                 dict.set_item(key.bind(py), new_array(py, shape, data))?;
@@ -103,7 +115,7 @@ fn kernels_into<'py>(
                 arrays.push(writable_unborrowed(&item, out_name, shape)?.clone());
             }
             refuse_overlaps(&arrays)?;
-            Generated.all(q, qd, result);
+            Generated.all(q, qd, normals, result);
             for ((array, out_name), data) in arrays.iter().zip(out_names()).zip(fields(result)) {
                 fill(array, out_name, data)?;
             }
@@ -166,11 +178,12 @@ unsafe impl Sync for Outputs {}
 /// The kernels at N states at once, in parallel on all cores with the GIL
 /// released. ``q`` and ``qd`` are C-contiguous float64 arrays of shape
 /// (N, 18), finite, read in place. Returns the keys of :func:`kernels`, each
-/// with a leading axis N (``M`` is N×18×18, ...). ``out``: a dict holding
-/// every key with a writeable C-contiguous float64 array of that shape, to
-/// write into instead (it is returned; no array is created). Raises like
-/// :func:`kernels`, and ValueError for an ``out`` array of the wrong shape,
-/// read-only, or overlapping another array of the call.
+/// with a leading axis N (``M`` is N×18×18, ...), on level ground (normals
+/// world z). ``out``: a dict holding every key with a writeable C-contiguous
+/// float64 array of that shape, to write into instead (it is returned; no
+/// array is created). Raises like :func:`kernels`, and ValueError for an
+/// ``out`` array of the wrong shape, read-only, or overlapping another array
+/// of the call.
 #[pyfunction]
 #[pyo3(signature = (q, qd, out=None))]
 pub fn kernels_batch<'py>(
@@ -223,7 +236,7 @@ fn fill_batch(q: &[f64], qd: &[f64], outputs: &Outputs) {
         Box::<KernelOutputs>::default,
         |out, (i, (q, qd))| {
             let (q, qd): (&[f64; 18], &[f64; 18]) = (q.try_into().unwrap(), qd.try_into().unwrap());
-            Generated.all(q, qd, out);
+            Generated.all(q, qd, &FLAT_GROUND, out);
             for (k, data) in fields(out).into_iter().enumerate() {
                 // SAFETY: row i of output k is `sizes[k]` values at offset i·sizes[k], inside the array.
                 unsafe {

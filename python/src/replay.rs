@@ -193,6 +193,7 @@ impl Columns {
         };
         let local = |f: &[[f64; 3]; 4]| f.map(|f| (frame.transpose() * Vector3::from(f)).into());
         let first_pose: [f64; 6] = std::array::from_fn(|i| self.q[i]);
+        let normal: [f64; 3] = frame.column(2).into();
         (0..self.n)
             .map(|k| {
                 let q: [f64; 18] = std::array::from_fn(|i| self.q[18 * k + i]);
@@ -214,7 +215,7 @@ impl Columns {
                     force_predicted_local: local(&force_predicted),
                     edge_moments: std::array::from_fn(|e| edge_moments[e]),
                     mu,
-                    feet: pushrec_sim::feet_of(robot, &q).map(Into::into),
+                    feet: pushrec_sim::feet_of(robot, &q, &[normal; 4]).map(Into::into),
                     push: std::array::from_fn(|i| push[i]),
                     ..Sample::default()
                 }
