@@ -122,3 +122,15 @@ fn kernels_refuses_a_line_that_is_not_utf8_with_its_number() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1, "only the first line is answered");
 }
+
+#[test]
+fn kernels_run_counts_the_states_it_answered() {
+    // Blank lines are skipped and not counted; the count equals the lines written.
+    let input = format!("{}\n\n{}\n  \n{}\n", state_line(), state_line(), state_line());
+    let mut out = Vec::new();
+    let n = pushrec::kernels_cli::run(&pushrec_generated::Generated, input.as_bytes(), &mut out).expect("runs");
+    assert_eq!(n, 3);
+    assert_eq!(String::from_utf8(out).expect("utf-8").lines().count(), 3);
+    let mut out = Vec::new();
+    assert_eq!(pushrec::kernels_cli::run(&pushrec_generated::Generated, &b""[..], &mut out).expect("runs"), 0);
+}

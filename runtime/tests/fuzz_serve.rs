@@ -18,9 +18,11 @@ fn serve(input: &[u8]) -> std::io::Result<Vec<Value>> {
     let ground = Ground::new(&scenario.terrain);
     let mut controller = Controller::new(settings, Generated, [0.5; 12]);
     let mut out = Vec::new();
-    pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), input, &mut out)?;
+    let answered = pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), input, &mut out)?;
     let text = String::from_utf8(out).expect("serve writes UTF-8");
-    Ok(text.lines().map(|l| serde_json::from_str(l).expect("every answer is JSON")).collect())
+    let answers: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).expect("every answer is JSON")).collect();
+    assert_eq!(answered, answers.len(), "serve returns the number of lines it answered");
+    Ok(answers)
 }
 
 fn standing_line() -> String {
@@ -122,4 +124,20 @@ fn non_finite_and_singular_states_are_answered_with_safe_torques() {
     assert_eq!(answers[2]["ok"], false);
     assert!(answers[2]["error"].as_str().unwrap_or("").contains("singular"), "{}", answers[2]);
     assert_eq!(answers[2]["tau"], serde_json::json!(vec![0.5; 12]));
+}
+
+#[test]
+fn a_state_outside_the_envelope_is_answered_with_its_error_and_the_safe_torques() {
+    let good = standing_line();
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let mut q = robot.stance_q([0.0, 0.0, 0.3735, 0.0, 0.0, 0.0]);
+    q[0] = 1e20;
+    let far = format!("{{\"q\": {:?}, \"qd\": {:?}}}", q.to_vec(), vec![0.0; 18]);
+    let answers = serve(format!("{good}\n{far}\n{good}\n").as_bytes()).expect("serve");
+    assert_eq!(answers.len(), 3);
+    assert_eq!(answers[1]["ok"], false, "{}", answers[1]);
+    assert_eq!(answers[1]["error"], "state refused: x = 1e20 m is outside [-1e4, 1e4]", "{}", answers[1]);
+    assert_eq!(answers[1]["fallback"], "SafeTorques");
+    assert_eq!(answers[1]["tau"], serde_json::json!(vec![0.5; 12]));
+    assert_eq!(answers[2]["ok"], true, "the server went on: {}", answers[2]);
 }
