@@ -461,3 +461,77 @@ fn every_spec_field_refuses_exactly_the_values_outside_its_range() {
         .expect_err("upper = lower");
     assert!(e.to_string().contains("bisection.upper = 0 must be above bisection.lower = 0"), "{e}");
 }
+
+/// A scenario that sets only the required fields gets the documented defaults,
+/// and the values derived from a scenario are the ones it states.
+#[test]
+fn scenario_defaults_and_derived_values() {
+    use pushrec_control::{Backend, StabilityModel, TorqueLaw};
+    let minimal = "name = \"m\"\nduration = 3.0\n[control]\nkp = [1,2,3,4,5,6]\nkv = [6,5,4,3,2,1]\n\
+                   [terrain]\nkind = \"flat\"\nmu = 0.4\n";
+    let s = Scenario::parse(minimal).expect("minimal scenario");
+    let c = &s.control;
+    assert_eq!((c.rate_hz, c.weights, c.friction_rows), (1000.0, [1.0; 6], true));
+    assert_eq!((c.torque_law, c.stability, c.backend), (TorqueLaw::Paper, StabilityModel::Full, Backend::Dense));
+    assert_eq!((c.min_edge_moment, c.min_normal_force, c.force_regularization), (0.0, 0.0, 1e-6));
+    assert_eq!((c.mu, c.pyramid_rotation_deg, s.push.is_none()), (None, 0.0, true));
+    assert_eq!(s.snapshots, vec![0.0, 0.5, 0.6, 0.8, 1.2, 2.0]);
+    assert_eq!(s.controller_mu(), 0.4, "the controller assumes the terrain's μ by default");
+    assert_eq!(s.control_dt(), 1e-3);
+
+    // PLAIN: control.mu = 0.5 over a terrain of 0.25, a push along (1, 1, 0).
+    let plain = Scenario::parse(PLAIN).expect("plain");
+    assert_eq!(plain.controller_mu(), 0.5);
+    let d = plain.push.expect("push").direction;
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((d[0] - h).abs() < 1e-15 && (d[1] - h).abs() < 1e-15 && d[2] == 0.0, "unit direction: {d:?}");
+    let fast = Scenario::parse(&set_field(PLAIN, "control.rate_hz", toml::Value::Float(250.0))).expect("250 Hz");
+    assert_eq!(fast.control_dt(), 0.004);
+
+    // The pyramid turned 30° about the normal of flat ground: t1 = (cos 30°, sin 30°, 0).
+    let turned = Scenario::parse(&set_field(PLAIN, "control.pyramid_rotation_deg", toml::Value::Float(30.0)))
+        .expect("turned");
+    let frames = turned.pyramid_frames(&pushrec_sim::Ground::new(&turned.terrain));
+    let (c30, s30) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    for f in frames {
+        let want = nalgebra::Matrix3::new(c30, -s30, 0.0, s30, c30, 0.0, 0.0, 0.0, 1.0);
+        assert!((f - want).amax() < 1e-15, "{f}");
+    }
+
+    // The controller settings carry the scenario's values and the URDF's ±30 N·m efforts.
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let mut edited = Scenario::parse(PLAIN).expect("plain");
+    edited.control.min_edge_moment = 3.0;
+    edited.control.min_normal_force = 4.0;
+    edited.control.force_regularization = 5e-3;
+    edited.control.torque_law = TorqueLaw::Optimal;
+    edited.control.stability = StabilityModel::Zmp;
+    edited.control.friction_rows = false;
+    edited.control.backend = Backend::Clarabel;
+    edited.control.kp = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+    edited.control.kv = [6.0, 5.0, 4.0, 3.0, 2.0, 1.0];
+    edited.control.weights = [2.0; 6];
+    let cs = edited.controller_settings(&robot).expect("limits");
+    assert_eq!((cs.kp, cs.kv, cs.weights), (edited.control.kp, edited.control.kv, [2.0; 6]));
+    assert_eq!((cs.torque_law, cs.stability, cs.friction_rows), (TorqueLaw::Optimal, StabilityModel::Zmp, false));
+    assert_eq!((cs.backend, cs.min_edge_moment, cs.min_normal_force), (Backend::Clarabel, 3.0, 4.0));
+    assert_eq!((cs.force_regularization, cs.mu), (5e-3, 0.5));
+    assert_eq!(cs.torque_limits, [30.0; 12]);
+    let mass: f64 = robot.model.total_mass();
+    assert!(cs.total_mass == mass && mass > 10.0, "{}", cs.total_mass);
+}
+
+/// `serve`'s optional `"t"`: absent is `None`, a number is read, anything else
+/// (a string, null, an array) is refused naming the key and the line.
+#[test]
+fn optional_numbers_are_read_or_refused_by_name() {
+    use pushrec::protocol::{optional_number, parse_object};
+    let read = |text: &str| optional_number(&parse_object(text, 4).expect("object"), "t", 4);
+    assert_eq!(read("{}"), Ok(None));
+    assert_eq!(read("{\"t\": 1.5}"), Ok(Some(1.5)));
+    assert_eq!(read("{\"t\": -2}"), Ok(Some(-2.0)));
+    for (bad, kind) in [("\"now\"", "a string"), ("null", "null"), ("[1]", "an array"), ("true", "a boolean")] {
+        let e = read(&format!("{{\"t\": {bad}}}")).expect_err(bad);
+        assert_eq!(e.to_string(), format!("line 4: \"t\" must be a finite number, found {kind}"));
+    }
+}
