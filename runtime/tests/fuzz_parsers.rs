@@ -535,3 +535,22 @@ fn optional_numbers_are_read_or_refused_by_name() {
         assert_eq!(e.to_string(), format!("line 4: \"t\" must be a finite number, found {kind}"));
     }
 }
+
+/// `Scenario::load` names the file in its errors: one it cannot read, and one
+/// whose value is out of range (the message as `parse` gives it).
+#[test]
+fn scenario_load_errors_name_the_file() {
+    let missing = std::path::Path::new("/nonexistent/pushrec/none.toml");
+    let e = Scenario::load(missing).expect_err("no such file");
+    assert_eq!(e.file, missing.display().to_string());
+    assert!(e.message.starts_with("cannot read: "), "{e}");
+    let dir = std::env::temp_dir().join(format!("pushrec-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, set_field(PLAIN, "terrain.mu", toml::Value::Float(-1.0))).expect("write");
+    let e = Scenario::load(&path).expect_err("mu = -1");
+    assert_eq!(e.to_string(), format!("{}: terrain.mu = -1 is out of range [0, 10]", path.display()));
+    std::fs::write(&path, PLAIN).expect("write");
+    assert_eq!(Scenario::load(&path).expect("loads"), Scenario::parse(PLAIN).expect("parses"));
+    std::fs::remove_dir_all(&dir).ok();
+}

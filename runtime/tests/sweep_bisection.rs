@@ -93,3 +93,13 @@ fn an_error_stops_the_bisection() {
     assert_eq!(result, Err("simulator failed at 50".to_string()));
     assert_eq!(calls, 2);
 }
+
+/// A bracket exactly as wide as the tolerance is done: 64 N halved three times
+/// is 8 N, so a tolerance of 8 N takes three midpoints, not four.
+#[test]
+fn a_bracket_as_wide_as_the_tolerance_stops_the_bisection() {
+    let (limit, tried) = run(0.0, 64.0, 8.0, 20.0);
+    assert_eq!(tried, vec![0.0, 32.0, 16.0, 24.0]);
+    assert_eq!(limit.bound, Bound::Bracketed);
+    assert_eq!((limit.max_force, limit.fail_force, limit.runs), (16.0, Some(24.0), 4));
+}
