@@ -103,3 +103,22 @@ fn a_bracket_as_wide_as_the_tolerance_stops_the_bisection() {
     assert_eq!(limit.bound, Bound::Bracketed);
     assert_eq!((limit.max_force, limit.fail_force, limit.runs), (16.0, Some(24.0), 4));
 }
+
+/// The survival verdict judges recovery with the spec's own band: on one
+/// lightly pushed run (case A, 60 N for 0.1 s, 3 s), loose position and angle
+/// bands are met, and a band too tight for either one alone is not.
+#[test]
+fn the_verdict_uses_the_criterions_position_and_angle_bands() {
+    use pushrec::sweep::bisect::verdict;
+    use pushrec::sweep::spec::Criterion;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
+    let mut s = pushrec::scenario::Scenario::load(std::path::Path::new(path)).expect("case A");
+    s.duration = 3.0;
+    s.push.as_mut().expect("push").force = 60.0;
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let run = pushrec::run::simulate(&s, &robot, &mut |_| {}).expect("run");
+    let band = |position: f64, angle: f64| Criterion { position, angle, dwell: 0.5, stop_at_violation: true };
+    assert_eq!(verdict(&run, &band(0.5, 0.5)), None, "a 0.5 m / 0.5 rad band is met");
+    assert_eq!(verdict(&run, &band(1e-9, 0.5)), Some(Failure::NotRecovered), "1e-9 m");
+    assert_eq!(verdict(&run, &band(0.5, 1e-9)), Some(Failure::NotRecovered), "1e-9 rad");
+}
