@@ -128,9 +128,13 @@ fn kernels_run_counts_the_states_it_answered() {
     // Blank lines are skipped and not counted; the count equals the lines written.
     let input = format!("{}\n\n{}\n  \n{}\n", state_line(), state_line(), state_line());
     let mut out = Vec::new();
-    let n = pushrec::kernels_cli::run(&pushrec_generated::Generated, input.as_bytes(), &mut out).expect("runs");
+    let n =
+        pushrec::kernels_cli::run(&pushrec_generated::Generated, input.as_bytes(), &mut out).expect("runs");
     assert_eq!(n, 3);
     assert_eq!(String::from_utf8(out).expect("utf-8").lines().count(), 3);
     let mut out = Vec::new();
-    assert_eq!(pushrec::kernels_cli::run(&pushrec_generated::Generated, &b""[..], &mut out).expect("runs"), 0);
+    assert_eq!(
+        pushrec::kernels_cli::run(&pushrec_generated::Generated, &b""[..], &mut out).expect("runs"),
+        0
+    );
 }

@@ -472,7 +472,10 @@ fn scenario_defaults_and_derived_values() {
     let s = Scenario::parse(minimal).expect("minimal scenario");
     let c = &s.control;
     assert_eq!((c.rate_hz, c.weights, c.friction_rows), (1000.0, [1.0; 6], true));
-    assert_eq!((c.torque_law, c.stability, c.backend), (TorqueLaw::Paper, StabilityModel::Full, Backend::Dense));
+    assert_eq!(
+        (c.torque_law, c.stability, c.backend),
+        (TorqueLaw::Paper, StabilityModel::Full, Backend::Dense)
+    );
     assert_eq!((c.min_edge_moment, c.min_normal_force, c.force_regularization), (0.0, 0.0, 1e-6));
     assert_eq!((c.mu, c.pyramid_rotation_deg, s.push.is_none()), (None, 0.0, true));
     assert_eq!(s.snapshots, vec![0.0, 0.5, 0.6, 0.8, 1.2, 2.0]);
@@ -485,7 +488,8 @@ fn scenario_defaults_and_derived_values() {
     let d = plain.push.expect("push").direction;
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert!((d[0] - h).abs() < 1e-15 && (d[1] - h).abs() < 1e-15 && d[2] == 0.0, "unit direction: {d:?}");
-    let fast = Scenario::parse(&set_field(PLAIN, "control.rate_hz", toml::Value::Float(250.0))).expect("250 Hz");
+    let fast =
+        Scenario::parse(&set_field(PLAIN, "control.rate_hz", toml::Value::Float(250.0))).expect("250 Hz");
     assert_eq!(fast.control_dt(), 0.004);
 
     // The pyramid turned 30° about the normal of flat ground: t1 = (cos 30°, sin 30°, 0).
@@ -513,7 +517,10 @@ fn scenario_defaults_and_derived_values() {
     edited.control.weights = [2.0; 6];
     let cs = edited.controller_settings(&robot).expect("limits");
     assert_eq!((cs.kp, cs.kv, cs.weights), (edited.control.kp, edited.control.kv, [2.0; 6]));
-    assert_eq!((cs.torque_law, cs.stability, cs.friction_rows), (TorqueLaw::Optimal, StabilityModel::Zmp, false));
+    assert_eq!(
+        (cs.torque_law, cs.stability, cs.friction_rows),
+        (TorqueLaw::Optimal, StabilityModel::Zmp, false)
+    );
     assert_eq!((cs.backend, cs.min_edge_moment, cs.min_normal_force), (Backend::Clarabel, 3.0, 4.0));
     assert_eq!((cs.force_regularization, cs.mu), (5e-3, 0.5));
     assert_eq!(cs.torque_limits, [30.0; 12]);
@@ -530,7 +537,8 @@ fn optional_numbers_are_read_or_refused_by_name() {
     assert_eq!(read("{}"), Ok(None));
     assert_eq!(read("{\"t\": 1.5}"), Ok(Some(1.5)));
     assert_eq!(read("{\"t\": -2}"), Ok(Some(-2.0)));
-    for (bad, kind) in [("\"now\"", "a string"), ("null", "null"), ("[1]", "an array"), ("true", "a boolean")] {
+    for (bad, kind) in [("\"now\"", "a string"), ("null", "null"), ("[1]", "an array"), ("true", "a boolean")]
+    {
         let e = read(&format!("{{\"t\": {bad}}}")).expect_err(bad);
         assert_eq!(e.to_string(), format!("line 4: \"t\" must be a finite number, found {kind}"));
     }

@@ -20,7 +20,8 @@ fn serve(input: &[u8]) -> std::io::Result<Vec<Value>> {
     let mut out = Vec::new();
     let answered = pushrec::serve::serve(&mut controller, scenario.pyramid_frames(&ground), input, &mut out)?;
     let text = String::from_utf8(out).expect("serve writes UTF-8");
-    let answers: Vec<Value> = text.lines().map(|l| serde_json::from_str(l).expect("every answer is JSON")).collect();
+    let answers: Vec<Value> =
+        text.lines().map(|l| serde_json::from_str(l).expect("every answer is JSON")).collect();
     assert_eq!(answered, answers.len(), "serve returns the number of lines it answered");
     Ok(answers)
 }
