@@ -288,3 +288,55 @@ fn the_sweep_sets_the_noise_of_every_run() {
     assert_eq!((push.force, s.control.torque_law), (123.0, TorqueLaw::Optimal));
     assert!((s.duration - (push.start + 0.1 + spec.bisection.horizon)).abs() < 1e-12);
 }
+
+/// A leg a hair from stretched (knee 1e-9 to 1e-7 rad) is refused too: its
+/// Jacobian is still invertible in floating point and the stance map finite,
+/// so the determinant test alone has to catch it.
+#[test]
+fn a_nearly_stretched_leg_is_reported_singular() {
+    for leg in 0..4 {
+        for knee in [1e-9, 1e-8, 1e-7] {
+            let mut q = standing();
+            (q[7 + 3 * leg], q[8 + 3 * leg]) = (0.0, knee);
+            let mut c = controller(TorqueLaw::Paper, |_| {});
+            let out = c.tick(&input(q, [0.0; 18]));
+            assert_eq!(out.diagnostics.error, Some(TickError::SingularLeg(leg)), "leg {leg}, knee {knee}");
+            let stance = &c.kernel_outputs().stance_map;
+            assert!(
+                stance.iter().flatten().all(|v| v.is_finite()),
+                "leg {leg}, knee {knee}: stance map finite"
+            );
+        }
+    }
+}
+
+/// The singular-leg test is on the determinant relative to |J_leg|³ (< 1e-6),
+/// not on its absolute value: a knee bent just enough that the relative
+/// determinant is 2e-6 to 1e-5 (its absolute value is far below 1e-6) is not
+/// refused as singular.
+#[test]
+fn a_leg_just_above_the_relative_threshold_is_not_singular() {
+    let relative_det = |q: &[f64; 18], leg: usize| {
+        let mut j = [[0.0; 18]; 12];
+        Generated.foot_jacobian(q, &mut j);
+        let jl = Matrix3::from_fn(|r, c| j[3 * leg + r][6 + 3 * leg + c]);
+        (jl.determinant() / jl.norm().powi(3), jl.determinant())
+    };
+    for leg in 0..4 {
+        let mut q = standing();
+        q[7 + 3 * leg] = 0.0;
+        // The smallest knee angle on a geometric grid whose relative determinant exceeds 2e-6.
+        let mut knee = 1e-7;
+        loop {
+            q[8 + 3 * leg] = knee;
+            if relative_det(&q, leg).0.abs() >= 2e-6 {
+                break;
+            }
+            knee *= 1.1;
+        }
+        let (relative, absolute) = relative_det(&q, leg);
+        assert!(relative.abs() < 1e-5 && absolute.abs() < 1e-6, "leg {leg}: {relative:e}, {absolute:e}");
+        let out = controller(TorqueLaw::Paper, |_| {}).tick(&input(q, [0.0; 18]));
+        assert_ne!(out.diagnostics.error, Some(TickError::SingularLeg(leg)), "leg {leg}, knee {knee:e}");
+    }
+}
