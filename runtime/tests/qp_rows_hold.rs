@@ -192,3 +192,67 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// Each of the 48 rows `write_rows` writes is, at any x, its constraint
+    /// computed here from the maps: `L¹x + L² − m_min`, the five pyramid faces
+    /// `∓f_t + μ_n f_n` and `f_n − f_min` in each foot's frame, and
+    /// `τ_max − τ`, `τ + τ_max` (row residual = value, to rounding). With a
+    /// group off, its rows are disabled.
+    #[test]
+    fn each_row_is_its_constraint_on_random_maps(
+        v in prop::collection::vec(-2.0..2.0f64, 12 * 6 * 2 + 24 + 24 + 4 + 12),
+        x in prop::array::uniform6(-5.0..5.0f64),
+        angles in prop::array::uniform12(-1.0..1.0f64),
+        (mu_n, f_min, m_min) in (0.05..1.0f64, 0.0..5.0f64, 0.0..5.0f64),
+        limits in prop::array::uniform12(1.0..40.0f64),
+    ) {
+        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, ROWS, TORQUE};
+        use pushrec_control::reduced::Affine12;
+        let mut it = v.iter().copied();
+        let mut next = || it.next().expect("enough values");
+        let forces = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
+        let torques = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
+        let gain: [[f64; 6]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+        let offset: [f64; 4] = std::array::from_fn(|_| next());
+        let frames: [Matrix3<f64>; 4] = std::array::from_fn(|f| {
+            *Rotation3::from_euler_angles(angles[3 * f], angles[3 * f + 1], angles[3 * f + 2]).matrix()
+        });
+        let data = RowData {
+            edges: (&gain, &offset),
+            min_edge_moment: m_min,
+            forces: &forces,
+            frames: &frames,
+            mu_pyramid: mu_n,
+            min_normal_force: f_min,
+            torques: &torques,
+            torque_limits: &limits,
+        };
+        let mut p = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
+        write_rows(&mut p, &data, RowGroups { stability: true, friction: true, torque: true });
+        let xv = SVector::<f64, 6>::from(x);
+        let (f, tau) = (forces.gain * xv + forces.offset, torques.gain * xv + torques.offset);
+        let mut expected = [0.0; ROWS];
+        for e in 0..4 {
+            expected[e] = (0..6).map(|i| gain[e][i] * x[i]).sum::<f64>() + offset[e] - m_min;
+        }
+        for foot in 0..4 {
+            let local = frames[foot].transpose() * Vector3::new(f[3 * foot], f[3 * foot + 1], f[3 * foot + 2]);
+            let (t1, t2, n) = (local.x, local.y, local.z);
+            let faces = [mu_n * n - t1, mu_n * n + t1, mu_n * n - t2, mu_n * n + t2, n - f_min];
+            expected[FRICTION + 5 * foot..FRICTION + 5 * foot + 5].copy_from_slice(&faces);
+        }
+        for j in 0..12 {
+            (expected[TORQUE + j], expected[TORQUE + 12 + j]) = (limits[j] - tau[j], tau[j] + limits[j]);
+        }
+        for (r, want) in expected.iter().enumerate() {
+            prop_assert!(p.is_row_enabled(r), "row {}", r);
+            let got = p.residual(r, &x);
+            prop_assert!((got - want).abs() <= 1e-9 * (1.0 + want.abs()), "row {}: residual {} vs {}", r, got, want);
+        }
+        write_rows(&mut p, &data, RowGroups { stability: false, friction: false, torque: false });
+        prop_assert!((0..ROWS).all(|r| !p.is_row_enabled(r)), "a group off disables its rows");
+    }
+}
