@@ -488,6 +488,15 @@ fn scenario_defaults_and_derived_values() {
     let d = plain.push.expect("push").direction;
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert!((d[0] - h).abs() < 1e-15 && (d[1] - h).abs() < 1e-15 && d[2] == 0.0, "unit direction: {d:?}");
+    // The zero-direction test is on |d|² < 1e-12: a direction of length 1e-6 is still one.
+    let along_x = |x: f64| {
+        let t = set_field(PLAIN, "push.direction[0]", toml::Value::Float(x));
+        set_field(&t, "push.direction[1]", toml::Value::Float(0.0))
+    };
+    let shortest = Scenario::parse(&along_x(1e-6)).expect("|d| = 1e-6 is a direction");
+    assert_eq!(shortest.push.expect("push").direction, [1.0, 0.0, 0.0]);
+    let e = Scenario::parse(&along_x(0.999e-6)).expect_err("shorter than 1e-6");
+    assert!(e.message.contains("push.direction must not be the zero vector"), "{e}");
     let fast =
         Scenario::parse(&set_field(PLAIN, "control.rate_hz", toml::Value::Float(250.0))).expect("250 Hz");
     assert_eq!(fast.control_dt(), 0.004);
