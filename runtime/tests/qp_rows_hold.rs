@@ -256,3 +256,65 @@ proptest! {
         prop_assert!((0..ROWS).all(|r| !p.is_row_enabled(r)), "a group off disables its rows");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The cost `write_cost` writes is `Σ wᵢ (xᵢ − aᵢ)² + ρ |z|²` up to its
+    /// constant `Σ wᵢ aᵢ²` (β̈ = x[..6], internal forces z = x[6..]).
+    #[test]
+    fn the_cost_is_the_weighted_distance_plus_the_regularisation(
+        w in prop::array::uniform6(0.1..10.0f64),
+        a in prop::array::uniform6(-5.0..5.0f64),
+        rho in 1e-6..2.0f64,
+        x in prop::array::uniform12(-3.0..3.0f64),
+    ) {
+        use pushrec_control::qp_rows::{write_cost, ROWS};
+        let mut p = pushrec_qp::QpProblem::<12, ROWS>::zeroed();
+        write_cost(&mut p, &w, &a, rho);
+        let direct: f64 = (0..6).map(|i| w[i] * (x[i] - a[i]).powi(2) - w[i] * a[i] * a[i]).sum::<f64>()
+            + rho * x[6..].iter().map(|z| z * z).sum::<f64>();
+        prop_assert!((p.objective(&x) - direct).abs() <= 1e-9 * (1.0 + direct.abs()), "{} vs {}", p.objective(&x), direct);
+    }
+}
+
+/// The elastic QP: every stability row (0–3) gets its own slack with the
+/// stability weights, every friction row (4–23) one with the friction weights,
+/// each slack is bounded below by 0, and the torque rows get none.
+#[test]
+fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
+    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, ROWS, TORQUE};
+    use pushrec_control::qp_rows::{FRICTION_SLACK_LINEAR, FRICTION_SLACK_QUADRATIC};
+    use pushrec_control::qp_rows::{STABILITY_SLACK_LINEAR, STABILITY_SLACK_QUADRATIC};
+    let mut plain = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
+    for r in 0..ROWS {
+        plain.rows[r] = std::array::from_fn(|k| (r * 7 + k) as f64 * 0.1);
+        plain.bounds[r] = r as f64;
+    }
+    let mut elastic = pushrec_qp::QpProblem::<30, ELASTIC_ROWS>::zeroed();
+    write_elastic(&plain, &mut elastic);
+    for r in 0..ROWS {
+        assert_eq!(&elastic.rows[r][..6], &plain.rows[r][..], "row {r}");
+        assert_eq!(elastic.bounds[r], plain.bounds[r]);
+        let slacks: Vec<usize> = (6..30).filter(|&k| elastic.rows[r][k] != 0.0).collect();
+        match r {
+            0..TORQUE => assert_eq!(slacks, vec![6 + r], "row {r}"),
+            _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+        }
+    }
+    for s in 0..24 {
+        let (h, l) = if s < 4 {
+            (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR)
+        } else {
+            (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR)
+        };
+        assert_eq!((elastic.hessian[6 + s][6 + s], elastic.linear[6 + s]), (h, l), "slack {s}");
+        let bound_row = ROWS + s;
+        assert_eq!(elastic.bounds[bound_row], 0.0);
+        assert!(
+            (0..30).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
+            "s_{s} ≥ 0"
+        );
+    }
+    assert!(FRICTION_SLACK_LINEAR > STABILITY_SLACK_LINEAR, "friction gives way after stability");
+}
