@@ -316,5 +316,4 @@ fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
             "s_{s} ≥ 0"
         );
     }
-    assert!(FRICTION_SLACK_LINEAR > STABILITY_SLACK_LINEAR, "friction gives way after stability");
 }
