@@ -192,3 +192,128 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// Each of the 48 rows `write_rows` writes is, at any x, its constraint
+    /// computed here from the maps: `L¹x + L² − m_min`, the five pyramid faces
+    /// `∓f_t + μ_n f_n` and `f_n − f_min` in each foot's frame, and
+    /// `τ_max − τ`, `τ + τ_max` (row residual = value, to rounding). With a
+    /// group off, its rows are disabled.
+    #[test]
+    fn each_row_is_its_constraint_on_random_maps(
+        v in prop::collection::vec(-2.0..2.0f64, 12 * 6 * 2 + 24 + 24 + 4 + 12),
+        x in prop::array::uniform6(-5.0..5.0f64),
+        angles in prop::array::uniform12(-1.0..1.0f64),
+        (mu_n, f_min, m_min) in (0.05..1.0f64, 0.0..5.0f64, 0.0..5.0f64),
+        limits in prop::array::uniform12(1.0..40.0f64),
+    ) {
+        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, ROWS, TORQUE};
+        use pushrec_control::reduced::Affine12;
+        let mut it = v.iter().copied();
+        let mut next = || it.next().expect("enough values");
+        let forces = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
+        let torques = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
+        let gain: [[f64; 6]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+        let offset: [f64; 4] = std::array::from_fn(|_| next());
+        let frames: [Matrix3<f64>; 4] = std::array::from_fn(|f| {
+            *Rotation3::from_euler_angles(angles[3 * f], angles[3 * f + 1], angles[3 * f + 2]).matrix()
+        });
+        let data = RowData {
+            edges: (&gain, &offset),
+            min_edge_moment: m_min,
+            forces: &forces,
+            frames: &frames,
+            mu_pyramid: mu_n,
+            min_normal_force: f_min,
+            torques: &torques,
+            torque_limits: &limits,
+        };
+        let mut p = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
+        write_rows(&mut p, &data, RowGroups { stability: true, friction: true, torque: true });
+        let xv = SVector::<f64, 6>::from(x);
+        let (f, tau) = (forces.gain * xv + forces.offset, torques.gain * xv + torques.offset);
+        let mut expected = [0.0; ROWS];
+        for e in 0..4 {
+            expected[e] = (0..6).map(|i| gain[e][i] * x[i]).sum::<f64>() + offset[e] - m_min;
+        }
+        for foot in 0..4 {
+            let local = frames[foot].transpose() * Vector3::new(f[3 * foot], f[3 * foot + 1], f[3 * foot + 2]);
+            let (t1, t2, n) = (local.x, local.y, local.z);
+            let faces = [mu_n * n - t1, mu_n * n + t1, mu_n * n - t2, mu_n * n + t2, n - f_min];
+            expected[FRICTION + 5 * foot..FRICTION + 5 * foot + 5].copy_from_slice(&faces);
+        }
+        for j in 0..12 {
+            (expected[TORQUE + j], expected[TORQUE + 12 + j]) = (limits[j] - tau[j], tau[j] + limits[j]);
+        }
+        for (r, want) in expected.iter().enumerate() {
+            prop_assert!(p.is_row_enabled(r), "row {}", r);
+            let got = p.residual(r, &x);
+            prop_assert!((got - want).abs() <= 1e-9 * (1.0 + want.abs()), "row {}: residual {} vs {}", r, got, want);
+        }
+        write_rows(&mut p, &data, RowGroups { stability: false, friction: false, torque: false });
+        prop_assert!((0..ROWS).all(|r| !p.is_row_enabled(r)), "a group off disables its rows");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The cost `write_cost` writes is `Σ wᵢ (xᵢ − aᵢ)² + ρ |z|²` up to its
+    /// constant `Σ wᵢ aᵢ²` (β̈ = x[..6], internal forces z = x[6..]).
+    #[test]
+    fn the_cost_is_the_weighted_distance_plus_the_regularisation(
+        w in prop::array::uniform6(0.1..10.0f64),
+        a in prop::array::uniform6(-5.0..5.0f64),
+        rho in 1e-6..2.0f64,
+        x in prop::array::uniform12(-3.0..3.0f64),
+    ) {
+        use pushrec_control::qp_rows::{write_cost, ROWS};
+        let mut p = pushrec_qp::QpProblem::<12, ROWS>::zeroed();
+        write_cost(&mut p, &w, &a, rho);
+        let direct: f64 = (0..6).map(|i| w[i] * (x[i] - a[i]).powi(2) - w[i] * a[i] * a[i]).sum::<f64>()
+            + rho * x[6..].iter().map(|z| z * z).sum::<f64>();
+        prop_assert!((p.objective(&x) - direct).abs() <= 1e-9 * (1.0 + direct.abs()), "{} vs {}", p.objective(&x), direct);
+    }
+}
+
+/// The elastic QP: every stability row (0–3) gets its own slack with the
+/// stability weights, every friction row (4–23) one with the friction weights,
+/// each slack is bounded below by 0, and the torque rows get none.
+#[test]
+fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
+    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, ROWS, TORQUE};
+    use pushrec_control::qp_rows::{FRICTION_SLACK_LINEAR, FRICTION_SLACK_QUADRATIC};
+    use pushrec_control::qp_rows::{STABILITY_SLACK_LINEAR, STABILITY_SLACK_QUADRATIC};
+    let mut plain = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
+    for r in 0..ROWS {
+        plain.rows[r] = std::array::from_fn(|k| (r * 7 + k) as f64 * 0.1);
+        plain.bounds[r] = r as f64;
+    }
+    let mut elastic = pushrec_qp::QpProblem::<30, ELASTIC_ROWS>::zeroed();
+    write_elastic(&plain, &mut elastic);
+    for r in 0..ROWS {
+        assert_eq!(&elastic.rows[r][..6], &plain.rows[r][..], "row {r}");
+        assert_eq!(elastic.bounds[r], plain.bounds[r]);
+        let slacks: Vec<usize> = (6..30).filter(|&k| elastic.rows[r][k] != 0.0).collect();
+        match r {
+            0..TORQUE => assert_eq!(slacks, vec![6 + r], "row {r}"),
+            _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+        }
+    }
+    for s in 0..24 {
+        let (h, l) = if s < 4 {
+            (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR)
+        } else {
+            (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR)
+        };
+        assert_eq!((elastic.hessian[6 + s][6 + s], elastic.linear[6 + s]), (h, l), "slack {s}");
+        let bound_row = ROWS + s;
+        assert_eq!(elastic.bounds[bound_row], 0.0);
+        assert!(
+            (0..30).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
+            "s_{s} ≥ 0"
+        );
+    }
+}
