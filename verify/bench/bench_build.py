@@ -210,7 +210,8 @@ def generate_casadi(robot, out_dir: Path) -> Path:
 
     full = build_function(robot)
     q, qd = ca.SX.sym("q", 18), ca.SX.sym("qd", 18)
-    outputs = dict(zip(KERNELS, full(q, qd)))
+    # Level ground (every normal world z), as the other implementations are timed.
+    outputs = dict(zip(KERNELS, full(q, qd, ca.DM([0.0, 0.0, 1.0] * 4))))
     gen = ca.CodeGenerator("casadi_kernels.c", {"with_header": True, "casadi_real": "double"})
     for name, outs in CASADI_KERNELS.items():
         # Each kernel's own expression graph (only the nodes its outputs need),
