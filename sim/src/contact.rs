@@ -175,3 +175,29 @@ fn extend(open: &mut ViolationInterval, t: f64, force: &[f64; 3], verdict: Verdi
         (a, b) => a.or(b),
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Monitor;
+
+    /// A violation still running when the intervals are read ends "now": its
+    /// end and duration are taken at the reading time, not at its last step.
+    #[test]
+    fn an_open_interval_ends_when_it_is_read() {
+        let (slipping, held) = ([10.0, 0.0, 1.0], [0.0, 0.0, 100.0]);
+        let mut monitor = Monitor::default();
+        for t in [0.1, 0.2] {
+            monitor.record(t, &[slipping, held, held, held], 0.5);
+        }
+        let intervals = monitor.intervals(0.35);
+        assert_eq!(intervals.len(), 1);
+        let open = &intervals[0];
+        assert!(open.open && open.slip && !open.lift_off);
+        assert_eq!((open.foot, open.start, open.end), (0, 0.1, 0.35));
+        assert!((open.duration - 0.25).abs() < 1e-15, "duration {}", open.duration);
+        monitor.record(0.4, &[held; 4], 0.5);
+        let closed = &monitor.intervals(0.5)[0];
+        assert!(!closed.open);
+        assert_eq!((closed.end, closed.duration), (0.4, 0.4 - 0.1));
+    }
+}
