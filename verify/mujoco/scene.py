@@ -367,6 +367,18 @@ def build_scene(terrain: Terrain, robot: RobotInfo | None = None,
             if j.kind == "fixed":
                 fold_fixed(j.child, into_body, R @ j.R, R @ j.p + p, inertial_acc)
 
+    def moving_joints(link: str, R: np.ndarray = np.eye(3), p: np.ndarray = np.zeros(3)) -> list[Joint]:
+        """The moving joints below `link` and its fixed descendants, each with its
+        origin re-expressed in `link`'s frame (a fixed chain such as HyQ's
+        base_link → trunk carries the legs)."""
+        found = []
+        for j in urdf.child_joints(link):
+            if j.kind == "fixed":
+                found += moving_joints(j.child, R @ j.R, R @ j.p + p)
+            else:
+                found.append(dataclasses.replace(j, R=R @ j.R, p=R @ j.p + p))
+        return found
+
     def combine(parts: list[Inertial]) -> Inertial | None:
         if not parts:
             return None
@@ -382,7 +394,7 @@ def build_scene(terrain: Terrain, robot: RobotInfo | None = None,
         """Adds `link` as a body, reached through the moving joints `pending` (outermost first)."""
         parts: list[Inertial] = []
         inert_here = urdf.links[link]
-        moving_children = [j for j in urdf.child_joints(link) if j.kind != "fixed"]
+        moving_children = moving_joints(link)
         # Mass of this link and its fixed descendants (computed without adding sites yet).
         massless = (inert_here is None or inert_here.mass <= 0) and not any(
             urdf.links[j.child] is not None and urdf.links[j.child].mass > 0
