@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import tempfile
 import threading
 import time
 import tomllib
@@ -104,9 +103,8 @@ def short_case_a(tmp: Path) -> Path:
 
 
 @pytest.fixture(scope="module")
-def recorded_run():
-    tmp = Path(tempfile.mkdtemp(prefix="pushrec_py_"))
-    path = short_case_a(tmp)
+def recorded_run(tmp_path_factory):
+    path = short_case_a(tmp_path_factory.mktemp("recorded"))
     return path, pushrec.simulate(path)
 
 
@@ -148,9 +146,9 @@ def test_controller_from_dict_equals_file(recorded_run):
         np.testing.assert_array_equal(a, b)
 
 
-def test_simulate_equals_cli(recorded_run):
+def test_simulate_equals_cli(recorded_run, tmp_path):
     path, run = recorded_run
-    out = Path(tempfile.mkdtemp(prefix="pushrec_sim_"))
+    out = tmp_path / "simulate"
     subprocess.run([pushrec_bin(), "simulate", str(path), "--out", str(out)], capture_output=True, check=True)
     summary = json.loads((out / "summary.json").read_text())
     ours = json.loads(json.dumps(run["summary"]))
