@@ -7,20 +7,11 @@ use pushrec_codegen::model::{EDGES, GRAVITY};
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{KernelOutputs, Kernels, Robot, FLAT_GROUND};
 use pushrec_generated::{kernels, Generated};
-use std::path::Path;
 use std::sync::OnceLock;
 
 fn robot() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
-    ROBOT.get_or_init(|| {
-        Robot::from_texts(
-            kernels::ROBOT_TOML,
-            Path::new(kernels::ROBOT_TOML_PATH),
-            kernels::URDF,
-            Path::new(kernels::URDF_PATH),
-        )
-        .expect("the built robot loads")
-    })
+    ROBOT.get_or_init(|| pushrec_generated::built_robot().expect("the built robot loads"))
 }
 
 /// A random state near the stance: joints ±0.6 rad about it, base angles ±0.5 rad,

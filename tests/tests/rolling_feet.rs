@@ -12,19 +12,11 @@ use pushrec_codegen::algo::{forward_kinematics, point_position};
 use pushrec_codegen::linalg::Vec3;
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{KernelOutputs, Kernels, Normals, Robot, FLAT_GROUND};
-use pushrec_generated::kernels;
-use std::path::Path;
 
 const RADIUS: f64 = 0.02;
 
 fn robot() -> Robot {
-    Robot::from_texts(
-        kernels::ROBOT_TOML,
-        Path::new(kernels::ROBOT_TOML_PATH),
-        kernels::URDF,
-        Path::new(kernels::URDF_PATH),
-    )
-    .expect("the built robot loads")
+    pushrec_generated::built_robot().expect("the built robot loads")
 }
 
 /// The generic reference with every foot a ball of `radius`.
