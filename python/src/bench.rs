@@ -56,11 +56,7 @@ pub fn _rust_ns_per_call(
             return Ok(start.elapsed().as_nanos() as f64 / (repeats * n.max(1)) as f64);
         }
         "tick" => {
-            let scenario = scenario.ok_or_else(|| PyValueError::new_err("tick needs a scenario"))?;
-            let scenario = load_scenario(scenario, None, None)?;
-            let (mut controller, frames) =
-                pushrec::serve::scenario_controller(&scenario, crate::built_robot()?)
-                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let (mut controller, frames) = tick_controller(scenario)?;
             let target: [f64; 6] = std::array::from_fn(|k| q[k]);
             let inputs: Vec<TickInput> = states()
                 .map(|(q, qd)| TickInput {
@@ -130,11 +126,7 @@ pub fn _rust_ns_each<'py>(
             }
         }
         "tick" => {
-            let scenario = scenario.ok_or_else(|| PyValueError::new_err("tick needs a scenario"))?;
-            let scenario = load_scenario(scenario, None, None)?;
-            let (mut controller, frames) =
-                pushrec::serve::scenario_controller(&scenario, crate::built_robot()?)
-                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let (mut controller, frames) = tick_controller(scenario)?;
             let target: [f64; 6] = std::array::from_fn(|k| q[k]);
             for (k, &(q, qd)) in states.iter().enumerate() {
                 let input = TickInput {
@@ -152,4 +144,14 @@ pub fn _rust_ns_each<'py>(
         other => return Err(PyValueError::new_err(format!("unknown kind {other:?}"))),
     }
     Ok(new_array(py, &[n], &ns))
+}
+
+/// The controller `tick` is timed on: set up from `scenario` as `serve` sets it up.
+fn tick_controller(
+    scenario: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(pushrec_control::Controller<Generated>, [nalgebra::Matrix3<f64>; 4])> {
+    let scenario = scenario.ok_or_else(|| PyValueError::new_err("tick needs a scenario"))?;
+    let scenario = load_scenario(scenario, None, None)?;
+    pushrec::serve::scenario_controller(&scenario, crate::built_robot()?)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
