@@ -240,13 +240,22 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     let mut rendered: HashMap<Expr, Rendered> = HashMap::new();
     let mut inputs = Vec::new();
     let mut lets = Vec::new();
+    // (sine, cosine, angle) of every angle that is an input, computed together up front.
+    let mut trig = Vec::new();
     let live_set: HashSet<Expr> = live.iter().copied().collect();
     for &e in &live {
         if rendered.contains_key(&e) {
             continue;
         }
         if let Some(cos) = cosine_partner(graph, e, &live_set) {
-            lets.push(sin_cos(graph, e, cos, &mut names, &mut rendered));
+            let (s, c, angle) = sin_cos(graph, e, cos, &mut names, &mut rendered);
+            match graph.node(angle) {
+                Node::Input(_) => trig.push((s, c, rendered[&angle].tokens.clone())),
+                _ => {
+                    let a = &rendered[&angle].tokens;
+                    lets.push(quote!(let (#s, #c) = (#a).sin_cos();));
+                }
+            }
             continue;
         }
         let r = render(graph, e, &rendered);
@@ -277,6 +286,11 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
             }
         }
         rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
+    }
+    if !trig.is_empty() {
+        let (s, c, angles) =
+            (trig.iter().map(|t| &t.0), trig.iter().map(|t| &t.1), trig.iter().map(|t| &t.2));
+        lets.insert(0, quote!(let [#((#s, #c)),*] = pushrec_codegen::trig::sin_cos::<F, _>([#(#angles),*]);));
     }
     let assignments = spec.outputs.iter().map(|o| {
         let target = &o.target;
@@ -345,14 +359,14 @@ fn cosine_partner(graph: &Graph, e: Expr, live: &HashSet<Expr>) -> Option<Expr> 
     }
 }
 
-/// `let (s, c) = a.sin_cos();` for the nodes `sin a` and `cos a`, both named.
+/// Names the nodes `sin a` and `cos a`: `(sine, cosine, a)`.
 fn sin_cos(
     graph: &Graph,
     sin: Expr,
     cos: Expr,
     names: &mut Names,
     rendered: &mut HashMap<Expr, Rendered>,
-) -> TokenStream {
+) -> (Ident, Ident, Expr) {
     let Node::Sin(angle) = graph.node(sin) else { unreachable!("sin_cos of a sine node") };
     let mut ident = |e: Expr| {
         let name = graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0));
@@ -360,15 +374,7 @@ fn sin_cos(
         rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
         ident
     };
-    let (s, c) = (ident(sin), ident(cos));
-    let a = &rendered[&angle];
-    let a = if a.precedence < ATOM {
-        let t = &a.tokens;
-        quote!((#t))
-    } else {
-        a.tokens.clone()
-    };
-    quote!(let (#s, #c) = #a.sin_cos();)
+    (ident(sin), ident(cos), angle)
 }
 
 /// Nodes reachable from `roots`, in topological (index) order.

@@ -25,6 +25,7 @@ pub mod reference;
 pub mod robot;
 pub mod scalar;
 pub mod spatial;
+pub mod trig;
 #[cfg(feature = "load")]
 pub mod urdf;
 
