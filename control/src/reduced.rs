@@ -65,16 +65,15 @@ pub struct Reduced {
 /// Legs, each with 3 joints after the 6 base coordinates (conventions' order).
 const LEGS: usize = 4;
 
-/// The generalized coordinates of leg `leg`'s joints.
-fn leg_coordinates(leg: usize) -> std::ops::Range<usize> {
-    6 + 3 * leg..9 + 3 * leg
-}
-
-/// The legs whose joints couple with coordinate `i` in `M`: all of them for a base coordinate, else its own.
-fn coupled_legs(i: usize) -> std::ops::Range<usize> {
+/// The joint coordinates that couple with coordinate `i` in `M`: every leg's
+/// (6..18) for a base coordinate, else its own leg's three.
+fn coupled_joints(i: usize) -> std::ops::Range<usize> {
     match i {
-        0..6 => 0..LEGS,
-        _ => (i - 6) / 3..(i - 6) / 3 + 1,
+        0..6 => 6..18,
+        _ => {
+            let first = 6 + 3 * ((i - 6) / 3);
+            first..first + 3
+        }
     }
 }
 
@@ -107,7 +106,7 @@ impl Reduced {
         for i in 0..18 {
             ms[i].copy_from_slice(&m[i][..6]);
             h[i] = k.coriolis[i] + k.gravity[i];
-            for a in coupled_legs(i).flat_map(leg_coordinates) {
+            for a in coupled_joints(i) {
                 h[i] += m[i][a] * c[a];
                 axpy6(&mut ms[i], m[i][a], &s[a]);
             }

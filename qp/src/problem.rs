@@ -46,7 +46,8 @@ impl<const N: usize, const M: usize> QpProblem<N, M> {
     /// Whether the data are well formed: all numbers finite (bar `-∞` bounds of
     /// inequality rows) and `n_eq <= M`.
     pub fn is_well_formed(&self) -> bool {
-        let finite = |v: &[f64]| v.iter().all(|a| a.is_finite());
+        // A fold without early exit, so that the checks vectorise.
+        let finite = |v: &[f64]| v.iter().fold(true, |ok, a| ok & a.is_finite());
         self.n_eq <= M
             && self.hessian.iter().all(|r| finite(r))
             && finite(&self.linear)
