@@ -1,6 +1,7 @@
 //! Control-tick latency: 100 000 ticks on states recorded from a pushed run
 //! (case A, all three torque laws, both QP backends), with p50 / p99 / max,
-//! heap allocations per tick, and the split into kernels, assembly and QP.
+//! heap allocations per tick, and the split into kernels, assembly and QP
+//! (the QP's p99 too: its iterations depend on the state, so it sets the tail).
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
@@ -42,8 +43,8 @@ fn percentile(sorted: &[u64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize] as f64 * 1e-3
 }
 
-/// Latency of `TICKS` ticks (µs: p50, p99, max), allocations per tick, and median QP time (µs).
-fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f64, f64) {
+/// Latency of `TICKS` ticks (µs: p50, p99, max), allocations per tick, and the QP time (µs: p50, p99).
+fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f64, [f64; 2]) {
     let mut latency = Vec::with_capacity(TICKS);
     let mut qp = Vec::with_capacity(TICKS);
     c.tick(&inputs[0]);
@@ -60,7 +61,7 @@ fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f6
     (
         [percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0)],
         allocations,
-        percentile(&qp, 0.5),
+        [percentile(&qp, 0.5), percentile(&qp, 0.99)],
     )
 }
 
@@ -84,8 +85,8 @@ fn main() {
     let robot = pushrec_generated::built_robot().expect("robot");
     let mut md = String::from("# Control tick latency\n\n");
     let _ = writeln!(md, "{TICKS} ticks on the 8000 states of a case A run (push 250 N), cycled. Times in µs; the machine is shared, so compare rows, not runs.\n");
-    let _ = writeln!(md, "| law | backend | p50 | p99 | max | allocations / tick | kernels (median) | QP (median) | assembly + torques (p50 − kernels − QP) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| law | backend | p50 | p99 | max | allocations / tick | kernels (median) | QP (median) | QP (p99) | assembly + torques (p50 − kernels − QP) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
         let mut s = base.clone();
         s.control.torque_law = law;
@@ -94,9 +95,9 @@ fn main() {
         for backend in [Backend::Dense, Backend::Clarabel] {
             s.control.backend = backend;
             let mut c = Controller::new(s.controller_settings(&robot).expect("limits"), Generated, [0.0; 12]);
-            let ([p50, p99, max], allocations, qp) = measure(&mut c, &inputs);
+            let ([p50, p99, max], allocations, [qp, qp99]) = measure(&mut c, &inputs);
             let line = format!(
-                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {:.2} |",
+                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {qp99:.2} | {:.2} |",
                 (p50 - kernels - qp).max(0.0)
             );
             println!("{line}");
