@@ -242,6 +242,11 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     let mut lets = Vec::new();
     // (sine, cosine, angle) of every angle that is an input, computed together up front.
     let mut trig = Vec::new();
+    // The outputs of each node, until they are stored.
+    let mut stored_here: HashMap<Expr, Vec<&Output>> = HashMap::new();
+    for o in &spec.outputs {
+        stored_here.entry(o.expr).or_default().push(o);
+    }
     let live_set: HashSet<Expr> = live.iter().copied().collect();
     for &e in &live {
         if rendered.contains_key(&e) {
@@ -283,6 +288,11 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
             _ => {
                 let value = r.tokens;
                 lets.push(quote!(let #ident = #value;));
+                // Stored as soon as computed: shorter live ranges, less spill code.
+                for o in stored_here.remove(&e).unwrap_or_default() {
+                    let target = &o.target;
+                    lets.push(quote!(#target = #ident;));
+                }
             }
         }
         rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
@@ -292,7 +302,8 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
             (trig.iter().map(|t| &t.0), trig.iter().map(|t| &t.1), trig.iter().map(|t| &t.2));
         lets.insert(0, quote!(let [#((#s, #c)),*] = pushrec_codegen::trig::sin_cos::<F, _>([#(#angles),*]);));
     }
-    let assignments = spec.outputs.iter().map(|o| {
+    // Outputs not stored beside a `let` (constants, inputs, sines and cosines), at the end.
+    let assignments = spec.outputs.iter().filter(|o| stored_here.contains_key(&o.expr)).map(|o| {
         let target = &o.target;
         let value = &rendered[&o.expr].tokens;
         quote!(#target = #value;)
