@@ -5,7 +5,8 @@ the benchmark states and compares every output of every kernel with Python
 Pinocchio (pin wheel) on the same states:
 
 * composite root (PX, PY, PZ, RZ, RY, RX): against ``verify/model_pin.py``
-  (:class:`model_pin.PinModel`), permuted into Pinocchio's layout;
+  (:class:`model_pin.PinModel`) with point feet (the foot frames, as the
+  harnesses compute), permuted into Pinocchio's layout;
 * free-flyer root: Python Pinocchio with a ``JointModelFreeFlyer`` model of the
   same URDF and the same state conversion as the harnesses (quaternion of
   Rz(yaw) Ry(pitch) Rx(roll); v = qd as given, i.e. the base velocity in the
@@ -104,8 +105,12 @@ def composite_outputs(ref: PinModel, q: np.ndarray, qd: np.ndarray) -> dict[str,
 
 
 def references(robot: Robot, Q: np.ndarray, QD: np.ndarray) -> dict[str, list[dict]]:
-    """Per model, the reference outputs at every state."""
-    comp, ff = PinModel(robot), FreeFlyerRef(robot)
+    """Per model, the reference outputs at every state.
+
+    Point feet for both: the C++ harnesses compute the quantities of the foot
+    frames (Pinocchio has no ball contact), so a robot with ball feet (HyQ) is
+    checked, and timed, on its point-foot quantities."""
+    comp, ff = PinModel(robot.with_foot_radius(0.0)), FreeFlyerRef(robot)
     return {"composite": [composite_outputs(comp, q, qd) for q, qd in zip(Q, QD)],
             "freeflyer": [ff.outputs(q, qd) for q, qd in zip(Q, QD)]}
 
