@@ -374,11 +374,13 @@ def peak_lines(ghz: float) -> list[str]:
         lines.append(f"  - AVX2 (4 doubles): 8{f', {8 * f} with FMA' if fma else ''}")
     if "avx512f" in flags:
         lines.append(f"  - AVX-512 (8 doubles): 16{f', {16 * f} with FMA' if fma else ''}")
-    lines.append(f"- at {ghz:.2f} GHz, 1 operation per cycle is {ghz:.2f} Gflop/s. Our kernels are "
-                 "built for baseline x86-64 (no FMA, no AVX): straight-line scalar code in which "
-                 "LLVM's SLP vectoriser packs some pairs into SSE2 (2-lane) instructions, hence "
-                 "values above 2 are possible; the roof for that build is 4. Negations are "
-                 "counted although most fold into subtractions.")
+    lines.append(f"- at {ghz:.2f} GHz, 1 operation per cycle is {ghz:.2f} Gflop/s. Our kernels run "
+                 "their AVX + FMA build when the CPU has both (checked at run time; the portable "
+                 "build otherwise): straight-line scalar code with fused multiply-adds, in which "
+                 "LLVM's SLP vectoriser packs some operations into 2- and 4-lane instructions and "
+                 "the 15 sines and cosines are one 4-lane loop. Its roof is the scalar FMA one, 4, "
+                 "unless operations pack into lanes (16 for AVX2 with FMA). Negations are counted "
+                 "although most fold into subtractions.")
     return lines
 
 
