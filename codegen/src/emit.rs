@@ -526,15 +526,7 @@ fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text
     });
     let n_kernels = kernels.len();
     quote! {
-        /// `a·b + c`: one fused operation (one rounding) in the FMA build of a kernel, `a * b + c` otherwise.
-        #[inline(always)]
-        fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
-            if F {
-                a.mul_add(b, c)
-            } else {
-                a * b + c
-            }
-        }
+        use pushrec_codegen::kernels::madd;
         /// Name of the robot (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name;
         /// The 18 coordinates in q order.

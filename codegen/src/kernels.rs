@@ -6,6 +6,17 @@
 
 use crate::model::NV;
 
+/// `a·b + c`: one fused operation (one rounding) when `F` (the kernels' AVX +
+/// FMA build), `a * b + c` otherwise. Used by the generated kernels.
+#[inline(always)]
+pub fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if F {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
 /// Generalized positions or velocities, 18.
 pub type State = [f64; NV];
 

@@ -9,6 +9,8 @@
 //! (< 1e-19) is far below an ulp. Angles beyond [`FAST_RANGE`] rad,
 //! infinities and NaN go to `f64::sin_cos`.
 
+use crate::kernels::madd;
+
 /// Largest |angle| (rad) of the polynomial path: quadrant numbers stay below
 /// 2¹⁷, so the three-part reduction is exact to an ulp of the reduced angle.
 pub const FAST_RANGE: f64 = 1e5;
@@ -61,16 +63,6 @@ fn reduced_sin_cos<const F: bool>(x: f64) -> (f64, f64) {
         (-s, -c)
     } else {
         (s, c)
-    }
-}
-
-/// `a·b + c`, fused when `F`.
-#[inline(always)]
-fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
-    if F {
-        a.mul_add(b, c)
-    } else {
-        a * b + c
     }
 }
 
