@@ -3,6 +3,7 @@
 //! `prettyplease`), under a `tera`-rendered provenance header.
 
 use crate::algo;
+use crate::lanes::{self, Lanes, LegInputs, LANES};
 use crate::linalg::Vec3;
 use crate::model::{EDGE_NAMES, LEGS, NV};
 use crate::robot::Robot;
@@ -36,6 +37,8 @@ pub struct KernelReport {
     pub ops: OpCounts,
     /// Lines of formatted code.
     pub lines: usize,
+    /// Of the operations, those computed four at a time, one leg per lane.
+    pub in_lanes: usize,
 }
 
 /// An output slot of a kernel, assigned an expression.
@@ -67,13 +70,14 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
     let dynamics = algo::dynamics(&robot.model, &q, &qd, &normal_inputs(robot));
     let graph = Graph::take();
     let specs = kernel_specs(&dynamics);
+    let legs = leg_inputs(robot, &graph);
     let mut items = Vec::new();
     let mut kernels = Vec::new();
     for spec in &specs {
-        let (tokens, ops) = emit_function(&graph, spec);
+        let (tokens, ops, in_lanes) = emit_function(&graph, spec, &legs);
         let lines =
             prettyplease::unparse(&syn::parse2(tokens.clone()).expect("emitted code parses")).lines().count();
-        kernels.push(KernelReport { name: spec.name.to_string(), ops, lines });
+        kernels.push(KernelReport { name: spec.name.to_string(), ops, lines, in_lanes });
         items.push(tokens);
     }
     let constants = constants(robot, &kernels, toml_text, urdf_text);
@@ -96,6 +100,29 @@ fn normal_inputs(robot: &Robot) -> [Vec3<Expr>; LEGS] {
             Graph::input(&format!("n_{leg}_{}", ["x", "y", "z"][a]), "normals", &[l, a])
         }))
     })
+}
+
+/// Each input's leg and place in the leg (`q`, then `q̇`, then the normal),
+/// for the leg-parallel code.
+fn leg_inputs(robot: &Robot, graph: &Graph) -> LegInputs {
+    let mut coordinate = [None; NV];
+    for (l, leg) in robot.model.legs.iter().enumerate() {
+        for (k, joint) in leg.joints.iter().enumerate() {
+            if let Some(b) = robot.model.bodies.iter().find(|b| &b.joint_name == joint) {
+                coordinate[b.v_index] = Some((l, k as u32));
+            }
+        }
+    }
+    graph
+        .inputs
+        .iter()
+        .map(|input| match (input.array.as_str(), &input.index[..]) {
+            ("q", &[i]) => coordinate[i],
+            ("qd", &[i]) => coordinate[i].map(|(l, k)| (l, 3 + k)),
+            ("normals", &[l, a]) => Some((l, 6 + a as u32)),
+            _ => None,
+        })
+        .collect()
 }
 
 fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
@@ -225,7 +252,8 @@ const MUL: u8 = 2;
 const UNARY: u8 = 3;
 const ATOM: u8 = 4;
 
-fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
+/// One kernel's function, its operation counts and how many of them run in lanes.
+fn emit_function(graph: &Graph, spec: &KernelSpec, legs: &LegInputs) -> (TokenStream, OpCounts, usize) {
     let live = reachable(graph, spec.outputs.iter().map(|o| o.expr));
     let mut uses: HashMap<Expr, usize> = HashMap::new();
     for &e in &live {
@@ -236,67 +264,35 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
     for output in &spec.outputs {
         *uses.entry(output.expr).or_default() += 2;
     }
-    let mut names = Names::default();
-    let mut rendered: HashMap<Expr, Rendered> = HashMap::new();
-    let mut inputs = Vec::new();
-    let mut lets = Vec::new();
-    // (sine, cosine, angle) of every angle that is an input, computed together up front.
-    let mut trig = Vec::new();
-    // The outputs of each node, until they are stored.
     let mut stored_here: HashMap<Expr, Vec<&Output>> = HashMap::new();
     for o in &spec.outputs {
         stored_here.entry(o.expr).or_default().push(o);
     }
-    let live_set: HashSet<Expr> = live.iter().copied().collect();
-    for &e in &live {
-        if rendered.contains_key(&e) {
-            continue;
+    let mut body = Body {
+        graph,
+        live_set: live.iter().copied().collect(),
+        lanes: lanes::group(graph, &live, legs),
+        uses,
+        names: Names::default(),
+        rendered: HashMap::new(),
+        lane_values: HashMap::new(),
+        inputs: Vec::new(),
+        lets: Vec::new(),
+        trig: Vec::new(),
+        stored_here,
+    };
+    for item in body.order(&live) {
+        match item {
+            Item::Node(e) => body.emit_node(e),
+            Item::Group(g) => body.emit_group(g),
         }
-        if let Some(cos) = cosine_partner(graph, e, &live_set) {
-            let (s, c, angle) = sin_cos(graph, e, cos, &mut names, &mut rendered);
-            match graph.node(angle) {
-                Node::Input(_) => trig.push((s, c, rendered[&angle].tokens.clone())),
-                _ => {
-                    let a = &rendered[&angle].tokens;
-                    lets.push(quote!(let (#s, #c) = (#a).sin_cos();));
-                }
-            }
-            continue;
-        }
-        let r = render(graph, e, &rendered);
-        let keep_inline = matches!(graph.node(e), Node::Const(_))
-            || (!matches!(graph.node(e), Node::Input(_))
-                && uses.get(&e) == Some(&1)
-                && !graph.labels.contains_key(&e)
-                && r.size <= MAX_INLINE);
-        if keep_inline {
-            rendered.insert(e, r);
-            continue;
-        }
-        let name = match graph.node(e) {
-            Node::Input(n) => graph.inputs[n as usize].name.clone(),
-            _ => graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0)),
-        };
-        let ident = names.unique(&name);
-        match graph.node(e) {
-            Node::Input(n) => {
-                let input = &graph.inputs[n as usize];
-                let array = Ident::new(&input.array, Span::call_site());
-                let index = input.index.iter().map(|&i| Literal::usize_unsuffixed(i));
-                inputs.push(quote!(let #ident = #array #([#index])*;));
-            }
-            _ => {
-                let value = r.tokens;
-                lets.push(quote!(let #ident = #value;));
-                // Stored as soon as computed: shorter live ranges, less spill code.
-                for o in stored_here.remove(&e).unwrap_or_default() {
-                    let target = &o.target;
-                    lets.push(quote!(#target = #ident;));
-                }
-            }
-        }
-        rendered.insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
     }
+    let in_lanes = (0..body.lanes.groups.len())
+        .filter(|&g| !body.lanes.is_leaf(graph, g))
+        .flat_map(|g| body.lanes.groups[g].nodes)
+        .collect::<Vec<_>>();
+    let in_lanes = OpCounts::of(graph, in_lanes).total();
+    let Body { inputs, mut lets, trig, stored_here, rendered, .. } = body;
     if !trig.is_empty() {
         let (s, c, angles) =
             (trig.iter().map(|t| &t.0), trig.iter().map(|t| &t.1), trig.iter().map(|t| &t.2));
@@ -337,7 +333,8 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
         #[doc = #portable_doc]
         #[inline(never)]
         pub fn #portable(#params) {
-            #body::<false>(#args)
+            // SAFETY: the portable build needs no target feature.
+            unsafe { #body::<false>(#args) }
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -346,15 +343,430 @@ fn emit_function(graph: &Graph, spec: &KernelSpec) -> (TokenStream, OpCounts) {
             #body::<true>(#args)
         }
 
+        /// # Safety
+        /// With `F`, the CPU must have AVX and FMA.
         #[inline(always)]
-        fn #body<const F: bool>(#params) {
+        unsafe fn #body<const F: bool>(#params) {
             #unused
             #(#inputs)*
             #(#lets)*
             #(#assignments)*
         }
     };
-    (tokens, ops)
+    (tokens, ops, in_lanes)
+}
+
+/// A statement-level unit of a function: one node, or a group of four computed together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Item {
+    Node(Expr),
+    Group(usize),
+}
+
+/// A lane group's value: its variable, or a product written inline at its one user.
+#[derive(Clone)]
+struct LaneValue {
+    tokens: TokenStream,
+    product: Option<(TokenStream, TokenStream)>,
+}
+
+/// An operand slot of a lane group: the four lanes' operands as one vector.
+enum Slot {
+    /// Another group's vector; per lane whether it holds the operand negated.
+    Group(usize, [bool; LANES]),
+    /// A node outside the legs, the same in every lane; per lane its sign.
+    Shared(Expr, [bool; LANES]),
+    /// A constant per lane (signs applied).
+    Constant([f64; LANES]),
+    /// Anything else: the four operands' values gathered into a vector.
+    Gather([TokenStream; LANES]),
+}
+
+/// The state of one function's emission.
+struct Body<'a> {
+    graph: &'a Graph,
+    live_set: HashSet<Expr>,
+    lanes: Lanes,
+    uses: HashMap<Expr, usize>,
+    names: Names,
+    rendered: HashMap<Expr, Rendered>,
+    lane_values: HashMap<usize, LaneValue>,
+    inputs: Vec<TokenStream>,
+    lets: Vec<TokenStream>,
+    // (sine, cosine, angle) of every angle that is an input, computed together up front.
+    trig: Vec<(Ident, Ident, TokenStream)>,
+    // The outputs of each node, until they are stored.
+    stored_here: HashMap<Expr, Vec<&'a Output>>,
+}
+
+impl<'a> Body<'a> {
+    fn item(&self, e: Expr) -> Item {
+        match self.lanes.place.get(&e) {
+            Some(&(g, _)) if !self.lanes.is_leaf(self.graph, g) => Item::Group(g),
+            _ => Item::Node(e),
+        }
+    }
+
+    /// What an item reads: its nodes' operands, and the leaf groups a group's slots read.
+    fn dependencies(&self, item: Item) -> Vec<Item> {
+        let nodes = match item {
+            Item::Node(e) => vec![e],
+            Item::Group(g) => self.lanes.groups[g].nodes.to_vec(),
+        };
+        let mut deps = Vec::new();
+        for e in nodes {
+            if let Item::Group(g) = item {
+                if self.lanes.is_leaf(self.graph, g) {
+                    deps.push(Item::Node(e));
+                    continue;
+                }
+            }
+            for o in self.graph.node(e).operands() {
+                deps.push(self.item(o));
+                let (x, _) = lanes::strip(self.graph, o);
+                if let (Item::Group(_), Some(&(h, _))) = (item, self.lanes.place.get(&x)) {
+                    if self.lanes.is_leaf(self.graph, h) {
+                        deps.push(Item::Group(h));
+                    }
+                }
+            }
+        }
+        deps
+    }
+
+    /// The items in an order that computes each before its users (depth first
+    /// from the nodes in creation order). A group whose lanes would wait on
+    /// each other is split back into its nodes.
+    fn order(&mut self, live: &[Expr]) -> Vec<Item> {
+        loop {
+            match self.try_order(live) {
+                Ok(order) => return order,
+                Err(g) => {
+                    let mut groups = std::mem::take(&mut self.lanes.groups);
+                    groups.remove(g);
+                    self.lanes = Lanes::of(groups);
+                }
+            }
+        }
+    }
+
+    fn try_order(&self, live: &[Expr]) -> Result<Vec<Item>, usize> {
+        // 1: on the stack, 2: done.
+        let mut state: HashMap<Item, u8> = HashMap::new();
+        let mut order = Vec::new();
+        for &root in live {
+            let root = self.item(root);
+            if state.contains_key(&root) {
+                continue;
+            }
+            let mut stack = vec![(root, self.dependencies(root), 0usize)];
+            state.insert(root, 1);
+            while let Some((item, deps, next)) = stack.last_mut() {
+                if *next == deps.len() {
+                    state.insert(*item, 2);
+                    order.push(*item);
+                    stack.pop();
+                    continue;
+                }
+                let dep = deps[*next];
+                *next += 1;
+                match state.get(&dep) {
+                    Some(2) => {}
+                    Some(_) => {
+                        let on_stack = stack.iter().rev().map(|s| s.0).chain([dep]);
+                        let group =
+                            on_stack.filter_map(|i| if let Item::Group(g) = i { Some(g) } else { None });
+                        return Err(group.max().expect("a cycle goes through a group"));
+                    }
+                    None => {
+                        state.insert(dep, 1);
+                        let d = self.dependencies(dep);
+                        stack.push((dep, d, 0));
+                    }
+                }
+            }
+        }
+        Ok(order)
+    }
+
+    fn emit_node(&mut self, e: Expr) {
+        let graph = self.graph;
+        if self.rendered.contains_key(&e) {
+            return;
+        }
+        if let Some((sin, cos)) = trig_pair(graph, e, &self.live_set) {
+            let (s, c, angle) = sin_cos(graph, sin, cos, &mut self.names, &mut self.rendered);
+            match graph.node(angle) {
+                Node::Input(_) => self.trig.push((s, c, self.rendered[&angle].tokens.clone())),
+                _ => {
+                    let a = &self.rendered[&angle].tokens;
+                    self.lets.push(quote!(let (#s, #c) = (#a).sin_cos();));
+                }
+            }
+            return;
+        }
+        let r = render(graph, e, &self.rendered);
+        let keep_inline = matches!(graph.node(e), Node::Const(_))
+            || (!matches!(graph.node(e), Node::Input(_))
+                && self.uses.get(&e) == Some(&1)
+                && !graph.labels.contains_key(&e)
+                && r.size <= MAX_INLINE);
+        if keep_inline {
+            self.rendered.insert(e, r);
+            return;
+        }
+        let name = match graph.node(e) {
+            Node::Input(n) => graph.inputs[n as usize].name.clone(),
+            _ => graph.labels.get(&e).map(|l| ident_text(l)).unwrap_or_else(|| format!("t{}", e.0)),
+        };
+        let ident = self.names.unique(&name);
+        match graph.node(e) {
+            Node::Input(n) => {
+                let input = &graph.inputs[n as usize];
+                let array = Ident::new(&input.array, Span::call_site());
+                let index = input.index.iter().map(|&i| Literal::usize_unsuffixed(i));
+                self.inputs.push(quote!(let #ident = #array #([#index])*;));
+            }
+            _ => {
+                let value = r.tokens;
+                self.lets.push(quote!(let #ident = #value;));
+                // Stored as soon as computed: shorter live ranges, less spill code.
+                for o in self.stored_here.remove(&e).unwrap_or_default() {
+                    let target = &o.target;
+                    self.lets.push(quote!(#target = #ident;));
+                }
+            }
+        }
+        self.rendered
+            .insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
+    }
+
+    fn emit_group(&mut self, g: usize) {
+        let nodes = self.lanes.groups[g].nodes;
+        let ident = self.names.unique(&lane_name(self.graph, &nodes));
+        if self.lanes.is_leaf(self.graph, g) {
+            let values = nodes.map(|e| self.rendered[&e].tokens.clone());
+            self.lets.push(quote!(let #ident = F4::<F>::new([#(#values),*]);));
+            self.lane_values.insert(g, LaneValue { tokens: quote!(#ident), product: None });
+            return;
+        }
+        let (value, negated) = self.lane_expression(g);
+        self.lanes.groups[g].negated = negated;
+        let inline = value.product.is_some()
+            && nodes.iter().all(|e| self.uses.get(e) == Some(&1) && !self.stored_here.contains_key(e));
+        let value = if inline {
+            let tokens = value.tokens;
+            LaneValue { tokens: quote!((#tokens)), product: value.product }
+        } else {
+            let tokens = value.tokens;
+            self.lets.push(quote!(let #ident = #tokens;));
+            LaneValue { tokens: quote!(#ident), product: None }
+        };
+        for (l, &e) in nodes.iter().enumerate() {
+            let lane = Literal::usize_unsuffixed(l);
+            let v = &value.tokens;
+            let tokens = if negated[l] { quote!(-#v.lanes()[#lane]) } else { quote!(#v.lanes()[#lane]) };
+            let precedence = if negated[l] { UNARY } else { ATOM };
+            for o in self.stored_here.remove(&e).unwrap_or_default() {
+                let target = &o.target;
+                self.lets.push(quote!(#target = #tokens;));
+            }
+            self.rendered.insert(e, Rendered { tokens, precedence, size: 0, product: None });
+        }
+        self.lane_values.insert(g, value);
+    }
+
+    /// Each lane's operands of the group's nodes as `(operand, negated)`, negations stripped.
+    fn lane_operands(&self, e: Expr) -> Vec<(Expr, bool)> {
+        let graph = self.graph;
+        let strip = |o: Expr, minus: bool| {
+            let (x, n) = lanes::strip(graph, o);
+            (x, n != minus)
+        };
+        match graph.node(e) {
+            Node::Sub(a, b) => vec![strip(a, false), strip(b, true)],
+            node => node.operands().into_iter().map(|o| strip(o, false)).collect(),
+        }
+    }
+
+    /// The operand slots of group `g`, commutative operands ordered alike in every lane.
+    fn slots(&self, g: usize) -> Vec<Slot> {
+        let graph = self.graph;
+        let nodes = self.lanes.groups[g].nodes;
+        let key = |x: Expr| -> (u8, u64) {
+            match (self.lanes.place.get(&x), graph.constant(x)) {
+                (Some(&(h, _)), _) => (0, h as u64),
+                (None, Some(_)) => (2, 0),
+                (None, None) => (1, x.0 as u64),
+            }
+        };
+        let commutative = matches!(graph.node(nodes[0]), Node::Add(..) | Node::Sub(..) | Node::Mul(..));
+        let per_lane: [Vec<(Expr, bool)>; LANES] = nodes.map(|e| {
+            let mut ops = self.lane_operands(e);
+            if commutative {
+                ops.sort_by_key(|&(x, _)| key(x));
+            }
+            ops
+        });
+        (0..per_lane[0].len())
+            .map(|i| {
+                let lane: [(Expr, bool); LANES] = std::array::from_fn(|l| per_lane[l][i]);
+                let keys = lane.map(|(x, _)| key(x));
+                let same = keys.iter().all(|k| *k == keys[0]);
+                let signs = lane.map(|(_, s)| s);
+                match (same, keys[0].0) {
+                    (true, 0) => {
+                        let h = keys[0].1 as usize;
+                        let held = self.lanes.groups[h].negated;
+                        Slot::Group(h, std::array::from_fn(|l| signs[l] != held[l]))
+                    }
+                    (true, 1) => Slot::Shared(lane[0].0, signs),
+                    (true, _) => Slot::Constant(lane.map(|(x, s)| {
+                        let c = graph.constant(x).expect("a constant slot");
+                        if s {
+                            -c
+                        } else {
+                            c
+                        }
+                    })),
+                    (false, _) => Slot::Gather(lane.map(|(x, s)| {
+                        let r = &self.rendered[&x];
+                        let t = &r.tokens;
+                        match (s, r.precedence < ATOM) {
+                            (false, _) => t.clone(),
+                            (true, true) => quote!(-(#t)),
+                            (true, false) => quote!(-#t),
+                        }
+                    })),
+                }
+            })
+            .collect()
+    }
+
+    /// The slot's vector as held (its per-lane signs aside), and those signs.
+    fn slot_vector(&self, slot: &Slot) -> (TokenStream, [bool; LANES]) {
+        match slot {
+            Slot::Group(h, signs) => (self.lane_values[h].tokens.clone(), *signs),
+            Slot::Shared(x, signs) => {
+                let t = &self.rendered[x].tokens;
+                (quote!(F4::<F>::splat(#t)), *signs)
+            }
+            Slot::Constant(c) => (lane_constant(*c), [false; LANES]),
+            Slot::Gather(values) => (quote!(F4::<F>::new([#(#values),*])), [false; LANES]),
+        }
+    }
+
+    /// Group `g` as a vector expression, and which lanes it holds negated.
+    fn lane_expression(&self, g: usize) -> (LaneValue, [bool; LANES]) {
+        let slots = self.slots(g);
+        let node = self.graph.node(self.lanes.groups[g].nodes[0]);
+        let signed =
+            |c: &[f64; LANES], s: &[bool; LANES]| std::array::from_fn(|l| if s[l] { -c[l] } else { c[l] });
+        let plain = |tokens| (LaneValue { tokens, product: None }, [false; LANES]);
+        match (node, &slots[..]) {
+            (Node::Sqrt(_), [a]) => {
+                let (x, s) = self.slot_vector(a);
+                if s.iter().any(|&n| n) {
+                    let k = lane_constant(signed(&[1.0; LANES], &s));
+                    plain(quote!((#x * #k).sqrt()))
+                } else {
+                    plain(quote!(#x.sqrt()))
+                }
+            }
+            (Node::Mul(..), [a, b]) | (Node::Div(..), [a, b]) => {
+                let div = matches!(node, Node::Div(..));
+                let ((x, sx), (y, sy)) = (self.slot_vector(a), self.slot_vector(b));
+                let (x, y, negated) = match (a, b) {
+                    (Slot::Constant(c), _) => (lane_constant(signed(c, &sy)), y, [false; LANES]),
+                    (_, Slot::Constant(c)) => (x, lane_constant(signed(c, &sx)), [false; LANES]),
+                    _ => (x, y, std::array::from_fn(|l| sx[l] != sy[l])),
+                };
+                if div {
+                    (LaneValue { tokens: quote!(#x / #y), product: None }, negated)
+                } else {
+                    (LaneValue { tokens: quote!(#x * #y), product: Some((x, y)) }, negated)
+                }
+            }
+            (_, [a, b]) => self.lane_sum(a, b),
+            _ => unreachable!("lane groups are sums, products, quotients or roots"),
+        }
+    }
+
+    /// `±x ± y` of two slots.
+    fn lane_sum(&self, a: &Slot, b: &Slot) -> (LaneValue, [bool; LANES]) {
+        let ((x, sx), (y, sy)) = (self.slot_vector(a), self.slot_vector(b));
+        let product = |s: &Slot| match s {
+            Slot::Group(h, _) => self.lane_values[h].product.clone(),
+            _ => None,
+        };
+        let signed =
+            |c: &[f64; LANES], s: &[bool; LANES]| std::array::from_fn(|l| if s[l] { -c[l] } else { c[l] });
+        // With a constant, the lanes hold the other slot's sign: `±c + y`.
+        let (x, sx, y, sy, pa, pb, negated) = match (a, b) {
+            (Slot::Constant(c), _) => {
+                (lane_constant(signed(c, &sy)), [false; LANES], y, [false; LANES], None, product(b), sy)
+            }
+            (_, Slot::Constant(c)) => {
+                (x, [false; LANES], lane_constant(signed(c, &sx)), [false; LANES], product(a), None, sx)
+            }
+            _ => (x, sx, y, sy, product(a), product(b), sx),
+        };
+        let minus: [bool; LANES] = std::array::from_fn(|l| sx[l] != sy[l]);
+        let tokens = if minus.iter().all(|&m| !m) {
+            match (pa, pb) {
+                (_, Some((p, q))) => quote!(F4::<F>::madd(#p, #q, #x)),
+                (Some((p, q)), _) => quote!(F4::<F>::madd(#p, #q, #y)),
+                _ => quote!(#x + #y),
+            }
+        } else if minus.iter().all(|&m| m) {
+            match (pa, pb) {
+                (_, Some((p, q))) => quote!(F4::<F>::madd(-#p, #q, #x)),
+                (Some((p, q)), _) => quote!(F4::<F>::madd(#p, #q, -#y)),
+                _ => quote!(#x - #y),
+            }
+        } else {
+            let k = lane_constant(signed(&[1.0; LANES], &minus));
+            quote!(F4::<F>::madd(#y, #k, #x))
+        };
+        (LaneValue { tokens, product: None }, negated)
+    }
+}
+
+/// The name of a group's vector: what its nodes' labels have in common
+/// (`s_haa` for `s_lf_haa`, `s_lh_haa`, …; `p_thigh_x` for `p_lf_thigh_x`, …),
+/// `v` and the first node's number otherwise.
+fn lane_name(graph: &Graph, nodes: &[Expr; LANES]) -> String {
+    let fallback = format!("v{}", nodes[0].0);
+    let labels: Vec<Vec<String>> = nodes
+        .iter()
+        .filter_map(|&e| match graph.node(e) {
+            Node::Input(n) => Some(graph.inputs[n as usize].name.clone()),
+            _ => graph.labels.get(&e).map(|l| ident_text(l)),
+        })
+        .map(|l| l.split('_').map(String::from).collect())
+        .collect();
+    if labels.len() < LANES || labels.iter().any(|l| l.len() != labels[0].len()) {
+        return fallback;
+    }
+    let common: Vec<&str> = (0..labels[0].len())
+        .filter(|&i| labels.iter().all(|l| l[i] == labels[0][i]))
+        .map(|i| labels[0][i].as_str())
+        .filter(|t| !t.is_empty())
+        .collect();
+    if common.len() + 1 != labels[0].len() {
+        return fallback;
+    }
+    common.join("_")
+}
+
+/// A vector constant.
+fn lane_constant(c: [f64; LANES]) -> TokenStream {
+    if c.iter().all(|&v| v.to_bits() == c[0].to_bits()) {
+        let v = literal(c[0]).tokens;
+        return quote!(F4::<F>::splat(#v));
+    }
+    let values = c.map(|v| literal(v).tokens);
+    quote!(F4::<F>::new([#(#values),*]))
 }
 
 /// Whether any of the nodes `live` is an input read from `array`.
@@ -362,12 +774,14 @@ fn graph_reads(graph: &Graph, live: &[Expr], array: &str) -> bool {
     live.iter().any(|&e| matches!(graph.node(e), Node::Input(n) if graph.inputs[n as usize].array == array))
 }
 
-/// For a live `sin a` whose `cos a` is live too: the cosine node.
-fn cosine_partner(graph: &Graph, e: Expr, live: &HashSet<Expr>) -> Option<Expr> {
-    match graph.node(e) {
-        Node::Sin(a) => graph.existing(Node::Cos(a)).filter(|c| live.contains(c)),
-        _ => None,
-    }
+/// For a live `sin a` or `cos a` whose partner is live too: `(sin a, cos a)`.
+fn trig_pair(graph: &Graph, e: Expr, live: &HashSet<Expr>) -> Option<(Expr, Expr)> {
+    let (sin, cos) = match graph.node(e) {
+        Node::Sin(a) => (e, graph.existing(Node::Cos(a))?),
+        Node::Cos(a) => (graph.existing(Node::Sin(a))?, e),
+        _ => return None,
+    };
+    (live.contains(&sin) && live.contains(&cos)).then_some((sin, cos))
 }
 
 /// Names the nodes `sin a` and `cos a`: `(sine, cosine, a)`.
@@ -521,12 +935,12 @@ fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text
     let counts = kernels.iter().map(|k| {
         let n = &k.name;
         let o = k.ops;
-        let (a, m, d, g, t, s, l) = (o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines);
-        quote!(pushrec_codegen::KernelCost { name: #n, adds: #a, muls: #m, divs: #d, negs: #g, trig: #t, sqrts: #s, lines: #l })
+        let (a, m, d, g, t, s, l, v) = (o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines, k.in_lanes);
+        quote!(pushrec_codegen::KernelCost { name: #n, adds: #a, muls: #m, divs: #d, negs: #g, trig: #t, sqrts: #s, lines: #l, in_lanes: #v })
     });
     let n_kernels = kernels.len();
     quote! {
-        use pushrec_codegen::kernels::madd;
+        use pushrec_codegen::kernels::{madd, F4};
         /// Name of the robot (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name;
         /// The 18 coordinates in q order.
@@ -570,7 +984,8 @@ const HEADER: &str = r#"// @generated by pushrec-codegen {{ version }} — DO NO
 // `cargo build` regenerates this file when a source or the generator changes.
 // Print it with `pushrec codegen --print`.
 //
-// kernel          adds   muls   divs   negs   trig   sqrt  lines
+// kernel          adds   muls   divs   negs   trig   sqrt  lines  lanes
+// (lanes: operations computed four at a time, one leg per lane)
 {% for k in kernels %}// {{ k.name | truncate(length=14, end="") }}{{ k.pad }}{{ k.counts }}
 {% endfor %}"#;
 
@@ -579,7 +994,7 @@ fn header(robot: &Robot, toml_text: &str, urdf_text: &str, kernels: &[KernelRepo
         .iter()
         .map(|k| {
             let o = k.ops;
-            let counts: String = [o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines]
+            let counts: String = [o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines, k.in_lanes]
                 .iter()
                 .map(|c| format!("{c:>7}"))
                 .collect();

@@ -17,6 +17,122 @@ pub fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// Four values, one per leg in leg order: the lanes of the generated kernels'
+/// leg-parallel code, computed lane by lane.
+///
+/// `F` is the kernels' build: with `F` (AVX + FMA) the four lanes are one
+/// AVX register and each operation is one instruction. An `F4<true>` exists
+/// only on a CPU with AVX and FMA: that is what its constructors' safety
+/// contract asks, and what makes its operations sound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct F4<const F: bool>([f64; 4]);
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64 as avx;
+
+/// The four lanes of a vector and back as an AVX register.
+#[cfg(target_arch = "x86_64")]
+macro_rules! with_avx {
+    ($($a:ident),+ => $op:expr) => {{
+        // SAFETY: `F4<true>` values exist only on CPUs with AVX and FMA (see `F4::new`).
+        #[allow(unused_unsafe)]
+        let r: avx::__m256d = unsafe {
+            $(let $a: avx::__m256d = std::mem::transmute($a.0);)+
+            $op
+        };
+        // SAFETY: `__m256d` and `[f64; 4]` have the same size, every bit pattern valid.
+        return F4(unsafe { std::mem::transmute::<avx::__m256d, [f64; 4]>(r) });
+    }};
+}
+
+impl<const F: bool> F4<F> {
+    /// The four lanes `lanes`.
+    ///
+    /// # Safety
+    /// With `F`, the CPU must have AVX and FMA.
+    #[inline(always)]
+    pub unsafe fn new(lanes: [f64; 4]) -> Self {
+        F4(lanes)
+    }
+    /// The same value in every lane.
+    ///
+    /// # Safety
+    /// With `F`, the CPU must have AVX and FMA.
+    #[inline(always)]
+    pub unsafe fn splat(v: f64) -> Self {
+        F4([v; 4])
+    }
+    /// The four lanes.
+    #[inline(always)]
+    pub fn lanes(self) -> [f64; 4] {
+        self.0
+    }
+    /// `a·b + c` lane by lane, fused when `F` (see [`madd`]).
+    #[inline(always)]
+    pub fn madd(a: Self, b: Self, c: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            with_avx!(a, b, c => avx::_mm256_fmadd_pd(a, b, c));
+        }
+        let (a, b, c) = (a.0, b.0, c.0);
+        F4([
+            madd::<F>(a[0], b[0], c[0]),
+            madd::<F>(a[1], b[1], c[1]),
+            madd::<F>(a[2], b[2], c[2]),
+            madd::<F>(a[3], b[3], c[3]),
+        ])
+    }
+    /// Square root of each lane.
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            let a = self;
+            with_avx!(a => avx::_mm256_sqrt_pd(a));
+        }
+        let a = self.0;
+        F4([a[0].sqrt(), a[1].sqrt(), a[2].sqrt(), a[3].sqrt()])
+    }
+}
+
+/// The arithmetic operators of `F4`, lane by lane.
+macro_rules! lane_op {
+    ($trait:ident, $method:ident, $op:tt, $avx:ident) => {
+        impl<const F: bool> std::ops::$trait for F4<F> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if F {
+                    let (a, b) = (self, o);
+                    with_avx!(a, b => avx::$avx(a, b));
+                }
+                let (a, b) = (self.0, o.0);
+                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+            }
+        }
+    };
+}
+lane_op!(Add, add, +, _mm256_add_pd);
+lane_op!(Sub, sub, -, _mm256_sub_pd);
+lane_op!(Mul, mul, *, _mm256_mul_pd);
+lane_op!(Div, div, /, _mm256_div_pd);
+
+impl<const F: bool> std::ops::Neg for F4<F> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            let a = self;
+            with_avx!(a => avx::_mm256_xor_pd(a, avx::_mm256_set1_pd(-0.0)));
+        }
+        let a = self.0;
+        F4([-a[0], -a[1], -a[2], -a[3]])
+    }
+}
+
 /// Generalized positions or velocities, 18.
 pub type State = [f64; NV];
 
@@ -107,4 +223,6 @@ pub struct KernelCost {
     pub sqrts: usize,
     /// Lines of generated code.
     pub lines: usize,
+    /// Of the operations, those computed four at a time, one leg per lane.
+    pub in_lanes: usize,
 }

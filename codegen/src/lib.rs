@@ -32,6 +32,8 @@ pub mod urdf;
 #[cfg(feature = "emit")]
 pub mod emit;
 #[cfg(feature = "emit")]
+pub mod lanes;
+#[cfg(feature = "emit")]
 pub mod sym;
 
 pub use error::RobotError;

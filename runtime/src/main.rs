@@ -137,9 +137,9 @@ fn codegen(print: bool) -> Result<(), String> {
     if print {
         text.push_str(pushrec_generated::SOURCE);
     } else {
-        let row = |t: &mut String, cells: [&dyn std::fmt::Display; 8]| {
-            let [a, b, c, d, e, f, g, h] = cells;
-            let _ = writeln!(t, "{a:<14} {b:>6} {c:>6} {d:>5} {e:>5} {f:>5} {g:>5} {h:>6}");
+        let row = |t: &mut String, cells: [&dyn std::fmt::Display; 9]| {
+            let [a, b, c, d, e, f, g, h, i] = cells;
+            let _ = writeln!(t, "{a:<14} {b:>6} {c:>6} {d:>5} {e:>5} {f:>5} {g:>5} {h:>6} {i:>6}");
         };
         let _ = writeln!(
             text,
@@ -148,9 +148,12 @@ fn codegen(print: bool) -> Result<(), String> {
             k::ROBOT_TOML_PATH,
             k::GENERATOR_VERSION
         );
-        row(&mut text, [&"kernel", &"adds", &"muls", &"divs", &"negs", &"trig", &"sqrt", &"lines"]);
+        row(&mut text, [&"kernel", &"adds", &"muls", &"divs", &"negs", &"trig", &"sqrt", &"lines", &"lanes"]);
         for c in k::KERNEL_COSTS {
-            row(&mut text, [&c.name, &c.adds, &c.muls, &c.divs, &c.negs, &c.trig, &c.sqrts, &c.lines]);
+            row(
+                &mut text,
+                [&c.name, &c.adds, &c.muls, &c.divs, &c.negs, &c.trig, &c.sqrts, &c.lines, &c.in_lanes],
+            );
         }
         let _ = writeln!(text, "total lines: {}", pushrec_generated::SOURCE.lines().count());
     }
