@@ -325,16 +325,17 @@ def table(results: dict) -> list[list[str]]:
 def limit_rows(results: dict, costs: dict, ghz: float) -> list[list[str]]:
     """Our generated kernels against the hardware: operations, ns, operations per cycle."""
     rows = [["kernel", "adds", "muls", "divs", "negs", "flops (a+m+d+n)", "trig", "sqrt",
-             "ns per call", "cycles", "flops per cycle"]]
+             "in lanes", "ns per call", "cycles", "flops per cycle"]]
     for kernel in KERNELS:
         c, ns = costs.get(kernel), results.get(("generated", kernel))
         if not c or ns is None:
             continue
         flops = c["adds"] + c["muls"] + c["divs"] + c["negs"]
         cycles = ns * ghz
+        in_lanes = f'{c["in_lanes"] / max(flops, 1):.0%}' if "in_lanes" in c else "-"
         rows.append([kernel, str(c["adds"]), str(c["muls"]), str(c["divs"]), str(c["negs"]),
-                     str(flops), str(c["trig"]), str(c["sqrts"]), fmt_ns(ns), f"{cycles:,.0f}",
-                     f"{flops / cycles:.2f}"])
+                     str(flops), str(c["trig"]), str(c["sqrts"]), in_lanes, fmt_ns(ns),
+                     f"{cycles:,.0f}", f"{flops / cycles:.2f}"])
     return rows
 
 
@@ -376,11 +377,11 @@ def peak_lines(ghz: float) -> list[str]:
         lines.append(f"  - AVX-512 (8 doubles): 16{f', {16 * f} with FMA' if fma else ''}")
     lines.append(f"- at {ghz:.2f} GHz, 1 operation per cycle is {ghz:.2f} Gflop/s. Our kernels run "
                  "their AVX + FMA build when the CPU has both (checked at run time; the portable "
-                 "build otherwise): straight-line scalar code with fused multiply-adds, in which "
-                 "LLVM's SLP vectoriser packs some operations into 2- and 4-lane instructions and "
-                 "the 15 sines and cosines are one 4-lane loop. Its roof is the scalar FMA one, 4, "
-                 "unless operations pack into lanes (16 for AVX2 with FMA). Negations are counted "
-                 "although most fold into subtractions.")
+                 "build otherwise): straight-line code with fused multiply-adds, in which the legs' "
+                 "operations (the 'in lanes' share) are 4-lane AVX instructions, one leg per lane, "
+                 "the rest scalar, and the 15 sines and cosines are one 4-lane loop. Its roof is "
+                 "between the scalar FMA one, 4, and the AVX2 FMA one, 16, by the share in lanes. "
+                 "Negations are counted although most fold into subtractions or lane signs.")
     return lines
 
 
@@ -606,7 +607,8 @@ def main(argv=None) -> int:
     section += [f"Limit: our generated kernels at {ghz:.2f} GHz ({clock_how}; /proc/cpuinfo says "
                 f"{cpuinfo_mhz() or float('nan'):.0f} MHz). Operation counts from the generated "
                 "kernels.rs (KERNEL_COSTS, as `pushrec codegen` prints them); flops = adds + muls "
-                "+ divs + negs, sin/cos and sqrt counted apart (trig = sin and cos calls).", "",
+                "+ divs + negs, sin/cos and sqrt counted apart (trig = sin and cos calls); in lanes = "
+                "the share of them computed four at a time, one leg per lane (AVX).", "",
                 render_md(limits), ""]
     section += peak_lines(ghz) + [""]
     section += ["What each Pinocchio / CasADi entry times:", ""]
