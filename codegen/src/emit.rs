@@ -37,7 +37,7 @@ pub struct KernelReport {
     pub ops: OpCounts,
     /// Lines of formatted code.
     pub lines: usize,
-    /// Of the operations, those computed four at a time, one leg per lane.
+    /// Of the operations, those computed in lanes (four or two legs at a time).
     pub in_lanes: usize,
 }
 
@@ -289,7 +289,7 @@ fn emit_function(graph: &Graph, spec: &KernelSpec, legs: &LegInputs) -> (TokenSt
     }
     let in_lanes = (0..body.lanes.groups.len())
         .filter(|&g| !body.lanes.is_leaf(graph, g))
-        .flat_map(|g| body.lanes.groups[g].nodes)
+        .flat_map(|g| body.lanes.groups[g].nodes.clone())
         .collect::<Vec<_>>();
     let in_lanes = OpCounts::of(graph, in_lanes).total();
     let Body { inputs, mut lets, trig, stored_here, rendered, .. } = body;
@@ -373,13 +373,15 @@ struct LaneValue {
 /// An operand slot of a lane group: the four lanes' operands as one vector.
 enum Slot {
     /// Another group's vector; per lane whether it holds the operand negated.
-    Group(usize, [bool; LANES]),
+    Group(usize, Vec<bool>),
+    /// The left (`false`) or right (`true`) half of a 4-lane group, for a 2-lane one.
+    Half(usize, bool, Vec<bool>),
     /// A node outside the legs, the same in every lane; per lane its sign.
-    Shared(Expr, [bool; LANES]),
+    Shared(Expr, Vec<bool>),
     /// A constant per lane (signs applied).
-    Constant([f64; LANES]),
+    Constant(Vec<f64>),
     /// Anything else: the four operands' values gathered into a vector.
-    Gather([TokenStream; LANES]),
+    Gather(Vec<TokenStream>),
 }
 
 /// The state of one function's emission.
@@ -542,16 +544,17 @@ impl<'a> Body<'a> {
     }
 
     fn emit_group(&mut self, g: usize) {
-        let nodes = self.lanes.groups[g].nodes;
+        let nodes = self.lanes.groups[g].nodes.clone();
         let ident = self.names.unique(&lane_name(self.graph, &nodes));
         if self.lanes.is_leaf(self.graph, g) {
-            let values = nodes.map(|e| self.rendered[&e].tokens.clone());
-            self.lets.push(quote!(let #ident = F4::<F>::new([#(#values),*]);));
+            let values = nodes.iter().map(|e| self.rendered[e].tokens.clone());
+            let ty = lane_type(nodes.len());
+            self.lets.push(quote!(let #ident = #ty::new([#(#values),*]);));
             self.lane_values.insert(g, LaneValue { tokens: quote!(#ident), product: None });
             return;
         }
         let (value, negated) = self.lane_expression(g);
-        self.lanes.groups[g].negated = negated;
+        self.lanes.groups[g].negated = negated.clone();
         let inline = value.product.is_some()
             && nodes.iter().all(|e| self.uses.get(e) == Some(&1) && !self.stored_here.contains_key(e));
         let value = if inline {
@@ -592,7 +595,7 @@ impl<'a> Body<'a> {
     /// The operand slots of group `g`, commutative operands ordered alike in every lane.
     fn slots(&self, g: usize) -> Vec<Slot> {
         let graph = self.graph;
-        let nodes = self.lanes.groups[g].nodes;
+        let nodes = &self.lanes.groups[g].nodes;
         let key = |x: Expr| -> (u8, u64) {
             match (self.lanes.place.get(&x), graph.constant(x)) {
                 (Some(&(h, _)), _) => (0, h as u64),
@@ -601,73 +604,113 @@ impl<'a> Body<'a> {
             }
         };
         let commutative = matches!(graph.node(nodes[0]), Node::Add(..) | Node::Sub(..) | Node::Mul(..));
-        let per_lane: [Vec<(Expr, bool)>; LANES] = nodes.map(|e| {
-            let mut ops = self.lane_operands(e);
-            if commutative {
-                ops.sort_by_key(|&(x, _)| key(x));
+        let per_lane: Vec<Vec<(Expr, bool)>> = nodes
+            .iter()
+            .map(|&e| {
+                let mut ops = self.lane_operands(e);
+                if commutative {
+                    ops.sort_by_key(|&(x, _)| key(x));
+                }
+                ops
+            })
+            .collect();
+        (0..per_lane[0].len()).map(|i| self.slot(per_lane.iter().map(|ops| ops[i]).collect(), &key)).collect()
+    }
+
+    /// One operand slot from each lane's `(operand, negated)`.
+    fn slot(&self, lane: Vec<(Expr, bool)>, key: &dyn Fn(Expr) -> (u8, u64)) -> Slot {
+        let graph = self.graph;
+        let keys: Vec<(u8, u64)> = lane.iter().map(|&(x, _)| key(x)).collect();
+        let same = keys.iter().all(|k| *k == keys[0]);
+        let signs: Vec<bool> = lane.iter().map(|&(_, s)| s).collect();
+        // An operand group lines up when each lane's operand is its own lane
+        // of it (shifted by `offset`: the right half of a 4-lane group).
+        let n = lane.len();
+        let aligned = |h: usize, offset: usize| {
+            lane.iter().enumerate().all(|(l, (x, _))| self.lanes.place[x] == (h, l + offset))
+        };
+        let held = |h: usize, offset: usize| -> Vec<bool> {
+            let held = &self.lanes.groups[h].negated[offset..];
+            signs.iter().zip(held).map(|(s, h)| s != h).collect()
+        };
+        let width = |h: usize| self.lanes.groups[h].nodes.len();
+        match (same, keys[0].0) {
+            (true, 0) if width(keys[0].1 as usize) == n && aligned(keys[0].1 as usize, 0) => {
+                let h = keys[0].1 as usize;
+                Slot::Group(h, held(h, 0))
             }
-            ops
-        });
-        (0..per_lane[0].len())
-            .map(|i| {
-                let lane: [(Expr, bool); LANES] = std::array::from_fn(|l| per_lane[l][i]);
-                let keys = lane.map(|(x, _)| key(x));
-                let same = keys.iter().all(|k| *k == keys[0]);
-                let signs = lane.map(|(_, s)| s);
-                match (same, keys[0].0) {
-                    (true, 0) => {
-                        let h = keys[0].1 as usize;
-                        let held = self.lanes.groups[h].negated;
-                        Slot::Group(h, std::array::from_fn(|l| signs[l] != held[l]))
-                    }
-                    (true, 1) => Slot::Shared(lane[0].0, signs),
-                    (true, _) => Slot::Constant(lane.map(|(x, s)| {
+            (true, 0) if width(keys[0].1 as usize) == LANES && n == 2 => {
+                let h = keys[0].1 as usize;
+                match (aligned(h, 0), aligned(h, 2)) {
+                    (true, _) => Slot::Half(h, false, held(h, 0)),
+                    (_, true) => Slot::Half(h, true, held(h, 2)),
+                    _ => self.gather(&lane),
+                }
+            }
+            (true, 1) => Slot::Shared(lane[0].0, signs),
+            (true, 2) => Slot::Constant(
+                lane.iter()
+                    .map(|&(x, s)| {
                         let c = graph.constant(x).expect("a constant slot");
                         if s {
                             -c
                         } else {
                             c
                         }
-                    })),
-                    (false, _) => Slot::Gather(lane.map(|(x, s)| {
-                        let r = &self.rendered[&x];
-                        let t = &r.tokens;
-                        match (s, r.precedence < ATOM) {
-                            (false, _) => t.clone(),
-                            (true, true) => quote!(-(#t)),
-                            (true, false) => quote!(-#t),
-                        }
-                    })),
-                }
-            })
-            .collect()
+                    })
+                    .collect(),
+            ),
+            _ => self.gather(&lane),
+        }
+    }
+
+    /// The lanes' operands gathered from their scalar values into a vector.
+    fn gather(&self, lane: &[(Expr, bool)]) -> Slot {
+        Slot::Gather(
+            lane.iter()
+                .map(|&(x, s)| {
+                    let r = &self.rendered[&x];
+                    let t = &r.tokens;
+                    match (s, r.precedence < ATOM) {
+                        (false, _) => t.clone(),
+                        (true, true) => quote!(-(#t)),
+                        (true, false) => quote!(-#t),
+                    }
+                })
+                .collect(),
+        )
     }
 
     /// The slot's vector as held (its per-lane signs aside), and those signs.
-    fn slot_vector(&self, slot: &Slot) -> (TokenStream, [bool; LANES]) {
+    fn slot_vector(&self, slot: &Slot, n: usize) -> (TokenStream, Vec<bool>) {
+        let ty = lane_type(n);
         match slot {
-            Slot::Group(h, signs) => (self.lane_values[h].tokens.clone(), *signs),
+            Slot::Group(h, signs) => (self.lane_values[h].tokens.clone(), signs.clone()),
+            Slot::Half(h, right, signs) => {
+                let v = &self.lane_values[h].tokens;
+                let half = if *right { quote!(right) } else { quote!(left) };
+                (quote!(#v.#half()), signs.clone())
+            }
             Slot::Shared(x, signs) => {
                 let t = &self.rendered[x].tokens;
-                (quote!(F4::<F>::splat(#t)), *signs)
+                (quote!(#ty::splat(#t)), signs.clone())
             }
-            Slot::Constant(c) => (lane_constant(*c), [false; LANES]),
-            Slot::Gather(values) => (quote!(F4::<F>::new([#(#values),*])), [false; LANES]),
+            Slot::Constant(c) => (lane_constant(c), vec![false; n]),
+            Slot::Gather(values) => (quote!(#ty::new([#(#values),*])), vec![false; n]),
         }
     }
 
     /// Group `g` as a vector expression, and which lanes it holds negated.
-    fn lane_expression(&self, g: usize) -> (LaneValue, [bool; LANES]) {
+    fn lane_expression(&self, g: usize) -> (LaneValue, Vec<bool>) {
         let slots = self.slots(g);
+        let n = self.lanes.groups[g].nodes.len();
         let node = self.graph.node(self.lanes.groups[g].nodes[0]);
-        let signed =
-            |c: &[f64; LANES], s: &[bool; LANES]| std::array::from_fn(|l| if s[l] { -c[l] } else { c[l] });
-        let plain = |tokens| (LaneValue { tokens, product: None }, [false; LANES]);
+        let plain = |tokens| (LaneValue { tokens, product: None }, vec![false; n]);
         match (node, &slots[..]) {
             (Node::Sqrt(_), [a]) => {
-                let (x, s) = self.slot_vector(a);
-                if s.iter().any(|&n| n) {
-                    let k = lane_constant(signed(&[1.0; LANES], &s));
+                let (x, s) = self.slot_vector(a, n);
+                if s.iter().any(|&m| m) {
+                    let k = lane_constant(&signed(&vec![1.0; n], &s));
                     plain(quote!((#x * #k).sqrt()))
                 } else {
                     plain(quote!(#x.sqrt()))
@@ -675,11 +718,11 @@ impl<'a> Body<'a> {
             }
             (Node::Mul(..), [a, b]) | (Node::Div(..), [a, b]) => {
                 let div = matches!(node, Node::Div(..));
-                let ((x, sx), (y, sy)) = (self.slot_vector(a), self.slot_vector(b));
+                let ((x, sx), (y, sy)) = (self.slot_vector(a, n), self.slot_vector(b, n));
                 let (x, y, negated) = match (a, b) {
-                    (Slot::Constant(c), _) => (lane_constant(signed(c, &sy)), y, [false; LANES]),
-                    (_, Slot::Constant(c)) => (x, lane_constant(signed(c, &sx)), [false; LANES]),
-                    _ => (x, y, std::array::from_fn(|l| sx[l] != sy[l])),
+                    (Slot::Constant(c), _) => (lane_constant(&signed(c, &sy)), y, vec![false; n]),
+                    (_, Slot::Constant(c)) => (x, lane_constant(&signed(c, &sx)), vec![false; n]),
+                    _ => (x, y, sx.iter().zip(&sy).map(|(p, q)| p != q).collect()),
                 };
                 if div {
                     (LaneValue { tokens: quote!(#x / #y), product: None }, negated)
@@ -687,55 +730,68 @@ impl<'a> Body<'a> {
                     (LaneValue { tokens: quote!(#x * #y), product: Some((x, y)) }, negated)
                 }
             }
-            (_, [a, b]) => self.lane_sum(a, b),
+            (_, [a, b]) => self.lane_sum(a, b, n),
             _ => unreachable!("lane groups are sums, products, quotients or roots"),
         }
     }
 
     /// `±x ± y` of two slots.
-    fn lane_sum(&self, a: &Slot, b: &Slot) -> (LaneValue, [bool; LANES]) {
-        let ((x, sx), (y, sy)) = (self.slot_vector(a), self.slot_vector(b));
+    fn lane_sum(&self, a: &Slot, b: &Slot, n: usize) -> (LaneValue, Vec<bool>) {
+        let ((x, sx), (y, sy)) = (self.slot_vector(a, n), self.slot_vector(b, n));
         let product = |s: &Slot| match s {
             Slot::Group(h, _) => self.lane_values[h].product.clone(),
             _ => None,
         };
-        let signed =
-            |c: &[f64; LANES], s: &[bool; LANES]| std::array::from_fn(|l| if s[l] { -c[l] } else { c[l] });
+        let plus = vec![false; n];
         // With a constant, the lanes hold the other slot's sign: `±c + y`.
         let (x, sx, y, sy, pa, pb, negated) = match (a, b) {
             (Slot::Constant(c), _) => {
-                (lane_constant(signed(c, &sy)), [false; LANES], y, [false; LANES], None, product(b), sy)
+                (lane_constant(&signed(c, &sy)), plus.clone(), y, plus, None, product(b), sy)
             }
             (_, Slot::Constant(c)) => {
-                (x, [false; LANES], lane_constant(signed(c, &sx)), [false; LANES], product(a), None, sx)
+                (x, plus.clone(), lane_constant(&signed(c, &sx)), plus, product(a), None, sx)
             }
-            _ => (x, sx, y, sy, product(a), product(b), sx),
+            _ => (x, sx.clone(), y, sy, product(a), product(b), sx),
         };
-        let minus: [bool; LANES] = std::array::from_fn(|l| sx[l] != sy[l]);
+        let minus: Vec<bool> = sx.iter().zip(&sy).map(|(p, q)| p != q).collect();
+        let ty = lane_type(n);
         let tokens = if minus.iter().all(|&m| !m) {
             match (pa, pb) {
-                (_, Some((p, q))) => quote!(F4::<F>::madd(#p, #q, #x)),
-                (Some((p, q)), _) => quote!(F4::<F>::madd(#p, #q, #y)),
+                (_, Some((p, q))) => quote!(#ty::madd(#p, #q, #x)),
+                (Some((p, q)), _) => quote!(#ty::madd(#p, #q, #y)),
                 _ => quote!(#x + #y),
             }
         } else if minus.iter().all(|&m| m) {
             match (pa, pb) {
-                (_, Some((p, q))) => quote!(F4::<F>::madd(-#p, #q, #x)),
-                (Some((p, q)), _) => quote!(F4::<F>::madd(#p, #q, -#y)),
+                (_, Some((p, q))) => quote!(#ty::madd(-#p, #q, #x)),
+                (Some((p, q)), _) => quote!(#ty::madd(#p, #q, -#y)),
                 _ => quote!(#x - #y),
             }
         } else {
-            let k = lane_constant(signed(&[1.0; LANES], &minus));
-            quote!(F4::<F>::madd(#y, #k, #x))
+            let k = lane_constant(&signed(&vec![1.0; n], &minus));
+            quote!(#ty::madd(#y, #k, #x))
         };
         (LaneValue { tokens, product: None }, negated)
+    }
+}
+
+/// `c` with the lanes `negated` negated.
+fn signed(c: &[f64], negated: &[bool]) -> Vec<f64> {
+    c.iter().zip(negated).map(|(&c, &n)| if n { -c } else { c }).collect()
+}
+
+/// The vector type of `n` lanes: `F4::<F>` or `F2::<F>`.
+fn lane_type(n: usize) -> TokenStream {
+    match n {
+        4 => quote!(F4::<F>),
+        _ => quote!(F2::<F>),
     }
 }
 
 /// The name of a group's vector: what its nodes' labels have in common
 /// (`s_haa` for `s_lf_haa`, `s_lh_haa`, …; `p_thigh_x` for `p_lf_thigh_x`, …),
 /// `v` and the first node's number otherwise.
-fn lane_name(graph: &Graph, nodes: &[Expr; LANES]) -> String {
+fn lane_name(graph: &Graph, nodes: &[Expr]) -> String {
     let fallback = format!("v{}", nodes[0].0);
     let labels: Vec<Vec<String>> = nodes
         .iter()
@@ -745,7 +801,7 @@ fn lane_name(graph: &Graph, nodes: &[Expr; LANES]) -> String {
         })
         .map(|l| l.split('_').map(String::from).collect())
         .collect();
-    if labels.len() < LANES || labels.iter().any(|l| l.len() != labels[0].len()) {
+    if labels.len() < nodes.len() || labels.iter().any(|l| l.len() != labels[0].len()) {
         return fallback;
     }
     let common: Vec<&str> = (0..labels[0].len())
@@ -756,19 +812,20 @@ fn lane_name(graph: &Graph, nodes: &[Expr; LANES]) -> String {
     if common.len() + 1 != labels[0].len() {
         return fallback;
     }
-    common.join("_")
+    let side = if nodes.len() == LANES { "" } else { "_pair" };
+    format!("{}{side}", common.join("_"))
 }
 
 /// A vector constant.
-fn lane_constant(c: [f64; LANES]) -> TokenStream {
+fn lane_constant(c: &[f64]) -> TokenStream {
+    let ty = lane_type(c.len());
     if c.iter().all(|&v| v.to_bits() == c[0].to_bits()) {
         let v = literal(c[0]).tokens;
-        return quote!(F4::<F>::splat(#v));
+        return quote!(#ty::splat(#v));
     }
-    let values = c.map(|v| literal(v).tokens);
-    quote!(F4::<F>::new([#(#values),*]))
+    let values = c.iter().map(|&v| literal(v).tokens);
+    quote!(#ty::new([#(#values),*]))
 }
-
 /// Whether any of the nodes `live` is an input read from `array`.
 fn graph_reads(graph: &Graph, live: &[Expr], array: &str) -> bool {
     live.iter().any(|&e| matches!(graph.node(e), Node::Input(n) if graph.inputs[n as usize].array == array))
@@ -940,7 +997,7 @@ fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text
     });
     let n_kernels = kernels.len();
     quote! {
-        use pushrec_codegen::kernels::{madd, F4};
+        use pushrec_codegen::kernels::{madd, F2, F4};
         /// Name of the robot (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name;
         /// The 18 coordinates in q order.
@@ -985,7 +1042,7 @@ const HEADER: &str = r#"// @generated by pushrec-codegen {{ version }} — DO NO
 // Print it with `pushrec codegen --print`.
 //
 // kernel          adds   muls   divs   negs   trig   sqrt  lines  lanes
-// (lanes: operations computed four at a time, one leg per lane)
+// (lanes: operations computed in lanes, four or two legs at a time)
 {% for k in kernels %}// {{ k.name | truncate(length=14, end="") }}{{ k.pad }}{{ k.counts }}
 {% endfor %}"#;
 

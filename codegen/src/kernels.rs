@@ -17,121 +17,137 @@ pub fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Four values, one per leg in leg order: the lanes of the generated kernels'
-/// leg-parallel code, computed lane by lane.
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64 as x86;
+
+/// A vector of lanes, one per leg, for the generated kernels' leg-parallel
+/// code, computed lane by lane.
 ///
-/// `F` is the kernels' build: with `F` (AVX + FMA) the four lanes are one
-/// AVX register and each operation is one instruction. An `F4<true>` exists
-/// only on a CPU with AVX and FMA: that is what its constructors' safety
-/// contract asks, and what makes its operations sound.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
-pub struct F4<const F: bool>([f64; 4]);
+/// `F` is the kernels' build: with `F` (AVX + FMA) the lanes are one vector
+/// register and each operation is one instruction; without, they are scalars.
+/// A vector with `F` exists only on a CPU with AVX and FMA: that is what its
+/// constructors' safety contract asks, and what makes its operations sound.
+macro_rules! lane_vector {
+    ($(#[$doc:meta])* $name:ident, $n:literal, [$($i:literal)*], $reg:ident,
+     $add:ident, $sub:ident, $mul:ident, $div:ident, $fmadd:ident, $sqrt:ident, $xor:ident, $set1:ident) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[repr(C, align(32))]
+        pub struct $name<const F: bool>([f64; $n]);
 
-#[cfg(target_arch = "x86_64")]
-use std::arch::x86_64 as avx;
+        impl<const F: bool> $name<F> {
+            /// The lanes `lanes`.
+            ///
+            /// # Safety
+            /// With `F`, the CPU must have AVX and FMA.
+            #[inline(always)]
+            pub unsafe fn new(lanes: [f64; $n]) -> Self {
+                $name(lanes)
+            }
+            /// The same value in every lane.
+            ///
+            /// # Safety
+            /// With `F`, the CPU must have AVX and FMA.
+            #[inline(always)]
+            pub unsafe fn splat(v: f64) -> Self {
+                $name([v; $n])
+            }
+            /// The lanes.
+            #[inline(always)]
+            pub fn lanes(self) -> [f64; $n] {
+                self.0
+            }
+            /// `a·b + c` lane by lane, fused when `F` (see [`madd`]).
+            #[inline(always)]
+            pub fn madd(a: Self, b: Self, c: Self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if F {
+                    lane_vector!(@register $name, $n, $reg, [a, b, c] => x86::$fmadd(a, b, c));
+                }
+                $name([$(madd::<F>(a.0[$i], b.0[$i], c.0[$i])),*])
+            }
+            /// Square root of each lane.
+            #[inline(always)]
+            pub fn sqrt(self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if F {
+                    let a = self;
+                    lane_vector!(@register $name, $n, $reg, [a] => x86::$sqrt(a));
+                }
+                $name([$(self.0[$i].sqrt()),*])
+            }
+        }
 
-/// The four lanes of a vector and back as an AVX register.
-#[cfg(target_arch = "x86_64")]
-macro_rules! with_avx {
-    ($($a:ident),+ => $op:expr) => {{
-        // SAFETY: `F4<true>` values exist only on CPUs with AVX and FMA (see `F4::new`).
+        impl<const F: bool> std::ops::Neg for $name<F> {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if F {
+                    let a = self;
+                    lane_vector!(@register $name, $n, $reg, [a] => x86::$xor(a, x86::$set1(-0.0)));
+                }
+                $name([$(-self.0[$i]),*])
+            }
+        }
+
+        lane_vector!(@op $name, $n, $reg, [$($i)*], Add, add, +, $add);
+        lane_vector!(@op $name, $n, $reg, [$($i)*], Sub, sub, -, $sub);
+        lane_vector!(@op $name, $n, $reg, [$($i)*], Mul, mul, *, $mul);
+        lane_vector!(@op $name, $n, $reg, [$($i)*], Div, div, /, $div);
+    };
+    // Returns `op` of the vectors `args`, each as one register.
+    (@register $name:ident, $n:literal, $reg:ident, [$($a:ident),+] => $op:expr) => {
+        // SAFETY: a vector with `F` exists only on a CPU with AVX and FMA (see
+        // `new`); `[f64; N]` and the register have the same size, every bit pattern valid.
         #[allow(unused_unsafe)]
-        let r: avx::__m256d = unsafe {
-            $(let $a: avx::__m256d = std::mem::transmute($a.0);)+
-            $op
-        };
-        // SAFETY: `__m256d` and `[f64; 4]` have the same size, every bit pattern valid.
-        return F4(unsafe { std::mem::transmute::<avx::__m256d, [f64; 4]>(r) });
-    }};
-}
-
-impl<const F: bool> F4<F> {
-    /// The four lanes `lanes`.
-    ///
-    /// # Safety
-    /// With `F`, the CPU must have AVX and FMA.
-    #[inline(always)]
-    pub unsafe fn new(lanes: [f64; 4]) -> Self {
-        F4(lanes)
-    }
-    /// The same value in every lane.
-    ///
-    /// # Safety
-    /// With `F`, the CPU must have AVX and FMA.
-    #[inline(always)]
-    pub unsafe fn splat(v: f64) -> Self {
-        F4([v; 4])
-    }
-    /// The four lanes.
-    #[inline(always)]
-    pub fn lanes(self) -> [f64; 4] {
-        self.0
-    }
-    /// `a·b + c` lane by lane, fused when `F` (see [`madd`]).
-    #[inline(always)]
-    pub fn madd(a: Self, b: Self, c: Self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if F {
-            with_avx!(a, b, c => avx::_mm256_fmadd_pd(a, b, c));
+        unsafe {
+            $(let $a = std::mem::transmute::<[f64; $n], x86::$reg>($a.0);)+
+            return $name(std::mem::transmute::<x86::$reg, [f64; $n]>($op));
         }
-        let (a, b, c) = (a.0, b.0, c.0);
-        F4([
-            madd::<F>(a[0], b[0], c[0]),
-            madd::<F>(a[1], b[1], c[1]),
-            madd::<F>(a[2], b[2], c[2]),
-            madd::<F>(a[3], b[3], c[3]),
-        ])
-    }
-    /// Square root of each lane.
-    #[inline(always)]
-    pub fn sqrt(self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if F {
-            let a = self;
-            with_avx!(a => avx::_mm256_sqrt_pd(a));
-        }
-        let a = self.0;
-        F4([a[0].sqrt(), a[1].sqrt(), a[2].sqrt(), a[3].sqrt()])
-    }
-}
-
-/// The arithmetic operators of `F4`, lane by lane.
-macro_rules! lane_op {
-    ($trait:ident, $method:ident, $op:tt, $avx:ident) => {
-        impl<const F: bool> std::ops::$trait for F4<F> {
+    };
+    (@op $name:ident, $n:literal, $reg:ident, [$($i:literal)*], $trait:ident, $method:ident, $op:tt, $intrinsic:ident) => {
+        impl<const F: bool> std::ops::$trait for $name<F> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: Self) -> Self {
                 #[cfg(target_arch = "x86_64")]
                 if F {
                     let (a, b) = (self, o);
-                    with_avx!(a, b => avx::$avx(a, b));
+                    lane_vector!(@register $name, $n, $reg, [a, b] => x86::$intrinsic(a, b));
                 }
-                let (a, b) = (self.0, o.0);
-                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+                $name([$(self.0[$i] $op o.0[$i]),*])
             }
         }
     };
 }
-lane_op!(Add, add, +, _mm256_add_pd);
-lane_op!(Sub, sub, -, _mm256_sub_pd);
-lane_op!(Mul, mul, *, _mm256_mul_pd);
-lane_op!(Div, div, /, _mm256_div_pd);
 
-impl<const F: bool> std::ops::Neg for F4<F> {
-    type Output = Self;
+lane_vector!(
+    /// Four lanes, one per leg in leg order (LF, LH, RH, RF); with `F` one AVX register.
+    F4, 4, [0 1 2 3], __m256d,
+    _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd, _mm256_fmadd_pd, _mm256_sqrt_pd,
+    _mm256_xor_pd, _mm256_set1_pd
+);
+
+impl<const F: bool> F4<F> {
+    /// Lanes 0 and 1: the left legs.
     #[inline(always)]
-    fn neg(self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if F {
-            let a = self;
-            with_avx!(a => avx::_mm256_xor_pd(a, avx::_mm256_set1_pd(-0.0)));
-        }
-        let a = self.0;
-        F4([-a[0], -a[1], -a[2], -a[3]])
+    pub fn left(self) -> F2<F> {
+        F2([self.0[0], self.0[1]])
+    }
+    /// Lanes 2 and 3: the right legs.
+    #[inline(always)]
+    pub fn right(self) -> F2<F> {
+        F2([self.0[2], self.0[3]])
     }
 }
+
+lane_vector!(
+    /// Two lanes, the left legs (LF, LH) or the right legs (RH, RF), for robots
+    /// whose left and right legs differ; with `F` one SSE register.
+    F2, 2, [0 1], __m128d,
+    _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_div_pd, _mm_fmadd_pd, _mm_sqrt_pd, _mm_xor_pd, _mm_set1_pd
+);
 
 /// Generalized positions or velocities, 18.
 pub type State = [f64; NV];
@@ -223,6 +239,6 @@ pub struct KernelCost {
     pub sqrts: usize,
     /// Lines of generated code.
     pub lines: usize,
-    /// Of the operations, those computed four at a time, one leg per lane.
+    /// Of the operations, those computed in lanes (four or two legs at a time).
     pub in_lanes: usize,
 }

@@ -1,28 +1,36 @@
-//! Leg-parallel grouping: the four legs compute the same expressions with
-//! other constants, so each leg's node is grouped with its counterparts in the
-//! other legs and the emitter computes the four at once, one lane per leg
+//! Leg-parallel grouping: the legs compute the same expressions with other
+//! constants, so each leg's node is grouped with its counterparts in the
+//! other legs and the emitter computes them at once, one lane per leg
 //! (superword-level parallelism on the expression graph).
 //!
-//! Nodes are matched by shape: the operation, its operands' shapes, constants
-//! as wildcards, negations and the sign of a difference ignored (each lane
-//! carries its sign, [`Group::negated`]), inputs by their place in the leg.
-//! A leg's nodes of one shape pair with the other legs' in creation order.
-//! Grouping never changes what a lane computes, only which nodes share an
-//! instruction: the emitter reads every operand from its own lane.
+//! Groups grow from the leaves up. The legs' inputs (and their sines and
+//! cosines) form the first groups. A node then joins a group with the nodes
+//! of the other legs that do the same operation on operands of the same
+//! groups, constants and the base's nodes counting as alike (they become a
+//! vector of constants, or a vector gathered from scalars), negations and the
+//! sign of a difference ignored (each lane carries its sign,
+//! [`Group::negated`]). All four legs make a 4-lane group; where the left
+//! and the right legs differ (a URDF whose mirrored frames differ in a
+//! rounding-sized rotation entry), the two left legs and the two right legs
+//! make 2-lane groups. Grouping never changes what a lane computes: the
+//! emitter reads every operand from its own lane.
 
 use crate::sym::{Expr, Graph, Node};
 use std::collections::HashMap;
 
-/// Number of lanes: one per leg.
+/// The most lanes of a group: one per leg.
 pub const LANES: usize = 4;
 
-/// Four nodes, one per leg (lane = leg index), computed together.
+/// The leg sets of 2-lane groups: the left legs (LF, LH) and the right legs (RH, RF).
+const PAIRS: [[usize; 2]; 2] = [[0, 1], [2, 3]];
+
+/// Nodes of different legs (one per lane, legs in increasing order), computed together.
 #[derive(Clone, Debug)]
 pub struct Group {
     /// The node of each lane.
-    pub nodes: [Expr; LANES],
+    pub nodes: Vec<Expr>,
     /// Whether a lane holds the negated value of its node.
-    pub negated: [bool; LANES],
+    pub negated: Vec<bool>,
 }
 
 /// The groups of a kernel and where each node sits in them.
@@ -41,17 +49,17 @@ pub type LegInputs = Vec<Option<(usize, u32)>>;
 /// An operand of a one-leg node, up to its sign.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 enum Operand {
-    /// A node of the same leg, by shape.
-    Leg(u32),
+    /// A node of a group.
+    Group(usize),
     /// Any constant.
     Constant,
     /// A node of the base (or of several legs).
     Shared,
 }
 
-/// A node's shape, up to constants and signs.
+/// What makes nodes of different legs alike.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
-enum Shape {
+enum Key {
     /// A leg input (by its place in the leg), or its sine (1) or cosine (2).
     Leaf(u8, u32),
     /// `±a ± b`, operands sorted.
@@ -109,35 +117,57 @@ fn one_leg(graph: &Graph, live: &[Expr], legs: &LegInputs) -> HashMap<Expr, Opti
     leg_of
 }
 
-/// Groups the nodes `live` (topological order) of the four legs.
+/// Groups the nodes `live` (topological order) of the legs.
 pub fn group(graph: &Graph, live: &[Expr], legs: &LegInputs) -> Lanes {
     let leg_of = one_leg(graph, live, legs);
-    let mut shapes: HashMap<Shape, u32> = HashMap::new();
-    let mut shape_of: HashMap<Expr, u32> = HashMap::new();
-    // Per leg and shape, the nodes in creation order.
-    let mut by_shape: [HashMap<u32, Vec<Expr>>; LANES] = Default::default();
-    let mut order: Vec<u32> = Vec::new();
+    // The legs' users of each node, negations looked through.
+    let mut users: HashMap<Expr, Vec<Expr>> = HashMap::new();
     for &e in live {
-        let Some(leg) = leg_of[&e] else { continue };
-        let Some(shape) = shape(graph, e, legs, &shape_of, &leg_of) else { continue };
-        let next = shapes.len() as u32;
-        let id = *shapes.entry(shape).or_insert(next);
-        shape_of.insert(e, id);
-        let list = by_shape[leg].entry(id).or_default();
-        if list.is_empty() && leg == 0 {
-            order.push(id);
+        if leg_of[&e].is_some() && !matches!(graph.node(e), Node::Neg(_)) {
+            for o in graph.node(e).operands() {
+                users.entry(strip(graph, o).0).or_default().push(e);
+            }
         }
-        list.push(e);
     }
-    let mut groups = Vec::new();
-    for id in order {
-        let lists: [&[Expr]; LANES] =
-            std::array::from_fn(|l| by_shape[l].get(&id).map_or(&[][..], |v| v.as_slice()));
-        let n = lists.iter().map(|v| v.len()).min().unwrap_or(0);
-        groups.extend(
-            (0..n).map(|k| Group { nodes: std::array::from_fn(|l| lists[l][k]), negated: [false; LANES] }),
-        );
+    let mut lanes = Lanes::default();
+    let mut frontier: Vec<Expr> = live.iter().copied().filter(|e| leg_of[e].is_some()).collect();
+    while !frontier.is_empty() {
+        // Per key, each leg's ready nodes in creation order.
+        let mut buckets: HashMap<Key, [Vec<Expr>; LANES]> = HashMap::new();
+        let mut keys_in_order = Vec::new();
+        for &e in &frontier {
+            let (Some(leg), false) = (leg_of[&e], lanes.place.contains_key(&e)) else { continue };
+            let Some(key) = key(graph, e, legs, &lanes, &leg_of) else { continue };
+            let bucket = buckets.entry(key.clone()).or_insert_with(|| {
+                keys_in_order.push(key);
+                Default::default()
+            });
+            if !bucket[leg].contains(&e) {
+                bucket[leg].push(e);
+            }
+        }
+        let before = lanes.groups.len();
+        for key in keys_in_order {
+            let lists = &buckets[&key];
+            // The k-th ready node of each leg in `legs`.
+            let column = |legs: &[usize], k: usize| legs.iter().map(|&l| lists[l][k]).collect::<Vec<_>>();
+            let quads = lists.iter().map(Vec::len).min().unwrap_or(0);
+            (0..quads).for_each(|k| lanes.push(column(&[0, 1, 2, 3], k)));
+            for pair in PAIRS {
+                let n = pair.iter().map(|&l| lists[l].len()).min().unwrap_or(0);
+                (quads..n).for_each(|k| lanes.push(column(&pair, k)));
+            }
+        }
+        let mut next: Vec<Expr> = lanes.groups[before..]
+            .iter()
+            .flat_map(|g| g.nodes.iter().flat_map(|e| users.get(e).into_iter().flatten().copied()))
+            .filter(|u| !lanes.place.contains_key(u))
+            .collect();
+        next.sort();
+        next.dedup();
+        frontier = next;
     }
+    let mut groups = std::mem::take(&mut lanes.groups);
     groups.sort_by_key(|g| g.nodes[0]);
     Lanes::of(groups)
 }
@@ -145,12 +175,20 @@ pub fn group(graph: &Graph, live: &[Expr], legs: &LegInputs) -> Lanes {
 impl Lanes {
     /// The lanes of `groups`.
     pub fn of(groups: Vec<Group>) -> Lanes {
-        let place = groups
-            .iter()
-            .enumerate()
-            .flat_map(|(g, group)| group.nodes.iter().enumerate().map(move |(l, &e)| (e, (g, l))))
-            .collect();
-        Lanes { groups, place }
+        let mut lanes = Lanes::default();
+        for g in groups {
+            lanes.push(g.nodes);
+        }
+        lanes
+    }
+
+    fn push(&mut self, nodes: Vec<Expr>) {
+        let g = self.groups.len();
+        for (l, &e) in nodes.iter().enumerate() {
+            self.place.insert(e, (g, l));
+        }
+        let negated = vec![false; nodes.len()];
+        self.groups.push(Group { nodes, negated });
     }
 
     /// Whether the group computes leaves (inputs, sines and cosines) that are
@@ -160,14 +198,16 @@ impl Lanes {
     }
 }
 
-/// The shape of a one-leg node; `None` for what the lanes do not compute.
-fn shape(
+/// What a one-leg node has in common with its counterparts in the other legs;
+/// `None` while an operand of its leg is in no group, and for what the lanes
+/// do not compute.
+fn key(
     graph: &Graph,
     e: Expr,
     legs: &LegInputs,
-    shape_of: &HashMap<Expr, u32>,
+    lanes: &Lanes,
     leg_of: &HashMap<Expr, Option<usize>>,
-) -> Option<Shape> {
+) -> Option<Key> {
     let operand = |o: Expr| -> Option<Operand> {
         let (o, _) = strip(graph, o);
         if graph.constant(o).is_some() {
@@ -175,7 +215,7 @@ fn shape(
         } else if leg_of[&o].is_none() {
             Some(Operand::Shared)
         } else {
-            shape_of.get(&o).map(|&s| Operand::Leg(s))
+            lanes.place.get(&o).map(|&(g, _)| Operand::Group(g))
         }
     };
     let pair = |a: Expr, b: Expr, sorted: bool| -> Option<[Operand; 2]> {
@@ -186,17 +226,17 @@ fn shape(
         Some(p)
     };
     let leaf = |input: Expr, kind: u8| match graph.node(input) {
-        Node::Input(n) => legs[n as usize].map(|(_, k)| Shape::Leaf(kind, k)),
+        Node::Input(n) => legs[n as usize].map(|(_, k)| Key::Leaf(kind, k)),
         _ => None,
     };
     match graph.node(e) {
         Node::Input(_) => leaf(e, 0),
         Node::Sin(a) => leaf(a, 1),
         Node::Cos(a) => leaf(a, 2),
-        Node::Add(a, b) | Node::Sub(a, b) => pair(a, b, true).map(Shape::Sum),
-        Node::Mul(a, b) => pair(a, b, true).map(Shape::Product),
-        Node::Div(a, b) => pair(a, b, false).map(Shape::Quotient),
-        Node::Sqrt(a) => operand(a).map(Shape::Root),
+        Node::Add(a, b) | Node::Sub(a, b) => pair(a, b, true).map(Key::Sum),
+        Node::Mul(a, b) => pair(a, b, true).map(Key::Product),
+        Node::Div(a, b) => pair(a, b, false).map(Key::Quotient),
+        Node::Sqrt(a) => operand(a).map(Key::Root),
         Node::Neg(_) | Node::Const(_) => None,
     }
 }
