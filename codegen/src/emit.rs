@@ -81,7 +81,12 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
         items.push(tokens);
     }
     let constants = constants(robot, &kernels, toml_text, urdf_text);
-    let file: syn::File = syn::parse2(quote!(#constants #(#items)*)).expect("emitted code parses");
+    // The lane types the code uses (identifiers in the code are lower case).
+    let code: String = items.iter().map(|t| t.to_string()).collect();
+    let lane_types =
+        ["F2", "F4"].into_iter().filter(|t| code.contains(t)).map(|t| Ident::new(t, Span::call_site()));
+    let uses = quote!(use pushrec_codegen::kernels::{madd #(, #lane_types)*};);
+    let file: syn::File = syn::parse2(quote!(#uses #constants #(#items)*)).expect("emitted code parses");
     let body = prettyplease::unparse(&file);
     let header = header(robot, toml_text, urdf_text, &kernels);
     Generated { source: format!("{header}\n{body}"), kernels }
@@ -997,7 +1002,6 @@ fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text
     });
     let n_kernels = kernels.len();
     quote! {
-        use pushrec_codegen::kernels::{madd, F2, F4};
         /// Name of the robot (URDF `<robot name>`).
         pub const ROBOT_NAME: &str = #name;
         /// The 18 coordinates in q order.
