@@ -24,11 +24,12 @@ use std::arch::x86_64 as x86;
 /// code, computed lane by lane.
 ///
 /// `F` is the kernels' build: with `F` (AVX + FMA) the lanes are one vector
-/// register and each operation is one instruction; without, they are scalars.
+/// register and each operation is one instruction; without, each pair of
+/// lanes is one SSE2 register (x86-64's baseline; scalars on other targets).
 /// A vector with `F` exists only on a CPU with AVX and FMA: that is what its
 /// constructors' safety contract asks, and what makes its operations sound.
 macro_rules! lane_vector {
-    ($(#[$doc:meta])* $name:ident, $n:literal, [$($i:literal)*], $reg:ident,
+    ($(#[$doc:meta])* $name:ident, $n:literal, [$($i:literal)*], $reg:ident, $halves:tt,
      $add:ident, $sub:ident, $mul:ident, $div:ident, $fmadd:ident, $sqrt:ident, $xor:ident, $set1:ident) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,17 +64,25 @@ macro_rules! lane_vector {
                 #[cfg(target_arch = "x86_64")]
                 if F {
                     lane_vector!(@register $name, $n, $reg, [a, b, c] => x86::$fmadd(a, b, c));
+                } else {
+                    lane_vector!(@sse2 $halves, $name, [a, b, c] => x86::_mm_add_pd(x86::_mm_mul_pd(a, b), c));
                 }
+                #[allow(unreachable_code)]
                 $name([$(madd::<F>(a.0[$i], b.0[$i], c.0[$i])),*])
             }
             /// Square root of each lane.
             #[inline(always)]
             pub fn sqrt(self) -> Self {
                 #[cfg(target_arch = "x86_64")]
-                if F {
+                {
                     let a = self;
-                    lane_vector!(@register $name, $n, $reg, [a] => x86::$sqrt(a));
+                    if F {
+                        lane_vector!(@register $name, $n, $reg, [a] => x86::$sqrt(a));
+                    } else {
+                        lane_vector!(@sse2 $halves, $name, [a] => x86::_mm_sqrt_pd(a));
+                    }
                 }
+                #[allow(unreachable_code)]
                 $name([$(self.0[$i].sqrt()),*])
             }
         }
@@ -83,18 +92,23 @@ macro_rules! lane_vector {
             #[inline(always)]
             fn neg(self) -> Self {
                 #[cfg(target_arch = "x86_64")]
-                if F {
+                {
                     let a = self;
-                    lane_vector!(@register $name, $n, $reg, [a] => x86::$xor(a, x86::$set1(-0.0)));
+                    if F {
+                        lane_vector!(@register $name, $n, $reg, [a] => x86::$xor(a, x86::$set1(-0.0)));
+                    } else {
+                        lane_vector!(@sse2 $halves, $name, [a] => x86::_mm_xor_pd(a, x86::_mm_set1_pd(-0.0)));
+                    }
                 }
+                #[allow(unreachable_code)]
                 $name([$(-self.0[$i]),*])
             }
         }
 
-        lane_vector!(@op $name, $n, $reg, [$($i)*], Add, add, +, $add);
-        lane_vector!(@op $name, $n, $reg, [$($i)*], Sub, sub, -, $sub);
-        lane_vector!(@op $name, $n, $reg, [$($i)*], Mul, mul, *, $mul);
-        lane_vector!(@op $name, $n, $reg, [$($i)*], Div, div, /, $div);
+        lane_vector!(@op $name, $n, $reg, $halves, [$($i)*], Add, add, +, $add, _mm_add_pd);
+        lane_vector!(@op $name, $n, $reg, $halves, [$($i)*], Sub, sub, -, $sub, _mm_sub_pd);
+        lane_vector!(@op $name, $n, $reg, $halves, [$($i)*], Mul, mul, *, $mul, _mm_mul_pd);
+        lane_vector!(@op $name, $n, $reg, $halves, [$($i)*], Div, div, /, $div, _mm_div_pd);
     };
     // Returns `op` of the vectors `args`, each as one register.
     (@register $name:ident, $n:literal, $reg:ident, [$($a:ident),+] => $op:expr) => {
@@ -106,16 +120,42 @@ macro_rules! lane_vector {
             return $name(std::mem::transmute::<x86::$reg, [f64; $n]>($op));
         }
     };
-    (@op $name:ident, $n:literal, $reg:ident, [$($i:literal)*], $trait:ident, $method:ident, $op:tt, $intrinsic:ident) => {
+    // Returns `op` of each 128-bit half of the vectors `args` (SSE2, in every x86-64 CPU).
+    (@sse2 1, $name:ident, [$($a:ident),+] => $op:expr) => {
+        // SAFETY: SSE2 is part of x86-64's baseline; `[f64; 2]` and `__m128d`
+        // have the same size, every bit pattern valid.
+        #[allow(unused_unsafe)]
+        unsafe {
+            $(let $a = std::mem::transmute::<[f64; 2], x86::__m128d>($a.0);)+
+            return $name(std::mem::transmute::<x86::__m128d, [f64; 2]>($op));
+        }
+    };
+    (@sse2 2, $name:ident, [$($a:ident),+] => $op:expr) => {
+        // SAFETY: as for one half.
+        #[allow(unused_unsafe)]
+        unsafe {
+            $(let $a = std::mem::transmute::<[f64; 4], [x86::__m128d; 2]>($a.0);)+
+            let low = { $(let $a = $a[0];)+ $op };
+            let high = { $(let $a = $a[1];)+ $op };
+            return $name(std::mem::transmute::<[x86::__m128d; 2], [f64; 4]>([low, high]));
+        }
+    };
+    (@op $name:ident, $n:literal, $reg:ident, $halves:tt, [$($i:literal)*], $trait:ident, $method:ident, $op:tt,
+     $intrinsic:ident, $sse2:ident) => {
         impl<const F: bool> std::ops::$trait for $name<F> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: Self) -> Self {
                 #[cfg(target_arch = "x86_64")]
-                if F {
+                {
                     let (a, b) = (self, o);
-                    lane_vector!(@register $name, $n, $reg, [a, b] => x86::$intrinsic(a, b));
+                    if F {
+                        lane_vector!(@register $name, $n, $reg, [a, b] => x86::$intrinsic(a, b));
+                    } else {
+                        lane_vector!(@sse2 $halves, $name, [a, b] => x86::$sse2(a, b));
+                    }
                 }
+                #[allow(unreachable_code)]
                 $name([$(self.0[$i] $op o.0[$i]),*])
             }
         }
@@ -124,7 +164,7 @@ macro_rules! lane_vector {
 
 lane_vector!(
     /// Four lanes, one per leg in leg order (LF, LH, RH, RF); with `F` one AVX register.
-    F4, 4, [0 1 2 3], __m256d,
+    F4, 4, [0 1 2 3], __m256d, 2,
     _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd, _mm256_fmadd_pd, _mm256_sqrt_pd,
     _mm256_xor_pd, _mm256_set1_pd
 );
@@ -145,7 +185,7 @@ impl<const F: bool> F4<F> {
 lane_vector!(
     /// Two lanes, the left legs (LF, LH) or the right legs (RH, RF), for robots
     /// whose left and right legs differ; with `F` one SSE register.
-    F2, 2, [0 1], __m128d,
+    F2, 2, [0 1], __m128d, 1,
     _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_div_pd, _mm_fmadd_pd, _mm_sqrt_pd, _mm_xor_pd, _mm_set1_pd
 );
 
