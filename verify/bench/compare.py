@@ -378,8 +378,8 @@ def peak_lines(ghz: float) -> list[str]:
     lines.append(f"- at {ghz:.2f} GHz, 1 operation per cycle is {ghz:.2f} Gflop/s. Our kernels run "
                  "their AVX + FMA build when the CPU has both (checked at run time; the portable "
                  "build otherwise): straight-line code with fused multiply-adds, in which the legs' "
-                 "operations (the 'in lanes' share) are 4-lane AVX instructions, one leg per lane, "
-                 "the rest scalar, and the 15 sines and cosines are one 4-lane loop. Its roof is "
+                 "operations (the 'in lanes' share) are 4-lane AVX (or 2-lane) instructions, one "
+                 "leg per lane, the rest scalar, and the 15 sines and cosines are one 4-lane loop. Its roof is "
                  "between the scalar FMA one, 4, and the AVX2 FMA one, 16, by the share in lanes. "
                  "Negations are counted although most fold into subtractions or lane signs.")
     return lines
@@ -608,7 +608,8 @@ def main(argv=None) -> int:
                 f"{cpuinfo_mhz() or float('nan'):.0f} MHz). Operation counts from the generated "
                 "kernels.rs (KERNEL_COSTS, as `pushrec codegen` prints them); flops = adds + muls "
                 "+ divs + negs, sin/cos and sqrt counted apart (trig = sin and cos calls); in lanes = "
-                "the share of them computed four at a time, one leg per lane (AVX).", "",
+                "the share of them computed in leg-parallel lanes (four or two legs per "
+                "instruction).", "",
                 render_md(limits), ""]
     section += peak_lines(ghz) + [""]
     section += ["What each Pinocchio / CasADi entry times:", ""]
