@@ -282,3 +282,62 @@ pub struct KernelCost {
     /// Of the operations, those computed in lanes (four or two legs at a time).
     pub in_lanes: usize,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Values with mixed signs and magnitudes, positive where a square root is taken.
+    fn samples() -> Vec<[f64; 4]> {
+        let mut s = 0x2545_f491_4f6c_dd1d_u64;
+        (0..200)
+            .map(|_| {
+                std::array::from_fn(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3)
+                })
+            })
+            .collect()
+    }
+
+    /// Every operation of `F4<F>` and `F2<F>` equals the scalar one, lane by lane.
+    fn lanes_match_scalars<const F: bool>() {
+        let s = samples();
+        for w in s.windows(3) {
+            let (a, b, c) = (w[0], w[1], w[2]);
+            // SAFETY: callers run `F = true` only on a CPU with AVX and FMA.
+            let (x, y, z) = unsafe { (F4::<F>::new(a), F4::<F>::new(b), F4::<F>::new(c)) };
+            let each = |f: &dyn Fn(f64, f64, f64) -> f64| -> [f64; 4] {
+                std::array::from_fn(|i| f(a[i], b[i], c[i]))
+            };
+            assert_eq!((x + y).lanes(), each(&|a, b, _| a + b));
+            assert_eq!((x - y).lanes(), each(&|a, b, _| a - b));
+            assert_eq!((x * y).lanes(), each(&|a, b, _| a * b));
+            assert_eq!((x / y).lanes(), each(&|a, b, _| a / b));
+            assert_eq!((-x).lanes(), each(&|a, _, _| -a));
+            assert_eq!((x * x).sqrt().lanes(), each(&|a, _, _| (a * a).sqrt()));
+            assert_eq!(F4::madd(x, y, z).lanes(), each(&|a, b, c| madd::<F>(a, b, c)));
+            let (l, r) = (x.left() * y.left(), F2::madd(x.right(), y.right(), z.right()));
+            assert_eq!(l.lanes(), [a[0] * b[0], a[1] * b[1]]);
+            assert_eq!(r.lanes(), [madd::<F>(a[2], b[2], c[2]), madd::<F>(a[3], b[3], c[3])]);
+            // SAFETY: as above.
+            let k = unsafe { F2::<F>::splat(c[0]) };
+            assert_eq!((-(l - k)).lanes(), [-(a[0] * b[0] - c[0]), -(a[1] * b[1] - c[0])]);
+        }
+    }
+
+    #[test]
+    fn portable_lanes_match_scalars() {
+        lanes_match_scalars::<false>();
+    }
+
+    #[test]
+    fn avx_lanes_match_scalars() {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
+            lanes_match_scalars::<true>();
+        }
+    }
+}
