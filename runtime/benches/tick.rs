@@ -43,23 +43,37 @@ fn percentile(sorted: &[u64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize] as f64 * 1e-3
 }
 
-/// Latency of `TICKS` ticks (µs: p50, p99, max), allocations per tick, and the QP time (µs: p50, p99).
-fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 3], f64, [f64; 2]) {
+/// Latency of `TICKS` ticks (µs: p50, p99, max, and the p99 over the states of
+/// each state's fastest pass), allocations per tick, and the QP time (µs: p50, p99).
+///
+/// The inputs are cycled, so every state is ticked about `TICKS / inputs.len()`
+/// times; its fastest pass is its own cost with the machine's interruptions
+/// mostly removed, and the p99 of those separates the states' cost from noise.
+fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 4], f64, [f64; 2]) {
     let mut latency = Vec::with_capacity(TICKS);
     let mut qp = Vec::with_capacity(TICKS);
+    let mut fastest = vec![u64::MAX; inputs.len()];
     c.tick(&inputs[0]);
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for k in 0..TICKS {
         let started = Instant::now();
         let out = c.tick(&inputs[k % inputs.len()]);
-        latency.push(started.elapsed().as_nanos() as u64);
+        let ns = started.elapsed().as_nanos() as u64;
+        latency.push(ns);
+        fastest[k % inputs.len()] = fastest[k % inputs.len()].min(ns);
         qp.push(out.diagnostics.qp_time_ns);
     }
     let allocations = (ALLOCATIONS.load(Ordering::Relaxed) - before) as f64 / TICKS as f64;
     latency.sort_unstable();
     qp.sort_unstable();
+    fastest.sort_unstable();
     (
-        [percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0)],
+        [
+            percentile(&latency, 0.5),
+            percentile(&latency, 0.99),
+            percentile(&latency, 1.0),
+            percentile(&fastest, 0.99),
+        ],
         allocations,
         [percentile(&qp, 0.5), percentile(&qp, 0.99)],
     )
@@ -85,8 +99,9 @@ fn main() {
     let robot = pushrec_generated::built_robot().expect("robot");
     let mut md = String::from("# Control tick latency\n\n");
     let _ = writeln!(md, "{TICKS} ticks on the 8000 states of a case A run (push 250 N), cycled. Times in µs; the machine is shared, so compare rows, not runs.\n");
-    let _ = writeln!(md, "| law | backend | p50 | p99 | max | allocations / tick | kernels (median) | QP (median) | QP (p99) | assembly + torques (p50 − kernels − QP) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "p99 of fastest: the p99 over the states of each state's fastest of its passes (the states' own cost, most machine noise removed).\n");
+    let _ = writeln!(md, "| law | backend | p50 | p99 | p99 of fastest | max | allocations / tick | kernels (median) | QP (median) | QP (p99) | assembly + torques (p50 − kernels − QP) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
         let mut s = base.clone();
         s.control.torque_law = law;
@@ -95,9 +110,9 @@ fn main() {
         for backend in [Backend::Dense, Backend::Clarabel] {
             s.control.backend = backend;
             let mut c = Controller::new(s.controller_settings(&robot).expect("limits"), Generated, [0.0; 12]);
-            let ([p50, p99, max], allocations, [qp, qp99]) = measure(&mut c, &inputs);
+            let ([p50, p99, max, fastest99], allocations, [qp, qp99]) = measure(&mut c, &inputs);
             let line = format!(
-                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {qp99:.2} | {:.2} |",
+                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {fastest99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {qp99:.2} | {:.2} |",
                 (p50 - kernels - qp).max(0.0)
             );
             println!("{line}");
