@@ -240,3 +240,63 @@ fn key(
         Node::Neg(_) | Node::Const(_) => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Scalar;
+
+    /// Per leg `k_l · sin q_l + (x − j_l) · cos q_l`, the base input `x`
+    /// shared; `extra` adds `1e-12 · q_l` to the legs it names (as a URDF
+    /// rounding would). Returns the graph, all its nodes and the leg inputs.
+    fn legs_graph(extra: &[usize]) -> (Graph, Vec<Expr>, LegInputs) {
+        Graph::begin();
+        let x = Graph::input("x", "q", &[0]);
+        for l in 0..LANES {
+            let q = Graph::input(&format!("q{l}"), "q", &[1 + l]);
+            let (k, j) = (Expr::from_f64(0.1 + l as f64), Expr::from_f64(0.3 * (l as f64 - 1.5)));
+            let y = k * q.sin() + (x - j) * q.cos();
+            if extra.contains(&l) {
+                let _ = y + Expr::from_f64(1e-12) * q;
+            }
+        }
+        let graph = Graph::take();
+        let live = (0..graph.nodes.len() as u32).map(Expr).collect();
+        // Input 0 is the base's `x`, input 1 + l leg l's angle.
+        let legs = (0..=LANES).map(|n| (n > 0).then(|| (n - 1, 0))).collect();
+        (graph, live, legs)
+    }
+
+    /// Each group holds one node per lane, of its own leg, all the same operation.
+    fn assert_well_formed(graph: &Graph, lanes: &Lanes, leg_of: &HashMap<Expr, Option<usize>>) {
+        for g in &lanes.groups {
+            let legs: Vec<usize> = g.nodes.iter().map(|e| leg_of[e].expect("a leg's node")).collect();
+            assert!(legs == [0, 1, 2, 3] || legs == [0, 1] || legs == [2, 3], "lanes {legs:?}");
+            let kind = |e: &Expr| std::mem::discriminant(&graph.node(*e));
+            let sum = |e: &Expr| matches!(graph.node(*e), Node::Add(..) | Node::Sub(..));
+            assert!(g.nodes.iter().all(|e| kind(e) == kind(&g.nodes[0]) || (sum(e) && sum(&g.nodes[0]))));
+        }
+    }
+
+    #[test]
+    fn alike_legs_make_four_lane_groups_of_every_operation() {
+        let (graph, live, legs) = legs_graph(&[]);
+        let lanes = group(&graph, &live, &legs);
+        let leg_of = one_leg(&graph, &live, &legs);
+        assert_well_formed(&graph, &lanes, &leg_of);
+        assert!(lanes.groups.iter().all(|g| g.nodes.len() == LANES));
+        let ops = |e: &Expr| !matches!(graph.node(*e), Node::Const(_) | Node::Neg(_));
+        let leg_nodes = live.iter().filter(|e| leg_of[e].is_some() && ops(e)).count();
+        assert_eq!(lanes.place.len(), leg_nodes, "every leg node in a group");
+    }
+
+    #[test]
+    fn left_and_right_legs_that_differ_make_two_lane_groups() {
+        let (graph, live, legs) = legs_graph(&[0, 1]);
+        let lanes = group(&graph, &live, &legs);
+        assert_well_formed(&graph, &lanes, &one_leg(&graph, &live, &legs));
+        let pairs = lanes.groups.iter().filter(|g| g.nodes.len() == 2).count();
+        assert!(pairs >= 2, "the extra term and its sum pair the left legs: {pairs} pairs");
+        assert!(lanes.groups.iter().any(|g| g.nodes.len() == LANES), "the common part stays 4-lane");
+    }
+}
