@@ -418,16 +418,14 @@ impl<'a> Body<'a> {
     fn dependencies(&self, item: Item) -> Vec<Item> {
         let nodes = match item {
             Item::Node(e) => vec![e],
+            // A leaf group gathers its nodes' scalars.
+            Item::Group(g) if self.lanes.is_leaf(self.graph, g) => {
+                return self.lanes.groups[g].nodes.iter().map(|&e| Item::Node(e)).collect();
+            }
             Item::Group(g) => self.lanes.groups[g].nodes.to_vec(),
         };
         let mut deps = Vec::new();
         for e in nodes {
-            if let Item::Group(g) = item {
-                if self.lanes.is_leaf(self.graph, g) {
-                    deps.push(Item::Node(e));
-                    continue;
-                }
-            }
             for o in self.graph.node(e).operands() {
                 deps.push(self.item(o));
                 let (x, _) = lanes::strip(self.graph, o);
@@ -537,15 +535,20 @@ impl<'a> Body<'a> {
             _ => {
                 let value = r.tokens;
                 self.lets.push(quote!(let #ident = #value;));
-                // Stored as soon as computed: shorter live ranges, less spill code.
-                for o in self.stored_here.remove(&e).unwrap_or_default() {
-                    let target = &o.target;
-                    self.lets.push(quote!(#target = #ident;));
-                }
+                self.store(e, &quote!(#ident));
             }
         }
         self.rendered
             .insert(e, Rendered { tokens: quote!(#ident), precedence: ATOM, size: 0, product: None });
+    }
+
+    /// Stores `value` into the outputs of `e`, as soon as it is computed:
+    /// shorter live ranges, less spill code.
+    fn store(&mut self, e: Expr, value: &TokenStream) {
+        for o in self.stored_here.remove(&e).unwrap_or_default() {
+            let target = &o.target;
+            self.lets.push(quote!(#target = #value;));
+        }
     }
 
     fn emit_group(&mut self, g: usize) {
@@ -575,10 +578,7 @@ impl<'a> Body<'a> {
             let v = &value.tokens;
             let tokens = if negated[l] { quote!(-#v.lanes()[#lane]) } else { quote!(#v.lanes()[#lane]) };
             let precedence = if negated[l] { UNARY } else { ATOM };
-            for o in self.stored_here.remove(&e).unwrap_or_default() {
-                let target = &o.target;
-                self.lets.push(quote!(#target = #tokens;));
-            }
+            self.store(e, &tokens);
             self.rendered.insert(e, Rendered { tokens, precedence, size: 0, product: None });
         }
         self.lane_values.insert(g, value);
@@ -653,37 +653,26 @@ impl<'a> Body<'a> {
                 }
             }
             (true, 1) => Slot::Shared(lane[0].0, signs),
-            (true, 2) => Slot::Constant(
-                lane.iter()
-                    .map(|&(x, s)| {
-                        let c = graph.constant(x).expect("a constant slot");
-                        if s {
-                            -c
-                        } else {
-                            c
-                        }
-                    })
-                    .collect(),
-            ),
+            (true, 2) => {
+                let c: Vec<f64> =
+                    lane.iter().map(|&(x, _)| graph.constant(x).expect("a constant slot")).collect();
+                Slot::Constant(signed(&c, &signs))
+            }
             _ => self.gather(&lane),
         }
     }
 
     /// The lanes' operands gathered from their scalar values into a vector.
     fn gather(&self, lane: &[(Expr, bool)]) -> Slot {
-        Slot::Gather(
-            lane.iter()
-                .map(|&(x, s)| {
-                    let r = &self.rendered[&x];
-                    let t = &r.tokens;
-                    match (s, r.precedence < ATOM) {
-                        (false, _) => t.clone(),
-                        (true, true) => quote!(-(#t)),
-                        (true, false) => quote!(-#t),
-                    }
-                })
-                .collect(),
-        )
+        let value = |&(x, s): &(Expr, bool)| {
+            let r = &self.rendered[&x];
+            if s {
+                negated(r)
+            } else {
+                r.tokens.clone()
+            }
+        };
+        Slot::Gather(lane.iter().map(value).collect())
     }
 
     /// The slot's vector as held (its per-lane signs aside), and those signs.
@@ -921,19 +910,10 @@ fn render(graph: &Graph, e: Expr, done: &HashMap<Expr, Rendered>) -> Rendered {
 /// `a ± b` as `madd::<F>(x, y, ±b)` (or `madd::<F>(±x, y, a)`) when `a` (or `b`)
 /// is a product `x·y` written inline.
 fn fused(a: Expr, b: Expr, minus: bool, done: &HashMap<Expr, Rendered>) -> Option<Rendered> {
-    let negated = |e: Expr| {
-        let r = &done[&e];
-        let t = &r.tokens;
-        if r.precedence < ATOM {
-            quote!(-(#t))
-        } else {
-            quote!(-#t)
-        }
-    };
     let (ra, rb) = (&done[&a], &done[&b]);
     let size = ra.size + rb.size + 1;
     let tokens = if let Some((x, y)) = &ra.product {
-        let c = if minus { negated(b) } else { rb.tokens.clone() };
+        let c = if minus { negated(rb) } else { rb.tokens.clone() };
         quote!(madd::<F>(#x, #y, #c))
     } else if let Some((x, y)) = &rb.product {
         let c = &ra.tokens;
@@ -943,6 +923,16 @@ fn fused(a: Expr, b: Expr, minus: bool, done: &HashMap<Expr, Rendered>) -> Optio
         return None;
     };
     Some(Rendered { tokens, precedence: ATOM, size, product: None })
+}
+
+/// `−r`, in brackets where `r` binds less tightly than a negation.
+fn negated(r: &Rendered) -> TokenStream {
+    let t = &r.tokens;
+    if r.precedence < ATOM {
+        quote!(-(#t))
+    } else {
+        quote!(-#t)
+    }
 }
 
 fn negated_tokens(t: &TokenStream) -> TokenStream {

@@ -136,15 +136,14 @@ pub fn group(graph: &Graph, live: &[Expr], legs: &LegInputs) -> Lanes {
         let mut buckets: HashMap<Key, [Vec<Expr>; LANES]> = HashMap::new();
         let mut keys_in_order = Vec::new();
         for &e in &frontier {
-            let (Some(leg), false) = (leg_of[&e], lanes.place.contains_key(&e)) else { continue };
+            // The frontier holds unplaced leg nodes, each once.
+            let Some(leg) = leg_of[&e] else { continue };
             let Some(key) = key(graph, e, legs, &lanes, &leg_of) else { continue };
             let bucket = buckets.entry(key.clone()).or_insert_with(|| {
                 keys_in_order.push(key);
                 Default::default()
             });
-            if !bucket[leg].contains(&e) {
-                bucket[leg].push(e);
-            }
+            bucket[leg].push(e);
         }
         let before = lanes.groups.len();
         for key in keys_in_order {
