@@ -56,11 +56,12 @@ fn measure(c: &mut Controller<Generated>, inputs: &[TickInput]) -> ([f64; 4], f6
     c.tick(&inputs[0]);
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for k in 0..TICKS {
+        let state = k % inputs.len();
         let started = Instant::now();
-        let out = c.tick(&inputs[k % inputs.len()]);
+        let out = c.tick(&inputs[state]);
         let ns = started.elapsed().as_nanos() as u64;
         latency.push(ns);
-        fastest[k % inputs.len()] = fastest[k % inputs.len()].min(ns);
+        fastest[state] = fastest[state].min(ns);
         qp.push(out.diagnostics.qp_time_ns);
     }
     let allocations = (ALLOCATIONS.load(Ordering::Relaxed) - before) as f64 / TICKS as f64;

@@ -379,8 +379,9 @@ def peak_lines(ghz: float) -> list[str]:
                  "their AVX + FMA build when the CPU has both (checked at run time; the portable "
                  "build otherwise): straight-line code with fused multiply-adds, in which the legs' "
                  "operations (the 'in lanes' share) are 4-lane AVX (or 2-lane) instructions, one "
-                 "leg per lane, the rest scalar, and the 15 sines and cosines are one 4-lane loop. Its roof is "
-                 "between the scalar FMA one, 4, and the AVX2 FMA one, 16, by the share in lanes. "
+                 "leg per lane, the rest scalar, and the 15 sines and cosines are one 4-lane loop. "
+                 "Its roof is between the scalar FMA one, 4, and the AVX2 FMA one, 16, by the "
+                 "share in lanes. "
                  "Negations are counted although most fold into subtractions or lane signs.")
     return lines
 
