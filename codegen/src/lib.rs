@@ -21,6 +21,7 @@ pub mod linalg;
 #[cfg(feature = "load")]
 pub mod load;
 pub mod model;
+pub mod reach;
 pub mod reference;
 pub mod robot;
 pub mod scalar;
