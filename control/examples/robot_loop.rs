@@ -6,8 +6,10 @@
 //! here a stand-in swings the base 2 cm along x.
 
 use nalgebra::Matrix3;
+use pushrec_control::limits::{JOINT_LIMIT_MARGIN, LIMIT_RATE, REACH_MARGIN};
 use pushrec_control::{
-    torque_limits, Backend, Controller, ControllerSettings, StabilityModel, StateBounds, TickInput, TorqueLaw,
+    torque_limits, Backend, Controller, ControllerSettings, LimitRows, StabilityModel, StateBounds,
+    TickInput, TorqueLaw, LEG_CONDITION_MAX,
 };
 use pushrec_generated::{built_robot, Generated, Kernels, FLAT_GROUND};
 
@@ -28,6 +30,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         torque_limits: torque_limits(&robot)?, // from the URDF's <limit effort>
         total_mass: robot.model.total_mass(),
         state_bounds: StateBounds::for_robot(&robot), // joint ranges from the URDF
+        // knees kept 10 mm short of full extension, joints 0.05 rad inside their URDF ranges
+        limits: LimitRows::for_robot(&robot, REACH_MARGIN, JOINT_LIMIT_MARGIN, LIMIT_RATE),
+        max_leg_condition: LEG_CONDITION_MAX,
     };
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
 

@@ -12,22 +12,25 @@
 
 #![warn(missing_docs)]
 
+pub mod limits;
 pub mod qp_rows;
 pub mod reduced;
 mod settings;
 
+use limits::LimitRowData;
+pub use limits::{KneeLimit, LimitRows};
 use nalgebra::{Matrix3, SVector, Vector3};
 use pushrec_codegen::model::EDGES;
 use pushrec_codegen::{KernelOutputs, Kernels};
 #[cfg(feature = "clarabel")]
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
 use pushrec_qp::{DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus};
-use qp_rows::{RowData, RowGroups, ELASTIC_ROWS, FRICTION, ROWS, STABILITY, TORQUE};
+use qp_rows::{RowData, RowGroups, ELASTIC_ROWS, FRICTION, LIMITS, ROWS, SOFT_ROWS, STABILITY, TORQUE};
 use reduced::{Affine12, Reduced};
 pub use settings::{
     torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
     BASE_ANGULAR_RATE_MAX, BASE_SPEED_MAX, BASE_TILT_MAX, BASE_XY_MAX, BASE_YAW_MAX, BASE_Z_MAX,
-    JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX,
+    JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX, LEG_CONDITION_MAX,
 };
 use std::time::Instant;
 
@@ -96,6 +99,19 @@ pub enum TickError {
     /// A leg's 3×3 Jacobian is singular (stretched or folded leg).
     #[error("leg {0} is at a singular configuration")]
     SingularLeg(usize),
+    /// A leg's 3×3 foot Jacobian is too close to singular: its condition number
+    /// passes [`ControllerSettings::max_leg_condition`] (a nearly stretched or folded leg).
+    #[error(
+        "leg {leg} is nearly singular: its foot Jacobian's condition number {condition:.0} passes {limit:.0}"
+    )]
+    IllConditionedLeg {
+        /// The leg, conventions' order (0 = LF, 1 = LH, 2 = RH, 3 = RF).
+        leg: usize,
+        /// Its condition number `σ_max / σ_min`.
+        condition: f64,
+        /// The limit it passed.
+        limit: f64,
+    },
     /// The feet do not span the base wrench (degenerate support).
     #[error("the support is degenerate")]
     DegenerateSupport,
@@ -126,6 +142,12 @@ pub struct Diagnostics {
     /// Largest slack the elastic QP gave a friction row (pyramid and
     /// `f_n ≥ f_min`), N; 0 unless [`Fallback::Elastic`].
     pub friction_slack: f64,
+    /// Largest slack the elastic QP gave a position-limit row (knee or joint
+    /// range, see [`limits`]), rad/s²; 0 unless [`Fallback::Elastic`].
+    pub limit_slack: f64,
+    /// Least singular value of each leg's 3×3 foot Jacobian (joint rates to
+    /// foot velocity), m/rad, leg order; 0 where the state was refused before the kernels ran.
+    pub leg_sigma_min: [f64; 4],
 }
 
 /// Names of the 18 coordinates of `q` in the conventions' order (base, then legs LF, LH, RH, RF).
@@ -173,12 +195,12 @@ impl<const N: usize, const M: usize> Stage<N, M> {
 }
 
 /// QP solvers sized for the two problem shapes: the plain QP and its elastic
-/// form (24 more variables, one slack per stability and friction row).
+/// form (52 more variables, one slack per stability, friction and position-limit row).
 enum Solvers {
     /// Paper and consistent laws: 6 variables (β̈).
-    Base(Stage<6, ROWS>, Stage<30, ELASTIC_ROWS>),
+    Base(Stage<6, ROWS>, Stage<{ 6 + SOFT_ROWS }, ELASTIC_ROWS>),
     /// Optimal law: β̈ and 6 internal-force coordinates.
-    Internal(Stage<12, ROWS>, Stage<36, ELASTIC_ROWS>),
+    Internal(Stage<12, ROWS>, Stage<{ 12 + SOFT_ROWS }, ELASTIC_ROWS>),
 }
 
 /// The push-recovery controller over kernels `K`.
@@ -188,6 +210,8 @@ pub struct Controller<K: Kernels> {
     outputs: Box<KernelOutputs>,
     reduced: Box<Reduced>,
     solvers: Solvers,
+    /// The position-limit rows of the tick (workspace).
+    limit_rows: Box<LimitRowData>,
     safe_tau: [f64; 12],
     /// `β̈` applied on the last tick that was not refused, for the elastic QP's continuity term.
     last_acc: [f64; 6],
@@ -203,7 +227,8 @@ impl<K: Kernels> Controller<K> {
             (_, backend) => Solvers::Base(Stage::new(backend), Stage::new(backend)),
         };
         let (outputs, reduced) = (Box::default(), Box::new(Reduced::zeros()));
-        Controller { settings, kernels, outputs, reduced, solvers, safe_tau, last_acc: [0.0; 6] }
+        let limit_rows = Box::new(LimitRowData::off());
+        Controller { settings, kernels, outputs, reduced, solvers, limit_rows, safe_tau, last_acc: [0.0; 6] }
     }
 
     /// Replaces the torques returned for an unusable state.
@@ -231,6 +256,12 @@ impl<K: Kernels> Controller<K> {
     }
 
     fn refuse(&self, error: TickError) -> TickOutput {
+        let leg_sigma_min = match error {
+            TickError::SingularLeg(_)
+            | TickError::IllConditionedLeg { .. }
+            | TickError::DegenerateSupport => leg_singular_values(&self.outputs).map(|s| s[0]),
+            _ => [0.0; 4],
+        };
         let diagnostics = Diagnostics {
             acc_desired: [0.0; 6],
             acc_admissible: [0.0; 6],
@@ -242,6 +273,8 @@ impl<K: Kernels> Controller<K> {
             qp_time_ns: 0,
             stability_slack: 0.0,
             friction_slack: 0.0,
+            limit_slack: 0.0,
+            leg_sigma_min,
         };
         TickOutput { tau: clamp_torques(&self.safe_tau, &self.settings.torque_limits), diagnostics }
     }
@@ -253,6 +286,9 @@ impl<K: Kernels> Controller<K> {
         check_bounds(&self.settings.state_bounds, input)?;
         self.kernels.all(&input.q, &input.qd, &input.ground_normals(), &mut self.outputs);
         check_legs(&self.outputs)?;
+        let singular_values = leg_singular_values(&self.outputs);
+        check_conditioning(&singular_values, self.settings.max_leg_condition)?;
+        self.settings.limits.write(&self.outputs, &input.q, &input.qd, &mut self.limit_rows);
         self.reduced.update(&self.outputs);
         let reduced = &*self.reduced;
         let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
@@ -263,6 +299,7 @@ impl<K: Kernels> Controller<K> {
             input,
             acc_desired: &acc_desired,
             edges: &edges,
+            limits: &self.limit_rows,
             last_acc: &self.last_acc,
         };
         let started = Instant::now();
@@ -294,6 +331,8 @@ impl<K: Kernels> Controller<K> {
             qp_time_ns,
             stability_slack: solved.slack[0],
             friction_slack: solved.slack[1],
+            limit_slack: solved.slack[2],
+            leg_sigma_min: singular_values.map(|s| s[0]),
         };
         Ok(TickOutput { tau: solved.tau, diagnostics })
     }
@@ -369,6 +408,30 @@ fn check_legs(k: &KernelOutputs) -> Result<(), TickError> {
     Ok(())
 }
 
+/// Singular values of each leg's 3×3 foot Jacobian, ascending, m/rad (the
+/// square roots of the eigenvalues of `J_Lᵀ J_L`, closed form).
+fn leg_singular_values(k: &KernelOutputs) -> [[f64; 3]; 4] {
+    std::array::from_fn(|leg| {
+        let jl = Matrix3::from_fn(|r, c| k.foot_jacobian[3 * leg + r][6 + 3 * leg + c]);
+        let gram = jl.transpose() * jl;
+        let eigen = pushrec_codegen::spatial::symmetric_eigenvalues(&std::array::from_fn(|r| {
+            std::array::from_fn(|c| gram[(r, c)])
+        }));
+        eigen.map(|e| e.max(0.0).sqrt())
+    })
+}
+
+/// Refuses a state where a leg's foot Jacobian has a condition number above `limit`.
+fn check_conditioning(singular_values: &[[f64; 3]; 4], limit: f64) -> Result<(), TickError> {
+    for (leg, s) in singular_values.iter().enumerate() {
+        let condition = s[2] / s[0];
+        if condition.is_nan() || condition > limit {
+            return Err(TickError::IllConditionedLeg { leg, condition, limit });
+        }
+    }
+    Ok(())
+}
+
 /// Point-mass tumbling rows: all mass at the base origin, accelerating with the base.
 pub fn zmp_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64) -> ([[f64; 6]; 4], [f64; 4]) {
     let p = Vector3::new(q[0], q[1], q[2]);
@@ -413,8 +476,9 @@ struct Solved {
     tau: [f64; 12],
     info: QpInfo,
     fallback: Fallback,
-    /// Largest slack of a stability and of a friction row (elastic QP), N·m and N.
-    slack: [f64; 2],
+    /// Largest slack of a stability, a friction and a position-limit row
+    /// (elastic QP), N·m, N and rad/s².
+    slack: [f64; 3],
 }
 
 trait AsAffine<const N: usize> {
@@ -439,6 +503,8 @@ struct QpContext<'a> {
     input: &'a TickInput,
     acc_desired: &'a [f64; 6],
     edges: &'a ([[f64; 6]; 4], [f64; 4]),
+    /// Position-limit rows.
+    limits: &'a LimitRowData,
     /// `β̈` applied on the previous tick (zero before the first).
     last_acc: &'a [f64; 6],
 }
@@ -465,7 +531,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     forces: &A,
     torques: &A,
 ) -> Solved {
-    let QpContext { settings: s, input, acc_desired, edges, last_acc } = *context;
+    let QpContext { settings: s, input, acc_desired, edges, limits, last_acc } = *context;
     let (forces, torques) = (forces.as_n(), torques.as_n());
     let data = RowData {
         edges: (&edges.0, &edges.1),
@@ -474,6 +540,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
         frames: &input.contact_frames,
         mu_pyramid: s.mu / std::f64::consts::SQRT_2,
         min_normal_force: s.min_normal_force,
+        limits,
         torques: &torques,
         torque_limits: &s.torque_limits,
     };
@@ -483,7 +550,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
         RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
     qp_rows::write_rows(problem, &data, groups);
     let mut x = [0.0; N];
-    let (mut info, mut fallback, mut slack) = (plain.solver.solve(problem, &mut x), Fallback::None, [0.0; 2]);
+    let (mut info, mut fallback, mut slack) = (plain.solver.solve(problem, &mut x), Fallback::None, [0.0; 3]);
     let mut tau_v = torques.at(&SVector::from(x));
     if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
         qp_rows::write_elastic(problem, &mut elastic.problem);
@@ -494,9 +561,9 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
         tau_v = torques.at(&SVector::from(x));
         fallback = Fallback::Elastic;
         let largest = |rows: std::ops::Range<usize>| rows.map(|r| xe[N + r - STABILITY]).fold(0.0, f64::max);
-        slack = [largest(STABILITY..FRICTION), largest(FRICTION..TORQUE)];
+        slack = [largest(STABILITY..FRICTION), largest(FRICTION..LIMITS), largest(LIMITS..TORQUE)];
         if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
-            (x, fallback, slack) = ([0.0; N], Fallback::Hold, [0.0; 2]);
+            (x, fallback, slack) = ([0.0; N], Fallback::Hold, [0.0; 3]);
             tau_v = torques.at(&SVector::from(x));
         }
     }

@@ -1,26 +1,31 @@
 //! The QP of the tick (paper Eqs. 42–43) in the form `½xᵀHx + fᵀx`,
 //! `A x ≥ b`, over `N` variables whose first six are `β̈`.
 //!
-//! Row layout (48 rows): 4 stability rows (edges 41, 34, 23, 12), 20
+//! Row layout (76 rows): 4 stability rows (edges 41, 34, 23, 12), 20
 //! friction rows (5 per foot: ±t1, ±t2 against `μ_n f_n`, and `f_n ≥ f_min`),
-//! 24 torque rows (`τ ≤ τ_max`, then `τ ≥ τ_min`). A disabled row has the
-//! bound `−∞`.
+//! 28 position-limit rows ([`crate::limits`]: 4 knees, then 12 joints' upper
+//! and 12 lower range bounds), 24 torque rows (`τ ≤ τ_max`, then `τ ≥ τ_min`).
+//! A disabled row has the bound `−∞`.
 
+use super::limits::{LimitRowData, LIMIT_ROWS};
 use super::reduced::Affine12;
 use nalgebra::Matrix3;
 use pushrec_qp::QpProblem;
 
 /// Rows of the QP.
-pub const ROWS: usize = 48;
+pub const ROWS: usize = 76;
 /// First stability row.
 pub const STABILITY: usize = 0;
 /// First friction row.
 pub const FRICTION: usize = 4;
+/// First position-limit row (knees, then joint ranges).
+pub const LIMITS: usize = 24;
 /// First torque row.
-pub const TORQUE: usize = 24;
-/// Soft rows of the elastic QP: the 4 stability and 20 friction rows, one slack each.
+pub const TORQUE: usize = LIMITS + LIMIT_ROWS;
+/// Soft rows of the elastic QP: the 4 stability, 20 friction and 28
+/// position-limit rows, one slack each.
 pub const SOFT_ROWS: usize = TORQUE - STABILITY;
-/// Rows of the elastic QP: the 48 rows, then `s_r ≥ 0` for each soft row.
+/// Rows of the elastic QP: the 76 rows, then `s_r ≥ 0` for each soft row.
 pub const ELASTIC_ROWS: usize = ROWS + SOFT_ROWS;
 
 /// Elastic QP: cost per N·m of slack on a stability row (a linear, exact
@@ -36,6 +41,13 @@ pub const STABILITY_SLACK_QUADRATIC: f64 = 1.0;
 pub const FRICTION_SLACK_LINEAR: f64 = 100.0;
 /// Elastic QP: `H` entry of each friction slack, per N².
 pub const FRICTION_SLACK_QUADRATIC: f64 = 100.0;
+
+/// Elastic QP: cost per rad/s² of slack on a position-limit row, 10× the
+/// friction slack's per N: a knee or a joint range gives way last (a leg
+/// driven through straight with its foot down flips its knee for good).
+pub const LIMIT_SLACK_LINEAR: f64 = 1000.0;
+/// Elastic QP: `H` entry of each position-limit slack, per (rad/s²)².
+pub const LIMIT_SLACK_QUADRATIC: f64 = 100.0;
 
 /// Elastic QP: weight `λ` of the continuity term `λ Σ wᵢ (β̈ᵢ − β̈ᵢ,prev)²`
 /// (relative to the tracking weights `W`), which keeps an infeasible tick's
@@ -70,6 +82,8 @@ pub struct RowData<'a, const N: usize> {
     pub mu_pyramid: f64,
     /// `f_min`, N.
     pub min_normal_force: f64,
+    /// Position-limit rows over `β̈`.
+    pub limits: &'a LimitRowData,
     /// Torques as a map of x.
     pub torques: &'a Affine12<N>,
     /// Torque limits (symmetric), N·m.
@@ -96,18 +110,23 @@ pub fn write_cost<const N: usize>(
     }
 }
 
-/// Writes all 48 rows.
+/// Writes all 76 rows.
 pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, groups: RowGroups) {
     p.n_eq = 0;
     write_stability(p, d, groups.stability);
     write_friction(p, d, groups.friction);
+    write_limits(p, d.limits);
     write_torque(p, d, groups.torque);
 }
 
-/// Writes the elastic form of `plain` into `elastic` (`NE = N + 24`): the same
+/// Writes the elastic form of `plain` into `elastic` (`NE = N + 52`): the same
 /// cost and rows over `x`, plus one slack `s_r ≥ 0` (variable `N + r`) added
-/// to each stability row (N·m) and each friction row (N), penalised by the
-/// constants above. The torque rows stay hard. A disabled row stays disabled.
+/// to each stability row (N·m), friction row (N) and position-limit row
+/// (rad/s²), penalised by the constants above. The torque rows stay hard. A
+/// disabled row stays disabled; a disabled position-limit row's slack costs
+/// nothing (`H` entry 1, no linear term), so it stays 0 and never enters the
+/// active set, and with the limits off the elastic QP takes the steps it took
+/// before they existed.
 pub fn write_elastic<const N: usize, const NE: usize>(
     plain: &QpProblem<N, ROWS>,
     elastic: &mut QpProblem<NE, ELASTIC_ROWS>,
@@ -126,16 +145,23 @@ pub fn write_elastic<const N: usize, const NE: usize>(
         elastic.bounds[r] = plain.bounds[r];
     }
     for r in STABILITY..TORQUE {
-        let (slack, stability) = (N + r - STABILITY, r < FRICTION);
+        let slack = N + r - STABILITY;
         elastic.rows[r][slack] = 1.0;
-        (elastic.hessian[slack][slack], elastic.linear[slack]) = match stability {
-            true => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
-            false => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
-        };
+        (elastic.hessian[slack][slack], elastic.linear[slack]) = slack_cost(r, plain.is_row_enabled(r));
         let bound_row = ROWS + r - STABILITY;
         elastic.rows[bound_row] = [0.0; NE];
         elastic.rows[bound_row][slack] = 1.0;
         elastic.bounds[bound_row] = 0.0;
+    }
+}
+
+/// The `H` entry and the linear cost of soft row `r`'s slack.
+fn slack_cost(r: usize, enabled: bool) -> (f64, f64) {
+    match r {
+        _ if r < FRICTION => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
+        _ if r < LIMITS => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
+        _ if enabled => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
+        _ => (1.0, 0.0),
     }
 }
 
@@ -186,6 +212,15 @@ fn write_friction<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, en
             }
             p.bounds[r] = if enabled { least - c_world.dot(&offset) } else { f64::NEG_INFINITY };
         }
+    }
+}
+
+fn write_limits<const N: usize>(p: &mut QpProblem<N, ROWS>, limits: &LimitRowData) {
+    for (r, (gain, bound)) in limits.gain.iter().zip(&limits.bound).enumerate() {
+        let row = &mut p.rows[LIMITS + r];
+        *row = [0.0; N];
+        row[..6].copy_from_slice(gain);
+        p.bounds[LIMITS + r] = *bound;
     }
 }
 

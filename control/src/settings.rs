@@ -1,6 +1,7 @@
 //! What the controller is told once: gains, weights, the torque law, the
 //! stability model, the QP backend, margins and the robot's limits.
 
+use crate::limits::LimitRows;
 use pushrec_codegen::Robot;
 
 /// How joint torques are derived from the admissible base accelerations.
@@ -69,7 +70,16 @@ pub struct ControllerSettings {
     pub total_mass: f64,
     /// The plausible state envelope; a state outside it is refused.
     pub state_bounds: StateBounds,
+    /// The position-limit rows (knees short of straight, joints inside their ranges).
+    pub limits: LimitRows,
+    /// Largest condition number `σ_max / σ_min` of a leg's 3×3 foot Jacobian
+    /// the controller acts on ([`LEG_CONDITION_MAX`] by default; `∞`: only an
+    /// exactly singular leg is refused).
+    pub max_leg_condition: f64,
 }
+
+/// Default [`ControllerSettings::max_leg_condition`].
+pub const LEG_CONDITION_MAX: f64 = 100.0;
 
 /// The envelope of states the controller acts on (`q` ranges and `|q̇|`
 /// limits, conventions' order: x, y, z, roll, pitch, yaw, then the 12 joints).

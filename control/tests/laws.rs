@@ -36,6 +36,8 @@ fn settings(robot: &Robot, law: TorqueLaw) -> ControllerSettings {
         torque_limits: robot.torque_limits.map(|l| l.unwrap_or(30.0)),
         total_mass: robot.model.total_mass(),
         state_bounds: pushrec_control::StateBounds::for_robot(robot),
+        limits: pushrec_control::LimitRows::off(),
+        max_leg_condition: f64::INFINITY,
     }
 }
 
