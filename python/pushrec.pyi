@@ -93,6 +93,9 @@ class Diagnostics:
     def min_edge_moment(self) -> float:
         """The smallest edge moment, N·m."""
     @property
+    def leg_sigma_min(self) -> FloatArray:
+        """Least singular value of each leg's 3×3 foot Jacobian (4, m/rad)."""
+    @property
     def qp_status(self) -> str:
         """The QP's status ("Solved", ...)."""
     @property

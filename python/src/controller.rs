@@ -159,6 +159,13 @@ impl PyDiagnostics {
         self.out.diagnostics.edge_moments.iter().copied().fold(f64::INFINITY, f64::min)
     }
 
+    /// Least singular value of each leg's 3×3 foot Jacobian (4, m/rad, leg
+    /// order): how far each leg is from a singular (stretched) configuration.
+    #[getter]
+    fn leg_sigma_min<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        new_array(py, &[4], &self.out.diagnostics.leg_sigma_min)
+    }
+
     /// The QP's status, as ``serve`` names it ("Solved", ...).
     #[getter]
     fn qp_status(&self) -> String {

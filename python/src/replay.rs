@@ -71,7 +71,12 @@ pub fn write_replay(
     }
     let replay_runs: Vec<ReplayRun> = recorded
         .iter()
-        .map(|r| ReplayRun { label: r.label.clone(), samples: &r.samples, push_point: r.push_point })
+        .map(|r| ReplayRun {
+            label: r.label.clone(),
+            samples: &r.samples,
+            push_point: r.push_point,
+            reach_margin: scenario.control.reach_margin,
+        })
         .collect();
     let title = title.unwrap_or_else(|| format!("{}: {}", scenario.name, scenario.description));
     let tolerance = report_tolerance(&scenario);
@@ -194,6 +199,7 @@ impl Columns {
         let local = |f: &[[f64; 3]; 4]| f.map(|f| (frame.transpose() * Vector3::from(f)).into());
         let first_pose: [f64; 6] = std::array::from_fn(|i| self.q[i]);
         let normal: [f64; 3] = frame.column(2).into();
+        let knees = pushrec::run::Knees::of(robot);
         (0..self.n)
             .map(|k| {
                 let q: [f64; 18] = std::array::from_fn(|i| self.q[18 * k + i]);
@@ -217,6 +223,8 @@ impl Columns {
                     mu,
                     feet: pushrec_sim::feet_of(robot, &q, &[normal; 4]).map(Into::into),
                     push: std::array::from_fn(|i| push[i]),
+                    leg_reach: knees.reach(&q),
+                    knee_bend: knees.bend(&q),
                     ..Sample::default()
                 }
             })

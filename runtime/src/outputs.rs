@@ -119,6 +119,7 @@ pub fn replay_run<'a>(
         label: label.to_string(),
         samples,
         push_point: scenario.push.as_ref().map_or([0.0; 3], |p| p.point),
+        reach_margin: scenario.control.reach_margin,
     }
 }
 

@@ -42,6 +42,11 @@ pub struct Sample {
     pub qp_iterations: u32,
     /// Whether the controller took its fallback this tick.
     pub fallback: bool,
+    /// Each leg's hip–foot distance over its full extension (1: straight), leg order.
+    pub leg_reach: [f64; 4],
+    /// Each leg's knee bend from straight, rad, positive the way its stance
+    /// bends it (negative: the knee is bent the wrong way round).
+    pub knee_bend: [f64; 4],
     /// Wall time of the QP solve, µs (not deterministic; excluded from log comparisons).
     pub qp_time_us: f64,
 }

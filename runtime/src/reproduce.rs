@@ -8,6 +8,7 @@ use crate::report::{self, ConeStats, Interval, Metrics};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sweep::bisect::{bisect_limit, judge, verdict, Limit};
 use crate::sweep::spec::Criterion;
+use pushrec_codegen::reach::LegReach;
 use pushrec_codegen::Robot;
 use pushrec_control::{Backend, StabilityModel, TorqueLaw};
 use std::fmt::Write as _;
@@ -51,7 +52,11 @@ pub fn reproduce(scenarios: &Path, out: &Path, robot: &Robot) -> Result<PathBuf,
     for case in CASES {
         let base = Scenario::load(&scenarios.join(format!("{case}.toml")))?;
         let entries = run_laws(&base, robot, out)?;
-        case_section(&mut md, &base, &entries, out);
+        let without = match base.control.reach_rows && base.paper.is_some() {
+            true => Some(run_without_reach_rows(&base, robot, out)?),
+            false => None,
+        };
+        case_section(&mut md, &base, &entries, without.as_ref(), robot, out);
         replays(&mut md, &base, robot, &entries, out)?;
         if case == "case_a" {
             case_a = entries;
@@ -76,6 +81,15 @@ fn run_laws(base: &Scenario, robot: &Robot, out: &Path) -> Result<Vec<Entry>, Re
         }
     }
     Ok(entries)
+}
+
+/// The paper law (dense backend) on `base` as the paper published its QP: no
+/// position-limit rows, only an exactly singular leg refused.
+fn run_without_reach_rows(base: &Scenario, robot: &Robot, out: &Path) -> Result<WrittenRun, ReproduceError> {
+    let mut s = base.clone();
+    (s.control.torque_law, s.control.backend) = (TorqueLaw::Paper, Backend::Dense);
+    (s.control.reach_rows, s.control.max_leg_condition) = (false, f64::INFINITY);
+    run_one(&s, robot, &out.join(&s.name).join("paper_dense_no_reach_rows"))
 }
 
 fn run_one(s: &Scenario, robot: &Robot, dir: &Path) -> Result<WrittenRun, ReproduceError> {
@@ -124,12 +138,20 @@ fn clarabel(entries: &[Entry], law: TorqueLaw) -> Option<&Entry> {
     entries.iter().find(|e| e.law == law && e.backend == Backend::Clarabel)
 }
 
-fn case_section(md: &mut String, s: &Scenario, entries: &[Entry], out: &Path) {
+fn case_section(
+    md: &mut String,
+    s: &Scenario,
+    entries: &[Entry],
+    without: Option<&WrittenRun>,
+    robot: &Robot,
+    out: &Path,
+) {
     let _ = writeln!(md, "## {}: {}\n", s.name, s.description);
     if let (Some(paper), Some(e)) = (&s.paper, dense(entries, TorqueLaw::Paper)) {
-        table_two(md, paper, &e.run.metrics);
+        table_two(md, paper, &e.run.metrics, without.map(|w| &w.metrics));
+        reach_rows_effect(md, s, &e.run, without, robot);
     }
-    laws_table(md, entries);
+    laws_table(md, entries, robot);
     let _ = writeln!(md);
     if s.terrain.kind == pushrec_sim::TerrainKind::Incline {
         friction_budget(md, s);
@@ -140,18 +162,23 @@ fn case_section(md: &mut String, s: &Scenario, entries: &[Entry], out: &Path) {
     }
 }
 
-fn table_two(md: &mut String, paper: &crate::scenario::PaperFigures, m: &Metrics) {
+fn table_two(md: &mut String, paper: &crate::scenario::PaperFigures, m: &Metrics, without: Option<&Metrics>) {
     let _ = writeln!(md, "### Table II (paper law, dense backend) beside the paper\n");
-    let _ = writeln!(md, "| quantity | paper RMS | ours RMS | Δ | paper max | ours max | Δ | within ±30% |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for (label, p, o) in
-        [("x (m)", paper.x, &m.x), ("z (m)", paper.z, &m.z), ("pitch (rad)", paper.pitch, &m.pitch)]
+    let _ = writeln!(md, "| quantity | paper RMS | ours RMS | Δ | paper max | ours max | Δ | within ±30% | without reach rows: RMS (Δ), max (Δ) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let d = |a: f64, b: f64| 100.0 * (b - a) / a;
+    let pick = |m: &Metrics, i: usize| [m.x, m.z, m.pitch][i];
+    for (i, (label, p)) in
+        [("x (m)", paper.x), ("z (m)", paper.z), ("pitch (rad)", paper.pitch)].into_iter().enumerate()
     {
-        let d = |a: f64, b: f64| 100.0 * (b - a) / a;
+        let o = pick(m, i);
         let ok = d(p[0], o.rms).abs() <= 30.0 && d(p[1], o.max).abs() <= 30.0;
+        let old = without.map(|w| pick(w, i)).map_or("–".into(), |w| {
+            format!("{:.4} ({:+.0}%), {:.4} ({:+.0}%)", w.rms, d(p[0], w.rms), w.max, d(p[1], w.max))
+        });
         let _ = writeln!(
             md,
-            "| {label} | {:.4} | {:.4} | {:+.0}% | {:.4} | {:.4} | {:+.0}% | {} |",
+            "| {label} | {:.4} | {:.4} | {:+.1}% | {:.4} | {:.4} | {:+.1}% | {} | {old} |",
             p[0],
             o.rms,
             d(p[0], o.rms),
@@ -159,6 +186,64 @@ fn table_two(md: &mut String, paper: &crate::scenario::PaperFigures, m: &Metrics
             o.max,
             d(p[1], o.max),
             if ok { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(md);
+}
+
+/// How far short of full extension each leg stayed, mm (`reach` × (1 − max reach ratio)).
+fn knee_margins_mm(m: &Metrics, robot: &Robot) -> [f64; 4] {
+    let reach = LegReach::of_legs(&robot.model);
+    std::array::from_fn(|l| 1e3 * reach[l].max_distance() * (1.0 - m.knees[l].max_reach))
+}
+
+/// `LH 1.19 s, RH 1.19 s` for the knees that went through straight, or `none`.
+fn knees_through_straight(m: &Metrics) -> String {
+    let knees: Vec<String> =
+        m.knees.iter().filter_map(|k| k.through_straight.map(|t| format!("{} {t:.3} s", k.leg))).collect();
+    if knees.is_empty() {
+        "none".into()
+    } else {
+        knees.join(", ")
+    }
+}
+
+/// What the position-limit rows change on the paper law's run: infeasible
+/// ticks, the knees' least distance from full extension and their end.
+fn reach_rows_effect(
+    md: &mut String,
+    s: &Scenario,
+    with: &WrittenRun,
+    without: Option<&WrittenRun>,
+    robot: &Robot,
+) {
+    let Some(without) = without else { return };
+    let c = &s.control;
+    let _ = writeln!(
+        md,
+        "**Reach rows** (`control.reach_rows`: each knee kept {:.0} mm short of full extension and each joint {:.2} rad inside its URDF range by the barrier p̈ ≥ −2ω ṗ − ω² p, ω = {:.0} 1/s; see README *Controller*), paper law, dense backend:\n",
+        1e3 * c.reach_margin,
+        c.joint_limit_margin,
+        c.limit_rate
+    );
+    let _ = writeln!(md, "| run | fallback (infeasible) ticks | least distance from full extension LF / LH / RH / RF (mm) | knees through straight | knee bend at the end LF / LH / RH / RF (rad) | recovered |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for (label, run) in [("with reach rows", with), ("without (the paper's QP)", without)] {
+        let m = &run.metrics;
+        let margins = knee_margins_mm(m, robot).map(|v| format!("{v:.2}")).join(" / ");
+        let ends = m.knees.iter().map(|k| format!("{:+.3}", k.final_bend)).collect::<Vec<_>>().join(" / ");
+        let recovered = match (m.recovered, m.recovery_time) {
+            (true, Some(t)) => format!("yes, {t:.2} s"),
+            (false, Some(t)) => {
+                format!("no (the base is back by {t:.2} s, but a knee is bent the wrong way)")
+            }
+            _ => "no".into(),
+        };
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {margins} | {} | {ends} | {recovered} |",
+            m.qp.fallback_ticks,
+            knees_through_straight(m)
         );
     }
     let _ = writeln!(md);
@@ -215,25 +300,33 @@ fn foot_intervals(m: &Metrics, intervals: impl Fn(&ConeStats) -> &[Interval]) ->
     feet.collect::<Vec<_>>().join("; ")
 }
 
-fn laws_table(md: &mut String, entries: &[Entry]) {
+fn laws_table(md: &mut String, entries: &[Entry], robot: &Robot) {
     let _ = writeln!(md, "### The three torque laws\n");
     let _ = writeln!(
         md,
-        "| law | x RMS / max (m) | z RMS / max (m) | pitch RMS / max (rad) | true-force slip ticks (peak \\|f_t\\|/f_n) | lift-off ticks | peak \\|τ\\|/τ_max | min edge moment (N·m) | recovery time (s) | outcome | QP dense p50 / p99 (µs) | QP Clarabel p50 / p99 (µs) |"
+        "| law | x RMS / max (m) | z RMS / max (m) | pitch RMS / max (rad) | true-force slip ticks (peak \\|f_t\\|/f_n) | lift-off ticks | peak \\|τ\\|/τ_max | min edge moment (N·m) | least distance from full extension (mm) | recovery time (s) | outcome | QP dense p50 / p99 (µs) | QP Clarabel p50 / p99 (µs) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for law in LAWS {
         let Some(e) = dense(entries, law) else { continue };
         let m = &e.run.metrics;
         let contact = contact_summary(m);
-        let recovery = m.recovery_time.map_or("not recovered".to_string(), |t| format!("{t:.2}"));
-        let outcome = e.run.output.ended_early.as_deref().unwrap_or("completed");
+        let recovery = match (m.recovered, m.recovery_time) {
+            (true, Some(t)) => format!("{t:.2}"),
+            _ => "not recovered".to_string(),
+        };
+        let outcome = match (&e.run.output.ended_early, knees_through_straight(m)) {
+            (Some(why), _) => why.clone(),
+            (None, knees) if knees != "none" => format!("knee through straight: {knees}"),
+            _ => "completed".into(),
+        };
+        let least_margin = knee_margins_mm(m, robot).into_iter().fold(f64::INFINITY, f64::min);
         let clar = clarabel(entries, law).map_or("–".into(), |c| {
             format!("{:.1} / {:.1}", c.run.metrics.qp.time_median_us, c.run.metrics.qp.time_p99_us)
         });
         let _ = writeln!(
             md,
-            "| {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {} ({}) | {} | {:.2} | {:.1} | {} | {} | {:.1} / {:.1} | {} |",
+            "| {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {} ({}) | {} | {:.2} | {:.1} | {:.1} | {} | {} | {:.1} / {:.1} | {} |",
             name(law),
             m.x.rms,
             m.x.max,
@@ -246,6 +339,7 @@ fn laws_table(md: &mut String, entries: &[Entry]) {
             contact.lift_off,
             m.torque.ratio,
             m.stability.min,
+            least_margin,
             recovery,
             outcome,
             m.qp.time_median_us,
@@ -283,6 +377,10 @@ fn findings(md: &mut String, s: &Scenario, entries: &[Entry]) {
         }
         let end = match (&e.run.output.ended_early, m.recovery_time) {
             (Some(why), _) => format!("the run ended early: {why}"),
+            (None, Some(t)) if !m.recovered => format!(
+                "the base is back within 1 cm and 0.01 rad from t = {t:.2} s, but it has not recovered: knees went through straight ({}) and end bent the wrong way round",
+                knees_through_straight(m)
+            ),
             (None, Some(t)) => format!("the base is back within 1 cm and 0.01 rad from t = {t:.2} s"),
             (None, None) => {
                 format!("the base is not back within 1 cm and 0.01 rad by t = {:.1} s", s.duration)

@@ -5,6 +5,7 @@
 use crate::record::Sample;
 use crate::scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
+use pushrec_codegen::reach::LegReach;
 use pushrec_codegen::Robot;
 use pushrec_control::{Controller, Fallback, MissingTorqueLimit, TickInput};
 use pushrec_generated::Generated;
@@ -57,6 +58,7 @@ pub fn simulate(
     let dt = scenario.control_dt();
     let ticks = (scenario.duration / dt).round() as usize;
     let mut noise = Noise::new(scenario.sim.seed, scenario.sim.noise_q, scenario.sim.noise_qd);
+    let knees = Knees::of(robot);
     let mut samples = Vec::with_capacity(ticks);
     let mut ended_early = None;
     for k in 0..ticks {
@@ -64,7 +66,7 @@ pub fn simulate(
         let (qm, qdm) = noise.measure(&q, &qd);
         let out = controller.tick(&tick_input(&qm, &qdm, &target, &frames));
         let step = sim.step(&out.tau, dt);
-        samples.push(sample(&sim, &out, &q, &qd, &target, &limits, &ground, dt * k as f64));
+        samples.push(sample(&sim, &out, (&q, &qd, &knees), &target, &limits, &ground, dt * k as f64));
         match step {
             Err(e) => ended_early = Some(format!("simulator stopped at t = {:.3} s: {e}", sim.time())),
             Ok(report) if report.failed => {
@@ -104,12 +106,10 @@ fn fallen(q: &[f64; 18], q0: &[f64; 18]) -> Option<String> {
     (tilt > FALL_TILT || !q.iter().all(|v| v.is_finite())).then(|| format!("base tilted by {tilt:.3} rad"))
 }
 
-#[allow(clippy::too_many_arguments)]
 fn sample(
     sim: &Simulator,
     out: &pushrec_control::TickOutput,
-    q: &[f64; 18],
-    qd: &[f64; 18],
+    (q, qd, knees): (&[f64; 18], &[f64; 18], &Knees),
     target: &[f64; 6],
     limits: &[f64; 12],
     ground: &Ground,
@@ -137,6 +137,33 @@ fn sample(
         qp_iterations: d.qp.iterations,
         fallback: d.fallback != Fallback::None,
         qp_time_us: d.qp_time_ns as f64 * 1e-3,
+        leg_reach: knees.reach(q),
+        knee_bend: knees.bend(q),
+    }
+}
+
+/// Each leg's reach and the way its stance bends its knee.
+pub struct Knees {
+    reach: [LegReach; 4],
+    sign: [f64; 4],
+}
+
+impl Knees {
+    /// The knees of `robot`.
+    pub fn of(robot: &Robot) -> Knees {
+        let reach = LegReach::of_legs(&robot.model);
+        let sign = std::array::from_fn(|l| reach[l].bend_sign(robot.stance[3 * l + 2]));
+        Knees { reach, sign }
+    }
+
+    /// Each leg's hip–foot distance over its full extension at `q`.
+    pub fn reach(&self, q: &[f64; 18]) -> [f64; 4] {
+        std::array::from_fn(|l| self.reach[l].distance(q[8 + 3 * l]) / self.reach[l].max_distance())
+    }
+
+    /// Each leg's knee bend at `q`, rad, positive the way the stance bends it.
+    pub fn bend(&self, q: &[f64; 18]) -> [f64; 4] {
+        std::array::from_fn(|l| self.sign[l] * self.reach[l].bend(q[8 + 3 * l]))
     }
 }
 

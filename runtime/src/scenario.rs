@@ -3,8 +3,10 @@
 //! with its field name and allowed range.
 
 use pushrec_codegen::Robot;
+use pushrec_control::limits::{JOINT_LIMIT_MARGIN, LIMIT_RATE, REACH_MARGIN};
 use pushrec_control::{
-    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
+    torque_limits, Backend, ControllerSettings, LimitRows, MissingTorqueLimit, StabilityModel, StateBounds,
+    TorqueLaw, LEG_CONDITION_MAX,
 };
 use pushrec_sim::{Ground, Push, SimSettings, Terrain, TerrainKind};
 use serde::Deserialize;
@@ -82,6 +84,23 @@ pub struct ControlSettings {
     /// along them, so the full μ is available along the slope.
     #[serde(default)]
     pub pyramid_rotation_deg: f64,
+    /// Whether the QP keeps each knee short of straight and each joint inside
+    /// its URDF range (position-limit rows); `false` is the paper's QP as published.
+    #[serde(default = "yes")]
+    pub reach_rows: bool,
+    /// How far short of full extension the rows keep each leg's hip–foot distance, m.
+    #[serde(default = "default_reach_margin")]
+    pub reach_margin: f64,
+    /// How far inside its URDF range the rows keep each joint, rad.
+    #[serde(default = "default_joint_limit_margin")]
+    pub joint_limit_margin: f64,
+    /// Rate `ω` of the position-limit barrier `p̈ ≥ −2ω ṗ − ω² p`, 1/s.
+    #[serde(default = "default_limit_rate")]
+    pub limit_rate: f64,
+    /// Largest condition number of a leg's foot Jacobian the controller acts on
+    /// (`inf`: only an exactly singular leg is refused).
+    #[serde(default = "default_leg_condition")]
+    pub max_leg_condition: f64,
 }
 
 /// The paper's Table II-style figures, for side-by-side reporting.
@@ -119,6 +138,18 @@ fn yes() -> bool {
 }
 fn default_regularization() -> f64 {
     1e-6
+}
+fn default_reach_margin() -> f64 {
+    REACH_MARGIN
+}
+fn default_joint_limit_margin() -> f64 {
+    JOINT_LIMIT_MARGIN
+}
+fn default_limit_rate() -> f64 {
+    LIMIT_RATE
+}
+fn default_leg_condition() -> f64 {
+    LEG_CONDITION_MAX
 }
 
 /// A scenario that cannot be used: the file, the field and the problem.
@@ -179,7 +210,16 @@ impl Scenario {
             torque_limits: torque_limits(robot)?,
             total_mass: robot.model.total_mass(),
             state_bounds: StateBounds::for_robot(robot),
+            limits: self.limit_rows(robot),
+            max_leg_condition: c.max_leg_condition,
         })
+    }
+
+    /// The position-limit rows this scenario asks for (off unless `control.reach_rows`).
+    pub fn limit_rows(&self, robot: &Robot) -> LimitRows {
+        let c = &self.control;
+        let rows = LimitRows::for_robot(robot, c.reach_margin, c.joint_limit_margin, c.limit_rate);
+        LimitRows { enabled: c.reach_rows, ..rows }
     }
 
     /// The friction coefficient the controller uses.
@@ -206,6 +246,15 @@ impl Scenario {
         check("control.min_normal_force", c.min_normal_force, 0.0, 1e4)?;
         check("control.force_regularization", c.force_regularization, 0.0, 1e3)?;
         check("control.pyramid_rotation_deg", c.pyramid_rotation_deg, -90.0, 90.0)?;
+        check("control.reach_margin", c.reach_margin, 0.0, 1.0)?;
+        check("control.joint_limit_margin", c.joint_limit_margin, 0.0, 1.0)?;
+        check("control.limit_rate", c.limit_rate, 0.1, 1e4)?;
+        if c.max_leg_condition.is_nan() || c.max_leg_condition < 1.0 {
+            return Err(format!(
+                "control.max_leg_condition = {} must be at least 1 (inf: no limit)",
+                c.max_leg_condition
+            ));
+        }
         if let Some(mu) = c.mu {
             check("control.mu", mu, 0.0, 10.0)?;
         }

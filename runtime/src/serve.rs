@@ -62,6 +62,8 @@ pub fn response(out: &TickOutput) -> Value {
         "fallback": format!("{:?}", d.fallback),
         "stability_slack": d.stability_slack,
         "friction_slack": d.friction_slack,
+        "limit_slack": d.limit_slack,
+        "leg_sigma_min": d.leg_sigma_min,
         "acc_desired": d.acc_desired,
         "acc_admissible": d.acc_admissible,
         "forces_predicted": forces,

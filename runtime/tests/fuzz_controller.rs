@@ -289,14 +289,16 @@ fn the_sweep_sets_the_noise_of_every_run() {
     assert!((s.duration - (push.start + 0.1 + spec.bisection.horizon)).abs() < 1e-12);
 }
 
-/// Case A with the `paper` law has infeasible ticks near 1.2 s. The elastic
-/// QP must bridge them without a one-tick force spike: on the elastic ticks
-/// and the tick after each, no foot's true tangential force changes more
-/// from one tick to the next than it does anywhere on the plain QP's ticks.
+/// Case A with the `paper` law and the paper's QP as published (no reach
+/// rows: its hind knees reach full extension) has infeasible ticks near
+/// 1.2 s. The elastic QP must bridge them without a one-tick force spike: on
+/// the elastic ticks and the tick after each, no foot's true tangential force
+/// changes more from one tick to the next than it does anywhere on the plain QP's ticks.
 #[test]
 fn elastic_ticks_bend_without_a_force_spike() {
     let mut s = Scenario::parse(CASE_A).expect("case A");
     (s.duration, s.control.torque_law) = (1.4, TorqueLaw::Paper);
+    (s.control.reach_rows, s.control.max_leg_condition) = (false, f64::INFINITY);
     let run = pushrec::run::simulate(&s, &robot(), &mut |_| {}).expect("run");
     let tangential = |k: usize, foot: usize| {
         let [t1, t2, _] = run.samples[k].force_true_local[foot];

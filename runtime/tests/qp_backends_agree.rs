@@ -11,6 +11,7 @@ use common::{kkt_error, quadprog_solve};
 use nalgebra::SMatrix;
 use pushrec::scenario::Scenario;
 use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
+use pushrec_control::limits::LimitRowData;
 use pushrec_control::qp_rows::{write_cost, write_rows, RowData, RowGroups, ROWS};
 use pushrec_control::reduced::{Affine12, Reduced};
 use pushrec_control::{pd_law, ControllerSettings, TickInput, TorqueLaw};
@@ -53,6 +54,8 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         let torques = reduced.torques(settings.torque_law, &min_norm).expect("torques");
         (widen(&min_norm), widen(&torques))
     };
+    let mut limit_rows = LimitRowData::off();
+    settings.limits.write(&k, &input.q, &input.qd, &mut limit_rows);
     let data = RowData {
         edges: (&k.edge_gain, &k.edge_offset),
         min_edge_moment: settings.min_edge_moment,
@@ -60,6 +63,7 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         frames: &input.contact_frames,
         mu_pyramid: settings.mu / std::f64::consts::SQRT_2,
         min_normal_force: settings.min_normal_force,
+        limits: &limit_rows,
         torques: &torques,
         torque_limits: &settings.torque_limits,
     };

@@ -5,13 +5,17 @@
 //! `f_n ≥ f_min`, `|τ| ≤ τ_max`, `L¹β̈ + L² ≥ m_min`, and the equations of
 //! motion that tie β̈, the predicted forces and the torques together. The
 //! point-mass (`zmp`) rows are checked against a direct moment computation.
+//! The position-limit rows: each knee's bend and each joint's distance to
+//! its range obey `p̈ ≥ −2ω ṗ − ω² p`, with `p̈` from `q̈ = S β̈ + c` and the
+//! knee's straight angle from the leg's forward kinematics.
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 use proptest::prelude::*;
 use pushrec::scenario::Scenario;
 use pushrec_codegen::model::GRAVITY;
-use pushrec_codegen::KernelOutputs;
-use pushrec_control::{Controller, Fallback, TickOutput, TorqueLaw};
+use pushrec_codegen::reach::LegReach;
+use pushrec_codegen::{KernelOutputs, Robot};
+use pushrec_control::{Controller, Fallback, TickInput, TickOutput, TorqueLaw};
 use pushrec_generated::Generated;
 
 /// Feasibility tolerance of a solved QP row, in the row's units (N, N·m).
@@ -55,6 +59,7 @@ fn check_run(s: &Scenario, frame: Matrix3<f64>) -> Worst {
         let k = controller.kernel_outputs();
         check_dynamics(k, &out, s.control.torque_law);
         check_stability(k, &out, s.control.min_edge_moment);
+        check_limits(k, &out, &input, s, &robot);
         let mu_n = s.controller_mu() / 2f64.sqrt();
         let ratio = check_friction(&out, &frame, mu_n, s.control.min_normal_force);
         worst.friction_ratio = worst.friction_ratio.max(ratio);
@@ -97,6 +102,35 @@ fn check_stability(k: &KernelOutputs, out: &TickOutput, min_edge_moment: f64) {
             + k.edge_offset[e];
         assert!(moment >= min_edge_moment - TOL, "edge {e}: moment {moment} < {min_edge_moment}");
         assert!((moment - out.diagnostics.edge_moments[e]).abs() < 1e-9 * (1.0 + moment.abs()));
+    }
+}
+
+/// The applied β̈ keeps each knee's bend `b` (beyond the least bend of the
+/// margin) and each joint's distance to its shrunk URDF range `p` on the
+/// barrier `p̈ ≥ −2ω ṗ − ω² p`, with `q̈ = S β̈ + c` from the kernels.
+fn check_limits(k: &KernelOutputs, out: &TickOutput, input: &TickInput, s: &Scenario, robot: &Robot) {
+    let c = &s.control;
+    if !c.reach_rows {
+        return;
+    }
+    let qdd = |i: usize| -> f64 {
+        (0..6).map(|j| k.stance_map[i][j] * out.diagnostics.acc_admissible[j]).sum::<f64>()
+            + k.stance_offset[i]
+    };
+    let (w, tol) = (c.limit_rate, 1e-6);
+    let holds = |p: f64, pd: f64, pdd: f64| pdd >= -2.0 * w * pd - w * w * p - tol * (1.0 + w * w * p.abs());
+    for leg in 0..4 {
+        let reach = LegReach::of(&robot.model, leg);
+        let i = 8 + 3 * leg;
+        let sign = reach.bend_sign(robot.stance[3 * leg + 2]);
+        let bend = sign * reach.bend(input.q[i]) - reach.bend_for_margin(c.reach_margin);
+        assert!(holds(bend, sign * input.qd[i], sign * qdd(i)), "knee {leg}: bend {bend} rad");
+    }
+    for (j, range) in robot.joint_ranges.iter().enumerate() {
+        let Some([lo, hi]) = *range else { continue };
+        let (lo, hi, i) = (lo + c.joint_limit_margin, hi - c.joint_limit_margin, 6 + j);
+        assert!(holds(hi - input.q[i], -input.qd[i], -qdd(i)), "joint {j} upper");
+        assert!(holds(input.q[i] - lo, input.qd[i], qdd(i)), "joint {j} lower");
     }
 }
 
@@ -203,13 +237,14 @@ proptest! {
     /// group off, its rows are disabled.
     #[test]
     fn each_row_is_its_constraint_on_random_maps(
-        v in prop::collection::vec(-2.0..2.0f64, 12 * 6 * 2 + 24 + 24 + 4 + 12),
+        v in prop::collection::vec(-2.0..2.0f64, 12 * 6 * 2 + 24 + 24 + 4 + 12 + 28 * 7),
         x in prop::array::uniform6(-5.0..5.0f64),
         angles in prop::array::uniform12(-1.0..1.0f64),
         (mu_n, f_min, m_min) in (0.05..1.0f64, 0.0..5.0f64, 0.0..5.0f64),
         limits in prop::array::uniform12(1.0..40.0f64),
     ) {
-        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, ROWS, TORQUE};
+        use pushrec_control::limits::{LimitRowData, LIMIT_ROWS};
+        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, LIMITS, ROWS, TORQUE};
         use pushrec_control::reduced::Affine12;
         let mut it = v.iter().copied();
         let mut next = || it.next().expect("enough values");
@@ -217,16 +252,21 @@ proptest! {
         let torques = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
         let gain: [[f64; 6]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
         let offset: [f64; 4] = std::array::from_fn(|_| next());
+        let limit_rows = LimitRowData {
+            gain: std::array::from_fn(|_| std::array::from_fn(|_| next())),
+            bound: std::array::from_fn(|_| 10.0 * next()),
+        };
         let frames: [Matrix3<f64>; 4] = std::array::from_fn(|f| {
             *Rotation3::from_euler_angles(angles[3 * f], angles[3 * f + 1], angles[3 * f + 2]).matrix()
         });
-        let data = RowData {
+        let mut data = RowData {
             edges: (&gain, &offset),
             min_edge_moment: m_min,
             forces: &forces,
             frames: &frames,
             mu_pyramid: mu_n,
             min_normal_force: f_min,
+            limits: &limit_rows,
             torques: &torques,
             torque_limits: &limits,
         };
@@ -247,11 +287,16 @@ proptest! {
         for j in 0..12 {
             (expected[TORQUE + j], expected[TORQUE + 12 + j]) = (limits[j] - tau[j], tau[j] + limits[j]);
         }
+        for r in 0..LIMIT_ROWS {
+            expected[LIMITS + r] = (0..6).map(|i| limit_rows.gain[r][i] * x[i]).sum::<f64>() - limit_rows.bound[r];
+        }
         for (r, want) in expected.iter().enumerate() {
             prop_assert!(p.is_row_enabled(r), "row {}", r);
             let got = p.residual(r, &x);
             prop_assert!((got - want).abs() <= 1e-9 * (1.0 + want.abs()), "row {}: residual {} vs {}", r, got, want);
         }
+        let off = LimitRowData::off();
+        data.limits = &off;
         write_rows(&mut p, &data, RowGroups { stability: false, friction: false, torque: false });
         prop_assert!((0..ROWS).all(|r| !p.is_row_enabled(r)), "a group off disables its rows");
     }
@@ -280,39 +325,45 @@ proptest! {
 
 /// The elastic QP: every stability row (0–3) gets its own slack with the
 /// stability weights, every friction row (4–23) one with the friction weights,
-/// each slack is bounded below by 0, and the torque rows get none.
+/// every position-limit row (24–51) one with the limit weights while it is
+/// enabled and a free one (`H` 1, no linear cost) while it is off, each slack
+/// is bounded below by 0, and the torque rows get none.
 #[test]
 fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
-    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, ROWS, TORQUE};
+    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, LIMITS, ROWS, SOFT_ROWS, TORQUE};
     use pushrec_control::qp_rows::{FRICTION_SLACK_LINEAR, FRICTION_SLACK_QUADRATIC};
+    use pushrec_control::qp_rows::{LIMIT_SLACK_LINEAR, LIMIT_SLACK_QUADRATIC};
     use pushrec_control::qp_rows::{STABILITY_SLACK_LINEAR, STABILITY_SLACK_QUADRATIC};
+    const NE: usize = 6 + SOFT_ROWS;
+    let disabled = LIMITS + 3; // one position-limit row off
     let mut plain = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
     for r in 0..ROWS {
         plain.rows[r] = std::array::from_fn(|k| (r * 7 + k) as f64 * 0.1);
-        plain.bounds[r] = r as f64;
+        plain.bounds[r] = if r == disabled { f64::NEG_INFINITY } else { r as f64 };
     }
-    let mut elastic = pushrec_qp::QpProblem::<30, ELASTIC_ROWS>::zeroed();
+    let mut elastic = pushrec_qp::QpProblem::<NE, ELASTIC_ROWS>::zeroed();
     write_elastic(&plain, &mut elastic);
     for r in 0..ROWS {
         assert_eq!(&elastic.rows[r][..6], &plain.rows[r][..], "row {r}");
         assert_eq!(elastic.bounds[r], plain.bounds[r]);
-        let slacks: Vec<usize> = (6..30).filter(|&k| elastic.rows[r][k] != 0.0).collect();
+        let slacks: Vec<usize> = (6..NE).filter(|&k| elastic.rows[r][k] != 0.0).collect();
         match r {
             0..TORQUE => assert_eq!(slacks, vec![6 + r], "row {r}"),
             _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
         }
     }
-    for s in 0..24 {
-        let (h, l) = if s < 4 {
-            (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR)
-        } else {
-            (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR)
+    for s in 0..SOFT_ROWS {
+        let (h, l) = match s {
+            _ if s < 4 => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
+            _ if s < LIMITS => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
+            _ if s == disabled => (1.0, 0.0),
+            _ => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
         };
         assert_eq!((elastic.hessian[6 + s][6 + s], elastic.linear[6 + s]), (h, l), "slack {s}");
         let bound_row = ROWS + s;
         assert_eq!(elastic.bounds[bound_row], 0.0);
         assert!(
-            (0..30).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
+            (0..NE).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
             "s_{s} ≥ 0"
         );
     }

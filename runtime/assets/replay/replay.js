@@ -259,9 +259,10 @@ function drawRun(v, t) {
     const flag = r.flags[k][i];
     v.rings[i].visible = (flag & 1) !== 0;
     v.rings[i].matrix.copy(coneRotation).setPosition(onGround(feet[i]));
-    const text = [(flag & 1) ? 'slip' : '', (flag & 2) ? 'lift-off' : ''].filter(Boolean).join(' + ');
+    const knee = (flag & 8) ? 'knee through straight' : (flag & 4) ? 'near full extension' : '';
+    const text = [(flag & 1) ? 'slip' : '', (flag & 2) ? 'lift-off' : '', knee].filter(Boolean).join(' + ');
     const l = v.labels.feet[i];
-    l.className = (flag & 2) ? 'lift' : 'slip';
+    l.className = (flag & 2) ? 'lift' : (flag & 1) ? 'slip' : 'reach';
     l.textContent = text ? `${leg} ${text}` : '';
     l.style.display = text ? '' : 'none';
     placeLabel(l, feet[i].clone().add(new THREE.Vector3(side, 0, -0.05)));

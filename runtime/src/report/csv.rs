@@ -18,7 +18,9 @@ const PUSH_AXES: [&str; 3] = ["x", "y", "z"];
 /// `tau_<leg>_<joint>` and limits `tau_limit_<leg>_<joint>` (N·m), contact
 /// forces `f_true_<leg>_{t1,t2,n}` / `f_pred_<leg>_{t1,t2,n}` (N, contact
 /// frame), `mu`, edge moments `edge_<ij>` and `min_edge_moment` (N·m),
-/// `push_{x,y,z}` (N, world), `qp_iterations`, `fallback` (0/1).
+/// `push_{x,y,z}` (N, world), each leg's hip–foot distance over its full
+/// extension `reach_<leg>` (1 = straight) and knee bend `knee_bend_<leg>` (rad,
+/// positive the way the stance bends it), `qp_iterations`, `fallback` (0/1).
 pub fn csv_header() -> Vec<String> {
     let mut h = vec!["t".to_string()];
     h.extend(BASE.iter().map(|c| c.to_string()));
@@ -33,6 +35,8 @@ pub fn csv_header() -> Vec<String> {
     h.extend(EDGES.iter().map(|e| format!("edge_{e}")));
     h.push("min_edge_moment".into());
     h.extend(PUSH_AXES.iter().map(|a| format!("push_{a}")));
+    h.extend(LEGS.iter().map(|l| format!("reach_{l}")));
+    h.extend(LEGS.iter().map(|l| format!("knee_bend_{l}")));
     h.push("qp_iterations".into());
     h.push("fallback".into());
     h
@@ -63,7 +67,7 @@ pub fn write_csv(samples: &[Sample], path: &Path) -> Result<(), ReportError> {
 }
 
 fn push_row(out: &mut String, s: &Sample) {
-    let mut values: Vec<f64> = Vec::with_capacity(110);
+    let mut values: Vec<f64> = Vec::with_capacity(120);
     values.push(s.t);
     values.extend_from_slice(&s.q[..6]);
     values.extend_from_slice(&s.base_desired);
@@ -77,6 +81,8 @@ fn push_row(out: &mut String, s: &Sample) {
     values.extend_from_slice(&s.edge_moments);
     values.push(s.min_edge_moment());
     values.extend_from_slice(&s.push);
+    values.extend_from_slice(&s.leg_reach);
+    values.extend_from_slice(&s.knee_bend);
     for v in values {
         // Writing into a String cannot fail.
         let _ = write!(out, "{v:e},");

@@ -6,8 +6,8 @@ use crate::record::Sample;
 use std::path::Path;
 
 /// File stems written by [`write_figures`] (each as `.png` and `.svg`).
-pub const FIGURE_STEMS: [&str; 6] =
-    ["fig_base", "fig_acc", "fig_stability", "fig_normal", "fig_tangential", "fig_torques"];
+pub const FIGURE_STEMS: [&str; 7] =
+    ["fig_base", "fig_acc", "fig_stability", "fig_normal", "fig_tangential", "fig_torques", "fig_reach"];
 
 /// Plotted base coordinates: index into q, name, unit.
 const BASE_PLOTTED: [(usize, &str, &str); 3] = [(0, "x", "m"), (2, "z", "m"), (4, "pitch", "rad")];
@@ -17,11 +17,19 @@ type PanelBuilder = fn(&[Sample]) -> (String, Vec<Panel>, usize);
 
 /// Writes the six figures of Fig. 6 into `dir` (created if missing), PNG and
 /// SVG: base pose, accelerations, stability margin, normal forces,
-/// tangential forces and joint torques. The push interval is shaded.
+/// tangential forces and joint torques; and a seventh, each stance leg's
+/// reach and knee bend. The push interval is shaded.
 pub fn write_figures(samples: &[Sample], dir: &Path) -> Result<(), ReportError> {
     create_dir(dir)?;
-    let builders: [PanelBuilder; 6] =
-        [base_panels, acc_panels, stability_panels, normal_panels, tangential_panels, torque_panels];
+    let builders: [PanelBuilder; 7] = [
+        base_panels,
+        acc_panels,
+        stability_panels,
+        normal_panels,
+        tangential_panels,
+        torque_panels,
+        reach_panels,
+    ];
     for (stem, build) in FIGURE_STEMS.iter().zip(builders) {
         let stem = dir.join(stem);
         let (first, last) = match (samples.first(), samples.last()) {
@@ -139,4 +147,21 @@ fn torque_panels(samples: &[Sample]) -> (String, Vec<Panel>, usize) {
         Panel::new(format!("{} joints", JOINTS[j]), "torque (N·m)", traces)
     };
     ("(f) Joint torques against their limits".into(), (0..3).map(panel).collect(), 1)
+}
+
+fn reach_panels(samples: &[Sample]) -> (String, Vec<Panel>, usize) {
+    let per_leg = |f: fn(&Sample, usize) -> f64| -> Vec<Trace> {
+        (0..4).map(|l| Trace::new(LEGS[l], COLORS[l], false, series(samples, move |s| f(s, l)))).collect()
+    };
+    let mut reach = per_leg(|s, l| s.leg_reach[l]);
+    reach.push(Trace::new("full extension", GREY, true, series(samples, |_| 1.0)));
+    let mut bend = Panel::new(
+        "Knee bend from straight (negative: bent the wrong way)",
+        "bend (rad)",
+        per_leg(|s, l| s.knee_bend[l]),
+    );
+    bend.zero_line = true;
+    let panels =
+        vec![Panel::new("Hip–foot distance over the leg's full extension", "d / d_max", reach), bend];
+    ("(g) The stance legs' reach and knee bend".into(), panels, 1)
 }

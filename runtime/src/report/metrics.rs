@@ -124,6 +124,24 @@ pub struct ConeStats {
     pub min_normal: f64,
 }
 
+/// One leg's knee over the run: how close the leg came to full extension, and
+/// whether the knee went through straight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KneeStats {
+    /// Leg name.
+    pub leg: String,
+    /// Largest hip–foot distance over the leg's full extension (1: straight).
+    pub max_reach: f64,
+    /// Least knee bend, rad, positive the way the stance bends it.
+    pub least_bend: f64,
+    /// When, s.
+    pub t_least_bend: f64,
+    /// First time the knee was straight or bent the wrong way round (bend ≤ 0), s.
+    pub through_straight: Option<f64>,
+    /// The knee's bend at the end of the run, rad.
+    pub final_bend: f64,
+}
+
 /// QP effort of the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct QpStats {
@@ -167,6 +185,12 @@ pub struct Metrics {
     pub recovery_time: Option<f64>,
     /// `recovery_time` less the end of the push, s.
     pub recovery_after_push: Option<f64>,
+    /// Each leg's knee, leg order.
+    pub knees: Vec<KneeStats>,
+    /// Whether the run recovered: the base back within tolerance to the end
+    /// (`recovery_time`) and no knee through straight (a leg driven through
+    /// full extension with its foot down ends bent the wrong way round).
+    pub recovered: bool,
     /// Cone statistics of the true (simulator) forces, leg order.
     pub cone_true: Vec<ConeStats>,
     /// Cone statistics of the forces the controller predicted, leg order.
@@ -223,6 +247,8 @@ pub fn compute_metrics(samples: &[Sample], tolerance: &Tolerance) -> Result<Metr
     };
     let push = push_interval(samples).map(|(start, end)| Interval { start, end });
     let recovery_time = recovery_time(samples, tolerance);
+    let knees: Vec<KneeStats> = (0..4).map(|l| knee_stats(samples, l)).collect();
+    let recovered = recovery_time.is_some() && knees.iter().all(|k| k.through_straight.is_none());
     Ok(Metrics {
         ticks: samples.len(),
         t_start: first.t,
@@ -235,6 +261,8 @@ pub fn compute_metrics(samples: &[Sample], tolerance: &Tolerance) -> Result<Metr
         torque: torque_peak(samples),
         recovery_time,
         recovery_after_push: recovery_time.zip(push).map(|(r, p)| r - p.end),
+        knees,
+        recovered,
         cone_true: (0..4).map(|l| cone_stats(samples, l, |s| s.force_true_local[l], tolerance)).collect(),
         cone_predicted: (0..4)
             .map(|l| cone_stats(samples, l, |s| s.force_predicted_local[l], tolerance))
@@ -333,6 +361,21 @@ fn recovery_time(samples: &[Sample], tol: &Tolerance) -> Option<f64> {
     match tail.iter().rposition(|s| !within(s, tol)) {
         None => Some(tail[0].t),
         Some(k) => tail.get(k + 1).map(|s| s.t),
+    }
+}
+
+/// The knee statistics of leg `leg` (non-finite samples are left out).
+fn knee_stats(samples: &[Sample], leg: usize) -> KneeStats {
+    let finite = || samples.iter().filter(|s| s.knee_bend[leg].is_finite() && s.leg_reach[leg].is_finite());
+    let max_reach = finite().map(|s| s.leg_reach[leg]).fold(0.0, f64::max);
+    let least = finite().min_by(|a, b| a.knee_bend[leg].total_cmp(&b.knee_bend[leg]));
+    KneeStats {
+        leg: LEGS[leg].into(),
+        max_reach,
+        least_bend: least.map_or(f64::NAN, |s| s.knee_bend[leg]),
+        t_least_bend: least.map_or(f64::NAN, |s| s.t),
+        through_straight: finite().find(|s| s.knee_bend[leg] <= 0.0).map(|s| s.t),
+        final_bend: finite().next_back().map_or(f64::NAN, |s| s.knee_bend[leg]),
     }
 }
 

@@ -38,6 +38,9 @@ pub struct ReplayRun<'a> {
     pub samples: &'a [Sample],
     /// Point where the push acts, base frame, m.
     pub push_point: [f64; 3],
+    /// How far short of full extension the controller keeps each leg, m: a
+    /// leg closer than this to it is marked (`control.reach_margin`).
+    pub reach_margin: f64,
 }
 
 /// The ground plane through the world origin.
@@ -75,7 +78,7 @@ pub fn write_replay(
         "legs": LEGS,
         "edges": EDGES.iter().map(|&(i, j)| [j, i]).collect::<Vec<_>>(),
         "edge_names": super::EDGES,
-        "runs": runs.iter().map(|r| run_json(r, tolerance.cone_slack)).collect::<Vec<_>>(),
+        "runs": runs.iter().map(|r| run_json(r, robot, tolerance.cone_slack)).collect::<Vec<_>>(),
     });
     let page = page(title, &data);
     std::fs::write(path, page).map_err(|e| ReportError::io(path, e))
@@ -161,8 +164,12 @@ fn shape_json(s: &Shape) -> Value {
 }
 
 /// A run's frames at [`REPLAY_RATE_HZ`], column by column, rounded to what
-/// the eye (and the browser test's tolerance) needs.
-fn run_json(run: &ReplayRun, slack: f64) -> Value {
+/// the eye (and the browser test's tolerance) needs. Each foot's flags: 1
+/// slip, 2 lift-off (as the report judges the true force), 4 its leg within
+/// the reach margin of full extension, 8 its knee straight or bent the wrong way.
+fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
+    let reach = pushrec_codegen::reach::LegReach::of_legs(&robot.model);
+    let near: [f64; 4] = std::array::from_fn(|l| 1.0 - run.reach_margin / reach[l].max_distance());
     let samples = run.samples;
     let dt = if samples.len() > 1 { (samples[1].t - samples[0].t).abs() } else { 1.0 };
     let stride = ((1.0 / REPLAY_RATE_HZ) / dt.max(1e-9)).round().max(1.0) as usize;
@@ -179,9 +186,14 @@ fn run_json(run: &ReplayRun, slack: f64) -> Value {
         .map(|s| {
             s.force_true_local
                 .iter()
-                .map(|f| {
+                .enumerate()
+                .map(|(l, f)| {
                     let v = pushrec_sim::judge_with_slack(f, s.mu, slack);
-                    u8::from(v.slip) | (u8::from(v.lift_off) << 1)
+                    let (near, flipped) = (s.leg_reach[l] >= near[l], s.knee_bend[l] <= 0.0);
+                    u8::from(v.slip)
+                        | (u8::from(v.lift_off) << 1)
+                        | (u8::from(near) << 2)
+                        | (u8::from(flipped) << 3)
                 })
                 .collect()
         })
@@ -258,7 +270,8 @@ mod tests {
             })
             .collect();
         let ground = ReplayGround { kind: "flat".into(), frame: Transform::IDENTITY.rotation, mu: 0.25 };
-        let run = ReplayRun { label: "test".into(), samples: &samples, push_point: [0.0; 3] };
+        let run =
+            ReplayRun { label: "test".into(), samples: &samples, push_point: [0.0; 3], reach_margin: 0.01 };
         let path = std::env::temp_dir().join(format!("pushrec_replay_unit_{}.html", std::process::id()));
         write_replay(&[run], &robot, &ground, &Tolerance::default(), "unit", &path).expect("written");
         let data = embedded_data(&std::fs::read_to_string(&path).expect("readable"));
@@ -276,7 +289,7 @@ mod tests {
     #[test]
     fn an_empty_run_is_an_error() {
         let ground = ReplayGround { kind: "flat".into(), frame: Transform::IDENTITY.rotation, mu: 0.25 };
-        let run = ReplayRun { label: "empty".into(), samples: &[], push_point: [0.0; 3] };
+        let run = ReplayRun { label: "empty".into(), samples: &[], push_point: [0.0; 3], reach_margin: 0.01 };
         let err = write_replay(
             &[run],
             &robot(),

@@ -34,6 +34,8 @@ pub enum Failure {
     Slip,
     /// A foot's true normal force became negative.
     LiftOff,
+    /// A leg's knee went through straight (full extension) or bent the wrong way round.
+    KneeThroughStraight,
     /// The base was not back inside the band for the last `dwell` of the horizon.
     NotRecovered,
 }
@@ -45,13 +47,14 @@ impl Failure {
             Failure::Fall => "fall",
             Failure::Slip => "slip",
             Failure::LiftOff => "lift-off",
+            Failure::KneeThroughStraight => "knee-straight",
             Failure::NotRecovered => "not-recovered",
         }
     }
 
     /// The failure of a name written by [`Failure::name`].
     pub fn from_name(name: &str) -> Option<Failure> {
-        [Failure::Fall, Failure::Slip, Failure::LiftOff, Failure::NotRecovered]
+        [Failure::Fall, Failure::Slip, Failure::LiftOff, Failure::KneeThroughStraight, Failure::NotRecovered]
             .into_iter()
             .find(|f| f.name() == name)
     }
@@ -183,7 +186,9 @@ pub fn verdict(run: &RunOutput, criterion: &Criterion) -> Option<Failure> {
     };
     let cone = first_cone_violation(run);
     let fall = run.ended_early.as_ref().filter(|_| cone.is_none()).map(|_| (metrics.t_end, Failure::Fall));
-    if let Some((_, failure)) = cone.into_iter().chain(fall).min_by(|a, b| a.0.total_cmp(&b.0)) {
+    let knee = metrics.knees.iter().filter_map(|k| k.through_straight).min_by(f64::total_cmp);
+    let knee = knee.map(|t| (t, Failure::KneeThroughStraight));
+    if let Some((_, failure)) = cone.into_iter().chain(fall).chain(knee).min_by(|a, b| a.0.total_cmp(&b.0)) {
         return Some(failure);
     }
     let violated = metrics.cone_true.iter().any(|c| c.violations > 0);

@@ -223,8 +223,8 @@ impl Criterion {
     pub fn describe(&self) -> String {
         format!(
             "survived = no fall (base {} m lower or {} rad tilted), no true-force friction-cone \
-             violation (slip or lift-off, compute_metrics cone_true), and the base within \
-             {} m / {} rad of its target for the last {} s of the horizon",
+             violation (slip or lift-off, compute_metrics cone_true), no knee through straight \
+             (full extension), and the base within {} m / {} rad of its target for the last {} s of the horizon",
             crate::run::FALL_HEIGHT,
             crate::run::FALL_TILT,
             self.position,
