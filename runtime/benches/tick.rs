@@ -2,6 +2,8 @@
 //! (case A, all three torque laws, both QP backends), with p50 / p99 / max,
 //! heap allocations per tick, and the split into kernels, assembly and QP
 //! (the QP's p99 too: its iterations depend on the state, so it sets the tail).
+//! The dense backend also runs without the reach rows (`control.reach_rows =
+//! false`) on the same states, so the rows' cost is read side by side.
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
@@ -101,19 +103,20 @@ fn main() {
     let mut md = String::from("# Control tick latency\n\n");
     let _ = writeln!(md, "{TICKS} ticks on the 8000 states of a case A run (push 250 N), cycled. Times in µs; the machine is shared, so compare rows, not runs.\n");
     let _ = writeln!(md, "p99 of fastest: the p99 over the states of each state's fastest of its passes (the states' own cost, most machine noise removed).\n");
-    let _ = writeln!(md, "| law | backend | p50 | p99 | p99 of fastest | max | allocations / tick | kernels (median) | QP (median) | QP (p99) | assembly + torques (p50 − kernels − QP) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| law | backend | reach rows | p50 | p99 | p99 of fastest | max | allocations / tick | kernels (median) | QP (median) | QP (p99) | assembly + torques (p50 − kernels − QP) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
         let mut s = base.clone();
         s.control.torque_law = law;
         let inputs = recorded(&s);
         let kernels = kernels_median(&inputs);
-        for backend in [Backend::Dense, Backend::Clarabel] {
-            s.control.backend = backend;
+        for (backend, rows) in [(Backend::Dense, true), (Backend::Dense, false), (Backend::Clarabel, true)] {
+            (s.control.backend, s.control.reach_rows) = (backend, rows);
             let mut c = Controller::new(s.controller_settings(&robot).expect("limits"), Generated, [0.0; 12]);
             let ([p50, p99, max, fastest99], allocations, [qp, qp99]) = measure(&mut c, &inputs);
+            let rows = if rows { "on" } else { "off" };
             let line = format!(
-                "| {law:?} | {backend:?} | {p50:.2} | {p99:.2} | {fastest99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {qp99:.2} | {:.2} |",
+                "| {law:?} | {backend:?} | {rows} | {p50:.2} | {p99:.2} | {fastest99:.2} | {max:.1} | {allocations:.2} | {kernels:.2} | {qp:.2} | {qp99:.2} | {:.2} |",
                 (p50 - kernels - qp).max(0.0)
             );
             println!("{line}");

@@ -4,6 +4,7 @@
 
 use crate::outputs::{replay_ground, replay_run, simulate_to_dir, OutputError, WrittenRun};
 use crate::progress::RunProgress;
+use crate::record::Sample;
 use crate::report::{self, ConeStats, Interval, Metrics};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sweep::bisect::{bisect_limit, judge, verdict, Limit};
@@ -149,6 +150,7 @@ fn case_section(
     let _ = writeln!(md, "## {}: {}\n", s.name, s.description);
     if let (Some(paper), Some(e)) = (&s.paper, dense(entries, TorqueLaw::Paper)) {
         table_two(md, paper, &e.run.metrics, without.map(|w| &w.metrics));
+        rms_window(md, s, paper, &e.run.output.samples);
         reach_rows_effect(md, s, &e.run, without, robot);
     }
     laws_table(md, entries, robot);
@@ -189,6 +191,26 @@ fn table_two(md: &mut String, paper: &crate::scenario::PaperFigures, m: &Metrics
         );
     }
     let _ = writeln!(md);
+}
+
+/// The RMS figures taken from the push's start instead of over the whole run:
+/// the paper does not say over which window its RMS is taken.
+fn rms_window(md: &mut String, s: &Scenario, paper: &crate::scenario::PaperFigures, samples: &[Sample]) {
+    let Some(start) = s.push.as_ref().map(|p| p.start) else { return };
+    let rms = |i: usize| {
+        let errors: Vec<f64> =
+            samples.iter().filter(|x| x.t >= start).map(|x| x.q[i] - x.base_desired[i]).collect();
+        (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt()
+    };
+    let d = |a: f64, b: f64| 100.0 * (b - a) / a;
+    let (x, z, pitch) = (rms(0), rms(2), rms(4));
+    let _ = writeln!(
+        md,
+        "The paper does not say over which window its RMS is taken. From the push's start ({start} s) to the end instead of over the whole run: x {x:.4} m ({:+.1}%), z {z:.4} m ({:+.1}%), pitch {pitch:.4} rad ({:+.1}%).\n",
+        d(paper.x[0], x),
+        d(paper.z[0], z),
+        d(paper.pitch[0], pitch)
+    );
 }
 
 /// How far short of full extension each leg stayed, mm (`reach` × (1 − max reach ratio)).
