@@ -66,7 +66,7 @@ def legs():
 
 def run(reach_rows: bool) -> dict:
     scenario = tomllib.loads((SCENARIOS / "case_a.toml").read_text())
-    scenario["duration"] = 2.5
+    scenario["duration"], scenario["snapshots"] = 2.5, []
     scenario["control"]["reach_rows"] = reach_rows
     if not reach_rows:
         scenario["control"]["max_leg_condition"] = float("inf")
