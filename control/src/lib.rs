@@ -25,7 +25,9 @@ use pushrec_codegen::{KernelOutputs, Kernels};
 #[cfg(feature = "clarabel")]
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
 use pushrec_qp::{DenseQp, DenseQpSettings, QpInfo, QpProblem, QpSolver, QpStatus};
-use qp_rows::{RowData, RowGroups, ELASTIC_ROWS, FRICTION, LIMITS, ROWS, SOFT_ROWS, STABILITY, TORQUE};
+use qp_rows::{
+    slack_of, RowData, RowGroups, ELASTIC_ROWS, FRICTION, LIMITS, ROWS, SLACKS, STABILITY, TORQUE,
+};
 use reduced::{Affine12, Reduced};
 pub use settings::{
     torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
@@ -195,12 +197,12 @@ impl<const N: usize, const M: usize> Stage<N, M> {
 }
 
 /// QP solvers sized for the two problem shapes: the plain QP and its elastic
-/// form (52 more variables, one slack per stability, friction and position-limit row).
+/// form (25 more variables: a slack per stability and friction row, one for the position-limit rows).
 enum Solvers {
     /// Paper and consistent laws: 6 variables (β̈).
-    Base(Stage<6, ROWS>, Stage<{ 6 + SOFT_ROWS }, ELASTIC_ROWS>),
+    Base(Stage<6, ROWS>, Stage<{ 6 + SLACKS }, ELASTIC_ROWS>),
     /// Optimal law: β̈ and 6 internal-force coordinates.
-    Internal(Stage<12, ROWS>, Stage<{ 12 + SOFT_ROWS }, ELASTIC_ROWS>),
+    Internal(Stage<12, ROWS>, Stage<{ 12 + SLACKS }, ELASTIC_ROWS>),
 }
 
 /// The push-recovery controller over kernels `K`.
@@ -560,7 +562,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
         x = std::array::from_fn(|i| xe[i]);
         tau_v = torques.at(&SVector::from(x));
         fallback = Fallback::Elastic;
-        let largest = |rows: std::ops::Range<usize>| rows.map(|r| xe[N + r - STABILITY]).fold(0.0, f64::max);
+        let largest = |rows: std::ops::Range<usize>| rows.map(|r| xe[N + slack_of(r)]).fold(0.0, f64::max);
         slack = [largest(STABILITY..FRICTION), largest(FRICTION..LIMITS), largest(LIMITS..TORQUE)];
         if info.status != QpStatus::Solved || !usable(&x, &tau_v, &s.torque_limits) {
             (x, fallback, slack) = ([0.0; N], Fallback::Hold, [0.0; 3]);

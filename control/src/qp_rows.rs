@@ -22,11 +22,12 @@ pub const FRICTION: usize = 4;
 pub const LIMITS: usize = 24;
 /// First torque row.
 pub const TORQUE: usize = LIMITS + LIMIT_ROWS;
-/// Soft rows of the elastic QP: the 4 stability, 20 friction and 28
-/// position-limit rows, one slack each.
-pub const SOFT_ROWS: usize = TORQUE - STABILITY;
-/// Rows of the elastic QP: the 76 rows, then `s_r ≥ 0` for each soft row.
-pub const ELASTIC_ROWS: usize = ROWS + SOFT_ROWS;
+/// Slack variables of the elastic QP, whose soft rows are the stability,
+/// friction and position-limit rows: one for each stability and friction
+/// row, and one shared by all position-limit rows.
+pub const SLACKS: usize = LIMITS - STABILITY + 1;
+/// Rows of the elastic QP: the 76 rows, then `s ≥ 0` for each slack.
+pub const ELASTIC_ROWS: usize = ROWS + SLACKS;
 
 /// Elastic QP: cost per N·m of slack on a stability row (a linear, exact
 /// penalty: a slack stays at the least that makes its row feasible unless that
@@ -42,11 +43,13 @@ pub const FRICTION_SLACK_LINEAR: f64 = 100.0;
 /// Elastic QP: `H` entry of each friction slack, per N².
 pub const FRICTION_SLACK_QUADRATIC: f64 = 100.0;
 
-/// Elastic QP: cost per rad/s² of slack on a position-limit row, 10× the
-/// friction slack's per N: a knee or a joint range gives way last (a leg
-/// driven through straight with its foot down flips its knee for good).
+/// Elastic QP: cost per rad/s² of the position-limit rows' shared slack, 10×
+/// the friction slack's per N: a knee or a joint range gives way last (a leg
+/// driven through straight with its foot down flips its knee for good). The
+/// one slack gives every limit row the same allowance, so the QP minimises
+/// their largest violation.
 pub const LIMIT_SLACK_LINEAR: f64 = 1000.0;
-/// Elastic QP: `H` entry of each position-limit slack, per (rad/s²)².
+/// Elastic QP: `H` entry of the position-limit slack, per (rad/s²)².
 pub const LIMIT_SLACK_QUADRATIC: f64 = 100.0;
 
 /// Elastic QP: weight `λ` of the continuity term `λ Σ wᵢ (β̈ᵢ − β̈ᵢ,prev)²`
@@ -119,19 +122,19 @@ pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, gr
     write_torque(p, d, groups.torque);
 }
 
-/// Writes the elastic form of `plain` into `elastic` (`NE = N + 52`): the same
-/// cost and rows over `x`, plus one slack `s_r ≥ 0` (variable `N + r`) added
-/// to each stability row (N·m), friction row (N) and position-limit row
-/// (rad/s²), penalised by the constants above. The torque rows stay hard. A
-/// disabled row stays disabled; a disabled position-limit row's slack costs
-/// nothing (`H` entry 1, no linear term), so it stays 0 and never enters the
-/// active set, and with the limits off the elastic QP takes the steps it took
-/// before they existed.
+/// Writes the elastic form of `plain` into `elastic` (`NE = N + 25`): the same
+/// cost and rows over `x`, plus one slack `s ≥ 0` (variable `N + k`) added to
+/// each stability row (N·m) and each friction row (N), and one shared by the
+/// 28 position-limit rows (rad/s²), penalised by the constants above. The
+/// torque rows stay hard. A disabled row stays disabled; with every
+/// position-limit row off, their slack costs nothing (`H` entry 1, no linear
+/// term), so it stays 0 and never enters the active set, and the elastic QP
+/// takes the steps it took before the limit rows existed.
 pub fn write_elastic<const N: usize, const NE: usize>(
     plain: &QpProblem<N, ROWS>,
     elastic: &mut QpProblem<NE, ELASTIC_ROWS>,
 ) {
-    const { assert!(NE == N + SOFT_ROWS, "the elastic QP has one slack per soft row") };
+    const { assert!(NE == N + SLACKS, "the elastic QP has one variable per slack") };
     elastic.hessian = [[0.0; NE]; NE];
     elastic.linear = [0.0; NE];
     for i in 0..N {
@@ -145,22 +148,30 @@ pub fn write_elastic<const N: usize, const NE: usize>(
         elastic.bounds[r] = plain.bounds[r];
     }
     for r in STABILITY..TORQUE {
-        let slack = N + r - STABILITY;
-        elastic.rows[r][slack] = 1.0;
-        (elastic.hessian[slack][slack], elastic.linear[slack]) = slack_cost(r, plain.is_row_enabled(r));
-        let bound_row = ROWS + r - STABILITY;
-        elastic.rows[bound_row] = [0.0; NE];
-        elastic.rows[bound_row][slack] = 1.0;
-        elastic.bounds[bound_row] = 0.0;
+        elastic.rows[r][N + slack_of(r)] = 1.0;
+    }
+    let limits_on = (LIMITS..TORQUE).any(|r| plain.is_row_enabled(r));
+    for k in 0..SLACKS {
+        let slack = N + k;
+        (elastic.hessian[slack][slack], elastic.linear[slack]) = slack_cost(STABILITY + k, limits_on);
+        elastic.rows[ROWS + k] = [0.0; NE];
+        elastic.rows[ROWS + k][slack] = 1.0;
+        elastic.bounds[ROWS + k] = 0.0;
     }
 }
 
-/// The `H` entry and the linear cost of soft row `r`'s slack.
-fn slack_cost(r: usize, enabled: bool) -> (f64, f64) {
+/// The slack (`0..SLACKS`) of soft row `r`: its own, or the position-limit rows' shared one.
+pub fn slack_of(r: usize) -> usize {
+    r.min(LIMITS) - STABILITY
+}
+
+/// The `H` entry and the linear cost of soft row `r`'s slack (`limits_on`:
+/// whether any position-limit row is enabled).
+fn slack_cost(r: usize, limits_on: bool) -> (f64, f64) {
     match r {
         _ if r < FRICTION => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
         _ if r < LIMITS => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
-        _ if enabled => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
+        _ if limits_on => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
         _ => (1.0, 0.0),
     }
 }

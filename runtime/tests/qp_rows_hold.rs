@@ -325,46 +325,49 @@ proptest! {
 
 /// The elastic QP: every stability row (0–3) gets its own slack with the
 /// stability weights, every friction row (4–23) one with the friction weights,
-/// every position-limit row (24–51) one with the limit weights while it is
-/// enabled and a free one (`H` 1, no linear cost) while it is off, each slack
-/// is bounded below by 0, and the torque rows get none.
+/// the position-limit rows (24–51) share one with the limit weights while any
+/// of them is enabled and a free one (`H` 1, no linear cost) while all are
+/// off, each slack is bounded below by 0, and the torque rows get none.
 #[test]
 fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
-    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, LIMITS, ROWS, SOFT_ROWS, TORQUE};
+    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, LIMITS, ROWS, SLACKS, TORQUE};
     use pushrec_control::qp_rows::{FRICTION_SLACK_LINEAR, FRICTION_SLACK_QUADRATIC};
     use pushrec_control::qp_rows::{LIMIT_SLACK_LINEAR, LIMIT_SLACK_QUADRATIC};
     use pushrec_control::qp_rows::{STABILITY_SLACK_LINEAR, STABILITY_SLACK_QUADRATIC};
-    const NE: usize = 6 + SOFT_ROWS;
-    let disabled = LIMITS + 3; // one position-limit row off
-    let mut plain = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
-    for r in 0..ROWS {
-        plain.rows[r] = std::array::from_fn(|k| (r * 7 + k) as f64 * 0.1);
-        plain.bounds[r] = if r == disabled { f64::NEG_INFINITY } else { r as f64 };
-    }
-    let mut elastic = pushrec_qp::QpProblem::<NE, ELASTIC_ROWS>::zeroed();
-    write_elastic(&plain, &mut elastic);
-    for r in 0..ROWS {
-        assert_eq!(&elastic.rows[r][..6], &plain.rows[r][..], "row {r}");
-        assert_eq!(elastic.bounds[r], plain.bounds[r]);
-        let slacks: Vec<usize> = (6..NE).filter(|&k| elastic.rows[r][k] != 0.0).collect();
-        match r {
-            0..TORQUE => assert_eq!(slacks, vec![6 + r], "row {r}"),
-            _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+    const NE: usize = 6 + SLACKS;
+    for limits_on in [true, false] {
+        let mut plain = pushrec_qp::QpProblem::<6, ROWS>::zeroed();
+        for r in 0..ROWS {
+            plain.rows[r] = std::array::from_fn(|k| (r * 7 + k) as f64 * 0.1);
+            let off = (LIMITS..TORQUE).contains(&r) && (!limits_on || r == LIMITS + 3);
+            plain.bounds[r] = if off { f64::NEG_INFINITY } else { r as f64 };
         }
-    }
-    for s in 0..SOFT_ROWS {
-        let (h, l) = match s {
-            _ if s < 4 => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
-            _ if s < LIMITS => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
-            _ if s == disabled => (1.0, 0.0),
-            _ => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
-        };
-        assert_eq!((elastic.hessian[6 + s][6 + s], elastic.linear[6 + s]), (h, l), "slack {s}");
-        let bound_row = ROWS + s;
-        assert_eq!(elastic.bounds[bound_row], 0.0);
-        assert!(
-            (0..NE).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
-            "s_{s} ≥ 0"
-        );
+        let mut elastic = pushrec_qp::QpProblem::<NE, ELASTIC_ROWS>::zeroed();
+        write_elastic(&plain, &mut elastic);
+        for r in 0..ROWS {
+            assert_eq!(&elastic.rows[r][..6], &plain.rows[r][..], "row {r}");
+            assert_eq!(elastic.bounds[r], plain.bounds[r]);
+            let slacks: Vec<usize> = (6..NE).filter(|&k| elastic.rows[r][k] != 0.0).collect();
+            match r {
+                0..LIMITS => assert_eq!(slacks, vec![6 + r], "row {r}"),
+                LIMITS..TORQUE => assert_eq!(slacks, vec![6 + LIMITS], "row {r}"),
+                _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+            }
+        }
+        for s in 0..SLACKS {
+            let (h, l) = match s {
+                _ if s < 4 => (STABILITY_SLACK_QUADRATIC, STABILITY_SLACK_LINEAR),
+                _ if s < LIMITS => (FRICTION_SLACK_QUADRATIC, FRICTION_SLACK_LINEAR),
+                _ if limits_on => (LIMIT_SLACK_QUADRATIC, LIMIT_SLACK_LINEAR),
+                _ => (1.0, 0.0),
+            };
+            assert_eq!((elastic.hessian[6 + s][6 + s], elastic.linear[6 + s]), (h, l), "slack {s}");
+            let bound_row = ROWS + s;
+            assert_eq!(elastic.bounds[bound_row], 0.0);
+            assert!(
+                (0..NE).all(|k| elastic.rows[bound_row][k] == if k == 6 + s { 1.0 } else { 0.0 }),
+                "s_{s} ≥ 0"
+            );
+        }
     }
 }
