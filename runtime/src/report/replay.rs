@@ -266,6 +266,10 @@ mod tests {
                     [0.0, 0.0, 0.0],
                     [0.0, 0.0, 100.0],
                 ];
+                // Leg 4 (RF) comes within the 10 mm margin of its 420 mm reach from
+                // tick 80 on; leg 1's knee is bent the wrong way at tick 100.
+                s.leg_reach = [0.9, 0.9, 0.9, if k >= 80 { 1.0 - 0.009 / 0.42 } else { 1.0 - 0.011 / 0.42 }];
+                s.knee_bend = [if k == 100 { -0.1 } else { 0.9 }, 0.9, 0.9, 0.9];
                 s
             })
             .collect();
@@ -283,6 +287,9 @@ mod tests {
         assert_eq!(frames["q"][10][0].as_f64(), Some(0.05));
         assert_eq!(frames["flags"][9], json!([0, 0, 2, 0]));
         assert_eq!(frames["flags"][10], json!([0, 1, 2, 0]));
+        assert_eq!(frames["flags"][15], json!([0, 1, 2, 0]), "RF 11 mm short: outside the margin");
+        assert_eq!(frames["flags"][16], json!([0, 1, 2, 4]), "RF 9 mm short: within the margin");
+        assert_eq!(frames["flags"][20], json!([8, 1, 2, 4]), "LF's knee bent the wrong way");
         assert_eq!(data["robot"]["bodies"].as_array().unwrap().len(), robot.model.bodies.len());
     }
 
