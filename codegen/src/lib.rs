@@ -4,7 +4,8 @@
 //! generator that turns them into straight-line Rust kernels.
 //!
 //! - [`robot`] is a loaded robot; `load` (feature `load`) reads `robot.toml` +
-//!   URDF, folds fixed joints and validates.
+//!   URDF, folds fixed joints and validates; `init` (feature `load`) writes a
+//!   `robot.toml` from a URDF alone.
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
 //!   the edge-moment rows, written once over a [`Scalar`].
 //! - With `f64` they are the generic reference ([`mod@reference`]); with
@@ -16,6 +17,8 @@ pub mod algo;
 pub mod error;
 #[cfg(feature = "load")]
 pub mod geometry;
+#[cfg(feature = "load")]
+pub mod init;
 pub mod kernels;
 pub mod linalg;
 #[cfg(feature = "load")]

@@ -112,22 +112,26 @@ impl Sources {
 }
 
 /// The folded tree: every link mapped to the body it is welded to.
-struct Builder<'a> {
+pub(crate) struct Builder<'a> {
     urdf: &'a Urdf,
     file: &'a Path,
-    root: String,
+    /// The root link (the one no joint points to).
+    pub(crate) root: String,
     /// Joint index of each child link.
     parent_joint: HashMap<&'a str, usize>,
 }
 
 /// Where a link sits: the body's frame link and the link's pose in that frame.
-struct Welded {
-    frame_link: String,
-    pose: Transform,
+pub(crate) struct Welded {
+    /// The link that gives the body its frame (the root or a movable joint's child).
+    pub(crate) frame_link: String,
+    /// The link's pose in that frame.
+    pub(crate) pose: Transform,
 }
 
 impl<'a> Builder<'a> {
-    fn new(urdf: &'a Urdf, file: &'a Path) -> Result<Self, RobotError> {
+    /// Checks the tree (links exist, one root, no loops).
+    pub(crate) fn new(urdf: &'a Urdf, file: &'a Path) -> Result<Self, RobotError> {
         let mut parent_joint = HashMap::new();
         for (k, joint) in urdf.joints.iter().enumerate() {
             let element = format!("joint '{}'", joint.name);
@@ -184,7 +188,7 @@ impl<'a> Builder<'a> {
     }
 
     /// The body a link is welded to, through fixed joints only.
-    fn welded(&self, link: &str) -> Welded {
+    pub(crate) fn welded(&self, link: &str) -> Welded {
         let mut pose = Transform::IDENTITY;
         let mut current = link.to_string();
         while let Some(&k) = self.parent_joint.get(current.as_str()) {
@@ -230,7 +234,13 @@ impl<'a> Builder<'a> {
         Ok(total)
     }
 
-    fn build(&self, config: &RobotToml, toml_path: &Path, urdf_path: &Path) -> Result<Robot, RobotError> {
+    /// The robot `config` describes, checked against the URDF.
+    pub(crate) fn build(
+        &self,
+        config: &RobotToml,
+        toml_path: &Path,
+        urdf_path: &Path,
+    ) -> Result<Robot, RobotError> {
         if config.legs.len() != 4 {
             return Err(RobotError::new(
                 toml_path,

@@ -14,6 +14,7 @@ pub mod protocol;
 pub mod record;
 pub mod report;
 pub mod reproduce;
+pub mod robot_init;
 pub mod run;
 pub mod scenario;
 pub mod serve;

@@ -88,6 +88,35 @@ enum Command {
         #[arg(long)]
         print: bool,
     },
+    /// Robot descriptions (any robot; no build needed).
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum RobotCommand {
+    /// Write a robot.toml for a URDF: legs in cycle order, feet, a stance by inverse kinematics.
+    Init {
+        /// The robot's URDF.
+        urdf: PathBuf,
+        /// Folder of the new robot.toml (default: the URDF's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Base height above the ground, m (default: knees at 90°).
+        #[arg(long)]
+        height: Option<f64>,
+        /// Knee direction (default: what the joint limits admit, else the zero pose's bend, else inward).
+        #[arg(long, value_parser = ["forward", "backward", "inward", "outward"])]
+        knees: Option<String>,
+        /// Copy the URDF beside robot.toml instead of naming it by a relative path.
+        #[arg(long)]
+        copy_urdf: bool,
+        /// Overwrite an existing robot.toml.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -100,6 +129,11 @@ fn main() -> ExitCode {
         Command::Sweep { spec, out, shard, resume } => sweep(&spec, &out, shard, resume),
         Command::SweepMerge { dirs, out } => sweep_merge(&dirs, &out),
         Command::Codegen { print } => codegen(print),
+        Command::Robot { command: RobotCommand::Init { urdf, out, height, knees, copy_urdf, force } } => {
+            let knees = knees.as_deref().and_then(pushrec_codegen::init::Knees::parse);
+            let options = pushrec_codegen::init::InitOptions { height, knees };
+            robot_init(&pushrec::robot_init::InitRequest { urdf, out, options, copy_urdf, force })
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -128,6 +162,13 @@ fn kernels(generic: bool, foot_radius: Option<f64>) -> Result<(), String> {
         pushrec::kernels_cli::run(&pushrec_generated::Generated, input, output)
     };
     result.map(|_| ()).map_err(|e| e.to_string())
+}
+
+fn robot_init(request: &pushrec::robot_init::InitRequest) -> Result<(), String> {
+    let written = pushrec::robot_init::init(request)?;
+    let mut text = written.init.summary();
+    text += &format!("wrote {} (urdf = \"{}\")\n", written.toml_path.display(), written.urdf_ref);
+    write_stdout(&text)
 }
 
 fn codegen(print: bool) -> Result<(), String> {
