@@ -187,9 +187,12 @@ fn parse_joint(node: roxmltree::Node, file: &Path) -> Result<Joint, RobotError> 
     let parent = link_of("parent")?;
     let child_link = link_of("child")?;
     let origin = parse_origin(child(node, "origin"), file, &element)?;
+    // A fixed joint has no axis to use; some URDFs write `<axis xyz="0 0 0"/>` there (Go2).
     let axis = match child(node, "axis") {
-        Some(a) => unit_axis(parse_triple(a, "xyz", file, &element)?, file, &element)?,
-        None => [1.0, 0.0, 0.0],
+        Some(a) if kind != JointType::Fixed => {
+            unit_axis(parse_triple(a, "xyz", file, &element)?, file, &element)?
+        }
+        _ => [1.0, 0.0, 0.0],
     };
     let limit = child(node, "limit");
     let effort = limit.map(|l| optional_number(l, "effort", file, &element)).transpose()?.flatten();

@@ -124,3 +124,15 @@ fn massless_dummy_with_singular_inertia_is_fine_once_folded() {
     );
     load(TOML, &urdf).expect("folded dummy is fine");
 }
+
+#[test]
+fn a_zero_axis_is_refused_on_a_moving_joint_but_not_on_a_fixed_one() {
+    let zero = |joint: &str| {
+        let at = URDF.find(&format!(r#"<joint name="{joint}""#)).expect("joint");
+        let end = at + URDF[at..].find("</joint>").expect("end");
+        let edited = URDF[at..end].replace(r#"<axis xyz="0 1 0"/>"#, "") + r#"<axis xyz="0 0 0"/>"#;
+        format!("{}{edited}{}", &URDF[..at], &URDF[end..])
+    };
+    refused(TOML, &zero("LF_KFE"), "robot.urdf", "LF_KFE", "zero length");
+    assert!(load(TOML, &zero("LF_FOOT_JOINT")).is_ok(), "Go2 writes <axis xyz=\"0 0 0\"/> on fixed joints");
+}
