@@ -168,7 +168,15 @@ def main(argv=None) -> int:
                         help="use the binaries already in target/robots/<name>/release")
     parser.add_argument("--envelope", action="store_true",
                         help="also run each robot's 16-direction flat envelope sweep (sweeps/robots/)")
+    parser.add_argument("--init", action="store_true",
+                        help="each robot from its URDF alone: `pushrec robot init`, then stand, push and "
+                             "kernels against Pinocchio (robots: names, unshipped go1, or URDF paths)")
     args = parser.parse_args(argv)
+    if args.init:
+        import init_robots
+        names = args.robots or [r.name for r in check_kernels.select_robots(None)] + list(init_robots.UNSHIPPED)
+        print(f"wrote {init_robots.report(names, args.out / 'init', args.no_build)}")
+        return 0
     print(f"wrote {run(args.robots or None, args.out, args.no_build, args.envelope)}")
     return 0
 
