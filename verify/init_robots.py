@@ -143,6 +143,7 @@ def loop_facts(binary: Path, robot: Robot, folder: Path, stand_s: float = 2.0, p
             "start_height": start_height,
             "recovery_time": summary["metrics"]["recovery_time"],
             "x_max": summary["metrics"]["x"]["max"],
+            "torque_ratio": summary["metrics"]["torque"]["ratio"],
             "robot": summary["run"]["robot"],
         }
     return results
@@ -193,6 +194,11 @@ def kernel_errors(binary: Path, robot: Robot, n_states: int) -> float:
     return max(r.rel for r in rows)
 
 
+def check_kernels_tol() -> float:
+    import check_kernels
+    return check_kernels.TOL
+
+
 def report(names: list[str], out: Path, skip_build: bool = False, n_states: int = 1000) -> Path:
     """init, build, kernels against Pinocchio, stand and the flat push for each robot; out/report.md."""
     import time
@@ -201,8 +207,9 @@ def report(names: list[str], out: Path, skip_build: bool = False, n_states: int 
              "and takes the flat push of `scenarios/robots` (0.4·m·g along +x for 0.1 s, 4 s) in our "
              f"simulator; the kernels against Pinocchio over {n_states} random states.\n",
              "| robot | knees | base height (m) | LF stance (rad) | leg cond. | stand drift (mm) | "
-             "push x max (m) | recovery (s) | kernels max rel. err | outcome |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "push x max (m) | recovery (s) | peak \\|τ\\|/τ_max | fallback / cone ticks | "
+             "kernels max rel. err | outcome |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     binary_init = default_binary()
     for name in names:
         started = time.monotonic()
@@ -218,12 +225,15 @@ def report(names: list[str], out: Path, skip_build: bool = False, n_states: int 
         if abs(stand["start_height"] - facts["height"]) > 1e-6:
             raise RuntimeError(f"{binary} starts {name} at {stand['start_height']} m, not at init's stance")
         knees = next(line.split()[1] for line in printed.splitlines() if line.startswith("knees:"))
+        ticks = sum(r["fallback_ticks"] + r["cone_ticks"] for r in (stand, push))
         ok = (stand["ended_early"] is None and push["ended_early"] is None and stand["drift"] < STAND_TOLERANCE
-              and push["recovery_time"] is not None and max(facts["condition"]) < MAX_CONDITION)
+              and push["recovery_time"] is not None and max(facts["condition"]) < MAX_CONDITION and ticks == 0
+              and err <= check_kernels_tol())
         rec = f"{push['recovery_time']:.2f}" if push["recovery_time"] is not None else "–"
         lines.append(f"| {name} | {knees} | {facts['height']:.4f} | "
                      f"{', '.join(f'{a:.4f}' for a in robot.legs[0].stance)} | {max(facts['condition']):.1f} | "
-                     f"{stand['drift'] * 1e3:.1e} | {push['x_max']:.4f} | {rec} | {err:.1e} | "
+                     f"{stand['drift'] * 1e3:.1e} | {push['x_max']:.4f} | {rec} | {push['torque_ratio']:.2f} | "
+                     f"{push['fallback_ticks']} / {push['cone_ticks']} | {err:.1e} | "
                      f"{'stands, recovered' if ok else 'FAILED'} |")
         print(f"[init] {name}: {lines[-1]} ({time.monotonic() - started:.0f} s)", flush=True)
     path = out / "report.md"

@@ -38,8 +38,8 @@ pub(crate) fn find_chains(urdf: &Urdf, builder: &Builder, file: &Path) -> Result
 }
 
 /// Moving joints by the link of the body they hang from; non-revolute moving joints are refused.
-fn moving_children<'u>(
-    urdf: &'u Urdf,
+fn moving_children(
+    urdf: &Urdf,
     builder: &Builder,
     file: &Path,
 ) -> Result<HashMap<String, Vec<usize>>, RobotError> {

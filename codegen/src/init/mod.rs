@@ -172,7 +172,7 @@ fn cycle_order(robot: &Robot, chains: Vec<Chain>, file: &Path) -> Result<Vec<Cha
 /// The first joint of each leg turns about the root's x axis, the others about y (zero pose).
 fn check_axes(robot: &Robot, file: &Path) -> Result<(), RobotError> {
     let kin = crate::algo::forward_kinematics(&robot.model, &[0.0; crate::model::NV]);
-    for leg in 0..4 {
+    for (leg, leg_name) in LEG_NAMES.iter().enumerate() {
         for (j, body) in stance::leg_bodies(&robot.model, leg).into_iter().enumerate() {
             let crate::model::JointMotion::Revolute { axis } = robot.model.bodies[body].motion else {
                 continue;
@@ -187,7 +187,7 @@ fn check_axes(robot: &Robot, file: &Path) -> Result<(), RobotError> {
                     format!(
                         "joint {} of leg {} from the root turns about ({:.3}, {:.3}, {:.3}) in the root frame at the zero pose; pushrec's legs need it to be the {role}",
                         j + 1,
-                        LEG_NAMES[leg],
+                        leg_name,
                         a[0],
                         a[1],
                         a[2]

@@ -239,8 +239,8 @@ fn newton(model: &Model, leg: usize, guess: [f64; 3], target: [f64; 3]) -> Optio
         if !step.0.iter().all(|s| s.is_finite()) {
             return None;
         }
-        for j in 0..3 {
-            angles[j] -= step.0[j];
+        for (angle, step) in angles.iter_mut().zip(step.0) {
+            *angle -= step;
         }
     }
     None
