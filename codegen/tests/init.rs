@@ -154,3 +154,26 @@ fn a_leg_without_a_foot_link_is_refused() {
         );
     refused(&urdf, None, None, "link 'LF_SHANK'", "no link fixed to it");
 }
+
+#[test]
+fn a_bent_zero_pose_chooses_the_knee_direction() {
+    // Feet 0.1 m ahead of the front knees and behind the hind ones, as ANYmal B's zero pose:
+    // the knees sit behind (front) and ahead of (hind) the hip–foot lines, so inward;
+    // the other way round, outward.
+    let bent = |front: &str, hind: &str| {
+        let mut urdf = URDF.to_string();
+        for (leg, x) in [("LF", front), ("LH", hind), ("RH", hind), ("RF", front)] {
+            let joint = format!(r#"<joint name="{leg}_FOOT_JOINT" type="fixed">"#);
+            let at = urdf.find(&joint).expect("foot joint");
+            let straight = r#"<origin xyz="0 0 -0.22""#;
+            let origin = at + urdf[at..].find(straight).expect("origin");
+            urdf.replace_range(origin..origin + straight.len(), &format!(r#"<origin xyz="{x} 0 -0.22""#));
+        }
+        urdf
+    };
+    for (front, hind, knees) in [("0.1", "-0.1", Knees::Inward), ("-0.1", "0.1", Knees::Outward)] {
+        let found = init(&bent(front, hind), None, None).expect("init");
+        assert_eq!(found.knees, knees, "{}", found.knees_reason);
+        assert!(found.knees_reason.contains("zero pose"), "{}", found.knees_reason);
+    }
+}
