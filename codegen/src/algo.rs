@@ -1,7 +1,18 @@
 //! Rigid-body algorithms, written once over any [`Scalar`]: forward
 //! kinematics, RNEA, CRBA, point Jacobians and `J̇q̇`, the stance map and the
-//! edge-moment rows. Motion and force vectors are in body coordinates
+//! edge-moment rows; forward dynamics and `M⁻¹` by a sparse `LᵀDL` of `M`
+//! ([`Ltdl`]); the derivatives of inverse and forward dynamics by dual
+//! numbers. Motion and force vectors are in body coordinates
 //! (Featherstone's conventions); kinematic outputs are in the world frame.
+
+mod derivatives;
+mod forward;
+
+pub use derivatives::{
+    contact_force_derivatives, forward_dynamics_derivatives, rnea_derivatives, ForwardDynamicsDerivatives,
+    RneaDerivatives,
+};
+pub use forward::{forward_dynamics, jacobian_transpose_times, mass_matrix_inverse, ForwardDynamics, Ltdl};
 
 use crate::linalg::{Mat3, Vec3};
 use crate::model::{Foot, JointMotion, Model, EDGES, GRAVITY, LEGS, NV};

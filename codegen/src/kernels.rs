@@ -225,6 +225,36 @@ pub struct KernelOutputs {
     pub edge_offset: [f64; 4],
 }
 
+/// Joint torques (12, N·m, leg order HAA, HFE, KFE) or contact forces (12, N,
+/// world, on each foot's contact point, leg order).
+pub type LegVector = [f64; 12];
+
+/// The `rnea_derivatives` kernel's output. `∂τ/∂q̈` is `M` (the `mass_matrix` kernel).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RneaDerivativeOutputs {
+    /// `τ = M q̈ + V + G`, 18 (base rows: the generalized force the base would need).
+    pub tau: [f64; NV],
+    /// `∂τ/∂q`, 18×18 (row: τ entry, column: q entry).
+    pub dtau_dq: [[f64; NV]; NV],
+    /// `∂τ/∂q̇`, 18×18.
+    pub dtau_dqd: [[f64; NV]; NV],
+}
+
+/// The `forward_dynamics_derivatives` kernel's output.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FdDerivativeOutputs {
+    /// `q̈`, 18: the `forward_dynamics` kernel's result.
+    pub qdd: [f64; NV],
+    /// `∂q̈/∂q`, 18×18, with τ and the world-frame contact forces held.
+    pub dqdd_dq: [[f64; NV]; NV],
+    /// `∂q̈/∂q̇`, 18×18.
+    pub dqdd_dqd: [[f64; NV]; NV],
+    /// `∂q̈/∂τ`, 18×12: the joint columns of `M⁻¹`.
+    pub dqdd_dtau: [[f64; 12]; NV],
+    /// `∂q̈/∂F = M⁻¹ Jᵀ`, 18×12.
+    pub dqdd_dforces: [[f64; 12]; NV],
+}
+
 /// The dynamics kernels of one robot. Implemented by the generated kernels
 /// (`pushrec_generated::Generated`) and by the generic reference
 /// ([`crate::reference::GenericKernels`]), so callers can swap them.
@@ -258,6 +288,74 @@ pub trait Kernels {
     );
     /// Everything at once, sharing the kinematics.
     fn all(&self, q: &State, qd: &State, normals: &Normals, out: &mut KernelOutputs);
+    /// `M(q)⁻¹`, 18×18.
+    fn mass_matrix_inverse(&self, q: &State, out: &mut [[f64; NV]; NV]);
+    /// Forward dynamics: `q̈` (18) from `M q̈ + V + G = [0₆; τ] + Jᵀ F` for the
+    /// joint torques `tau` and the contact forces `forces` ([`LegVector`]).
+    fn forward_dynamics(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut State,
+    );
+    /// Inverse dynamics `τ(q, q̇, q̈)` with `∂τ/∂q` and `∂τ/∂q̇`.
+    fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs);
+    /// `∂(Jᵀ F)/∂q`, 18×18, for contact forces `forces` held fixed in the world.
+    fn contact_force_derivatives(
+        &self,
+        q: &State,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut [[f64; NV]; NV],
+    );
+    /// Forward dynamics with `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` and `∂q̈/∂F`.
+    ///
+    /// Provided as the composition of the kernels: `q̈` from
+    /// [`Kernels::forward_dynamics`], then, differentiating
+    /// `RNEA(q, q̇, q̈) − Jᵀ F = [0; τ]`, `∂q̈/∂q = −M⁻¹ (∂τ/∂q − ∂(JᵀF)/∂q)`
+    /// and `∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇` at that `q̈`, `∂q̈/∂τ = M⁻¹[:, 6..]`,
+    /// `∂q̈/∂F = M⁻¹ Jᵀ`. The products are loops over fixed-size arrays on
+    /// the stack (no heap allocation).
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut FdDerivativeOutputs,
+    ) {
+        self.forward_dynamics(q, qd, tau, forces, normals, &mut out.qdd);
+        let mut rnea = RneaDerivativeOutputs::default();
+        self.rnea_derivatives(q, qd, &out.qdd, &mut rnea);
+        let mut contact = [[0.0; NV]; NV];
+        self.contact_force_derivatives(q, forces, normals, &mut contact);
+        let mut inverse = [[0.0; NV]; NV];
+        self.mass_matrix_inverse(q, &mut inverse);
+        let mut jacobian = [[0.0; NV]; 12];
+        self.foot_jacobian(q, normals, &mut jacobian);
+        for (i, row) in inverse.iter().enumerate() {
+            let (dq, dqd) = (&mut out.dqdd_dq[i], &mut out.dqdd_dqd[i]);
+            dq.fill(0.0);
+            dqd.fill(0.0);
+            for (k, &m) in row.iter().enumerate() {
+                let along_q = rnea.dtau_dq[k].iter().zip(&contact[k]);
+                for ((d, (t, c)), (e, v)) in
+                    dq.iter_mut().zip(along_q).zip(dqd.iter_mut().zip(&rnea.dtau_dqd[k]))
+                {
+                    *d -= m * (t - c);
+                    *e -= m * v;
+                }
+            }
+            out.dqdd_dtau[i].copy_from_slice(&row[6..]);
+            for (r, jac_row) in jacobian.iter().enumerate() {
+                out.dqdd_dforces[i][r] = row.iter().zip(jac_row).map(|(m, j)| m * j).sum();
+            }
+        }
+    }
 }
 
 /// Cost of one generated kernel, counted on the expression graph.

@@ -6,13 +6,15 @@
 //! - [`robot`] is a loaded robot; `load` (feature `load`) reads `robot.toml` +
 //!   URDF, folds fixed joints and validates.
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
-//!   the edge-moment rows, written once over a [`Scalar`].
+//!   the edge-moment rows, forward dynamics, `M⁻¹` and the derivatives of the
+//!   dynamics ([`dual`] numbers), written once over a [`Scalar`].
 //! - With `f64` they are the generic reference ([`mod@reference`]); with
 //!   `sym::Expr` they record the expression graph that `emit` prints.
 
 #![warn(missing_docs)]
 
 pub mod algo;
+pub mod dual;
 pub mod error;
 #[cfg(feature = "load")]
 pub mod geometry;
@@ -37,6 +39,9 @@ pub mod lanes;
 pub mod sym;
 
 pub use error::RobotError;
-pub use kernels::{KernelCost, KernelOutputs, Kernels, Normals, FLAT_GROUND};
+pub use kernels::{
+    FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
+    FLAT_GROUND,
+};
 pub use robot::Robot;
 pub use scalar::Scalar;

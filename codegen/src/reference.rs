@@ -3,7 +3,9 @@
 //! to compare, not in a control loop).
 
 use crate::algo::{self, Dynamics};
-use crate::kernels::{KernelOutputs, Kernels, Normals, State};
+use crate::kernels::{
+    FdDerivativeOutputs, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs, State,
+};
 use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, NV};
 use crate::robot::Robot;
@@ -105,5 +107,53 @@ impl Kernels for GenericKernels {
         out.stance_offset.copy_from_slice(&d.stance_offset);
         out.edge_gain = d.edge_gain;
         out.edge_offset = d.edge_offset;
+    }
+    fn mass_matrix_inverse(&self, q: &State, out: &mut [[f64; NV]; NV]) {
+        copy_rows(&algo::mass_matrix_inverse(&self.model, q), out);
+    }
+    fn forward_dynamics(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut State,
+    ) {
+        let fd = algo::forward_dynamics(&self.model, q, qd, tau, forces, &vectors(normals));
+        out.copy_from_slice(&fd.qdd);
+    }
+    fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs) {
+        let d = algo::rnea_derivatives(&self.model, q, qd, qdd, GRAVITY);
+        out.tau.copy_from_slice(&d.tau);
+        copy_rows(&d.dtau_dq, &mut out.dtau_dq);
+        copy_rows(&d.dtau_dqd, &mut out.dtau_dqd);
+    }
+    fn contact_force_derivatives(
+        &self,
+        q: &State,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut [[f64; NV]; NV],
+    ) {
+        copy_rows(&algo::contact_force_derivatives(&self.model, q, forces, &vectors(normals)), out);
+    }
+    /// The dual-number algorithm [`algo::forward_dynamics_derivatives`] (one
+    /// `LᵀDL` solve per column), not the trait's composition of kernels.
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut FdDerivativeOutputs,
+    ) {
+        let d = algo::forward_dynamics_derivatives(&self.model, q, qd, tau, forces, &vectors(normals));
+        out.qdd.copy_from_slice(&d.qdd);
+        copy_rows(&d.dqdd_dq, &mut out.dqdd_dq);
+        copy_rows(&d.dqdd_dqd, &mut out.dqdd_dqd);
+        copy_rows(&d.dqdd_dtau, &mut out.dqdd_dtau);
+        copy_rows(&d.dqdd_dforces, &mut out.dqdd_dforces);
     }
 }

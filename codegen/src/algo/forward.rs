@@ -1,0 +1,160 @@
+//! Forward dynamics and `M⁻¹` through a sparse factorisation of the mass
+//! matrix (Featherstone, *Rigid Body Dynamics Algorithms*, §6.5).
+//!
+//! In the tree's body order (parents first), `M_ij` is nonzero only when `j`
+//! is an ancestor of `i` or the other way round. The `LᵀDL` factorisation
+//! (Table 6.3) keeps exactly that pattern: no fill-in, each leg's rows touch
+//! only its own joints and the base's. Solving `M x = y` is a backward pass
+//! `Lᵀ`, a scaling `D⁻¹` and a forward pass `L` over the same pattern (Table 6.4).
+
+use super::{contact_jacobian, crba, forward_kinematics, rnea, Kinematics};
+use crate::linalg::Vec3;
+use crate::model::{Model, GRAVITY, LEGS, NV};
+use crate::scalar::Scalar;
+
+/// `M = Lᵀ D L` with `L` unit lower triangular, in body order.
+#[derive(Clone, Debug)]
+pub struct Ltdl<S> {
+    /// `L_ij` (body order), meaningful only for `j` a proper ancestor of `i`.
+    lower: Vec<Vec<S>>,
+    /// `1 / D_ii`.
+    inv_diagonal: Vec<S>,
+    /// `λ(i)`, the parent of body `i`.
+    parent: Vec<Option<usize>>,
+    /// The coordinate (q index) of body `i`'s joint.
+    v_index: Vec<usize>,
+}
+
+impl<S: Scalar> Ltdl<S> {
+    /// Featherstone's LTDL (Table 6.3): for `k` from the leaves up, divide row
+    /// `k` left of the diagonal by `D_kk` and subtract its outer product from
+    /// the ancestors' rows, walking the parent array only.
+    pub fn new(model: &Model, mass_matrix: &[Vec<S>]) -> Self {
+        let n = model.bodies.len();
+        assert_eq!(n, NV, "one single-axis joint per body");
+        let parent: Vec<Option<usize>> = model.bodies.iter().map(|b| b.parent).collect();
+        let v_index: Vec<usize> = model.bodies.iter().map(|b| b.v_index).collect();
+        let mut h: Vec<Vec<S>> =
+            (0..n).map(|i| (0..n).map(|j| mass_matrix[v_index[i]][v_index[j]]).collect()).collect();
+        let mut inv_diagonal = vec![S::zero(); n];
+        for k in (0..n).rev() {
+            let inv = S::one() / h[k][k];
+            inv_diagonal[k] = inv;
+            let mut i = parent[k];
+            while let Some(a_i) = i {
+                let a = h[k][a_i] * inv;
+                let mut j = Some(a_i);
+                while let Some(a_j) = j {
+                    h[a_i][a_j] = h[a_i][a_j] - a * h[k][a_j];
+                    j = parent[a_j];
+                }
+                h[k][a_i] = a;
+                i = parent[a_i];
+            }
+        }
+        Ltdl { lower: h, inv_diagonal, parent, v_index }
+    }
+
+    /// `x = M⁻¹ y` (Table 6.4), `y` and `x` in q order.
+    pub fn solve(&self, y: &[S]) -> Vec<S> {
+        let n = self.v_index.len();
+        let mut x: Vec<S> = self.v_index.iter().map(|&v| y[v]).collect();
+        for i in (0..n).rev() {
+            let mut j = self.parent[i];
+            while let Some(a) = j {
+                x[a] = x[a] - self.lower[i][a] * x[i];
+                j = self.parent[a];
+            }
+        }
+        for (xi, &d) in x.iter_mut().zip(&self.inv_diagonal) {
+            *xi = *xi * d;
+        }
+        for i in 0..n {
+            let mut j = self.parent[i];
+            while let Some(a) = j {
+                x[i] = x[i] - self.lower[i][a] * x[a];
+                j = self.parent[a];
+            }
+        }
+        let mut out = vec![S::zero(); n];
+        for (i, &v) in self.v_index.iter().enumerate() {
+            out[v] = x[i];
+        }
+        out
+    }
+
+    /// `M⁻¹` (18×18, q order), column by column from unit vectors; the
+    /// entries of each column at or below its body in body order are kept
+    /// and mirrored, so only half of them are computed.
+    pub fn inverse(&self) -> Vec<Vec<S>> {
+        let n = self.v_index.len();
+        let mut inv = vec![vec![S::zero(); n]; n];
+        for c in 0..n {
+            let mut e = vec![S::zero(); n];
+            e[self.v_index[c]] = S::one();
+            let column = self.solve(&e);
+            for r in c..n {
+                let (vr, vc) = (self.v_index[r], self.v_index[c]);
+                inv[vr][vc] = column[vr];
+                inv[vc][vr] = column[vr];
+            }
+        }
+        inv
+    }
+}
+
+/// `Jᵀ F` (18) of the contact Jacobians `jacobian` (12×18) and the contact forces `forces` (12).
+pub fn jacobian_transpose_times<S: Scalar>(jacobian: &[Vec<S>], forces: &[S]) -> Vec<S> {
+    (0..NV).map(|i| jacobian.iter().zip(forces).fold(S::zero(), |acc, (row, &f)| acc + row[i] * f)).collect()
+}
+
+/// `M⁻¹(q)`, 18×18.
+pub fn mass_matrix_inverse<S: Scalar>(model: &Model, q: &[S]) -> Vec<Vec<S>> {
+    let kin = forward_kinematics(model, q);
+    Ltdl::new(model, &crba(model, &kin)).inverse()
+}
+
+/// The pieces of one forward-dynamics evaluation, for its derivatives.
+#[derive(Clone, Debug)]
+pub struct ForwardDynamics<S> {
+    /// Body poses at q.
+    pub kinematics: Kinematics<S>,
+    /// `M = LᵀDL`.
+    pub factor: Ltdl<S>,
+    /// Contact Jacobians `J` (12×18).
+    pub foot_jacobian: Vec<Vec<S>>,
+    /// `q̈` (18).
+    pub qdd: Vec<S>,
+}
+
+/// `q̈` from `M q̈ + V + G = [0₆; τ] + Jᵀ F`: the joint torques `tau` (12, N·m),
+/// the contact forces `forces` (12, N, world, on each foot's contact point,
+/// leg order) and the ground normals `normals` (unit, world; ball feet only).
+/// `V + G` is one RNEA pass at `q̈ = 0`; the solve is [`Ltdl::solve`].
+pub fn forward_dynamics<S: Scalar>(
+    model: &Model,
+    q: &[S],
+    qd: &[S],
+    tau: &[S],
+    forces: &[S],
+    normals: &[Vec3<S>; LEGS],
+) -> ForwardDynamics<S> {
+    let kinematics = forward_kinematics(model, q);
+    let factor = Ltdl::new(model, &crba(model, &kinematics));
+    let foot_jacobian: Vec<Vec<S>> = model
+        .feet
+        .iter()
+        .zip(normals)
+        .flat_map(|(f, n)| contact_jacobian(model, &kinematics, f, n))
+        .collect();
+    let bias = rnea(model, &kinematics, qd, &[S::zero(); NV], GRAVITY);
+    let contact = jacobian_transpose_times(&foot_jacobian, forces);
+    let rhs: Vec<S> = (0..NV)
+        .map(|i| {
+            let joint = if i >= 6 { tau[i - 6] } else { S::zero() };
+            joint + contact[i] - bias[i]
+        })
+        .collect();
+    let qdd = factor.solve(&rhs);
+    ForwardDynamics { kinematics, factor, foot_jacobian, qdd }
+}
