@@ -5,7 +5,7 @@
 use crate::algo;
 use crate::lanes::{self, Lanes, LegInputs, LANES};
 use crate::linalg::Vec3;
-use crate::model::{EDGE_NAMES, LEGS, NV};
+use crate::model::{EDGE_NAMES, GRAVITY, LEGS, NV};
 use crate::robot::Robot;
 use crate::sym::{Expr, Graph, Node, OpCounts};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -67,9 +67,15 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
         (0..NV).map(|i| Graph::input(&format!("q_{}", ident_text(&names[i])), "q", &[i])).collect();
     let qd: Vec<Expr> =
         (0..NV).map(|i| Graph::input(&format!("qd_{}", ident_text(&names[i])), "qd", &[i])).collect();
-    let dynamics = algo::dynamics(&robot.model, &q, &qd, &normal_inputs(robot));
+    let normals = normal_inputs(robot);
+    let dynamics = algo::dynamics(&robot.model, &q, &qd, &normals);
+    // The kernels for optimal control come after: recording them adds nodes
+    // and inputs behind those of `dynamics`, which keeps their numbers, so
+    // the kernels above are emitted exactly as without them.
+    let optimal = record_optimal(robot, &q, &qd, &normals);
     let graph = Graph::take();
-    let specs = kernel_specs(&dynamics);
+    let mut specs = kernel_specs(&dynamics);
+    specs.extend(optimal_specs(&optimal));
     let legs = leg_inputs(robot, &graph);
     let mut items = Vec::new();
     let mut kernels = Vec::new();
@@ -107,7 +113,7 @@ fn normal_inputs(robot: &Robot) -> [Vec3<Expr>; LEGS] {
     })
 }
 
-/// Each input's leg and place in the leg (`q`, then `q̇`, then the normal),
+/// Each input's leg and place in the leg (`q`, `q̇`, the normal, `τ`, the contact force, `q̈`),
 /// for the leg-parallel code.
 fn leg_inputs(robot: &Robot, graph: &Graph) -> LegInputs {
     let mut coordinate = [None; NV];
@@ -125,9 +131,111 @@ fn leg_inputs(robot: &Robot, graph: &Graph) -> LegInputs {
             ("q", &[i]) => coordinate[i],
             ("qd", &[i]) => coordinate[i].map(|(l, k)| (l, 3 + k)),
             ("normals", &[l, a]) => Some((l, 6 + a as u32)),
+            ("tau", &[i]) => coordinate[6 + i].map(|(l, k)| (l, 9 + k)),
+            ("forces", &[i]) => Some((i / 3, 12 + (i % 3) as u32)),
+            ("qdd", &[i]) => coordinate[i].map(|(l, k)| (l, 15 + k)),
             _ => None,
         })
         .collect()
+}
+
+/// The recorded outputs of the kernels for optimal control.
+struct Optimal {
+    mass_matrix_inverse: Vec<Vec<Expr>>,
+    forward_dynamics: Vec<Expr>,
+    rnea: algo::RneaDerivatives<Expr>,
+    contact_force: Vec<Vec<Expr>>,
+}
+
+/// Records `M⁻¹`, the forward dynamics and the derivatives, with the new
+/// inputs `tau` and `forces` (12 each, leg order) and `qdd` (18).
+fn record_optimal(robot: &Robot, q: &[Expr], qd: &[Expr], normals: &[Vec3<Expr>; LEGS]) -> Optimal {
+    let model = &robot.model;
+    let names = model.coordinate_names();
+    let tau: Vec<Expr> =
+        (0..12).map(|i| Graph::input(&format!("tau_{}", ident_text(&names[6 + i])), "tau", &[i])).collect();
+    let forces: Vec<Expr> = (0..12)
+        .map(|i| {
+            let leg = ident_text(&model.legs[i / 3].name);
+            Graph::input(&format!("f_{leg}_{}", ["x", "y", "z"][i % 3]), "forces", &[i])
+        })
+        .collect();
+    let qdd: Vec<Expr> =
+        (0..NV).map(|i| Graph::input(&format!("qdd_{}", ident_text(&names[i])), "qdd", &[i])).collect();
+    Optimal {
+        mass_matrix_inverse: algo::mass_matrix_inverse(model, q),
+        forward_dynamics: algo::forward_dynamics(model, q, qd, &tau, &forces, normals).qdd,
+        rnea: algo::rnea_derivatives(model, q, qd, &qdd, GRAVITY),
+        contact_force: algo::contact_force_derivatives(model, q, &forces, normals),
+    }
+}
+
+/// `out[i][j] = rows[i][j]` for every entry.
+fn matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
+    rows.iter()
+        .enumerate()
+        .flat_map(|(i, row)| {
+            let prefix = prefix.clone();
+            row.iter().enumerate().map(move |(j, &e)| {
+                let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                Output { target: quote!(#prefix[#i][#j]), expr: e }
+            })
+        })
+        .collect()
+}
+
+/// `out[i] = v[i]` for every entry.
+fn vector_outputs(prefix: TokenStream, v: &[Expr]) -> Vec<Output> {
+    v.iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            let i = Literal::usize_unsuffixed(i);
+            Output { target: quote!(#prefix[#i]), expr: e }
+        })
+        .collect()
+}
+
+fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
+    let q_param = quote!(q: &[f64; 18]);
+    let qd_param = quote!(qd: &[f64; 18]);
+    let n_param = quote!(normals: &[[f64; 3]; 4]);
+    let load = quote!(tau: &[f64; 12], forces: &[f64; 12]);
+    let r = &o.rnea;
+    vec![
+        KernelSpec {
+            name: "mass_matrix_inverse",
+            doc: "`M(q)⁻¹` (18×18), from the sparse `LᵀDL` factors of `M`.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, out),
+            outputs: matrix_outputs(quote!(out), &o.mass_matrix_inverse),
+        },
+        KernelSpec {
+            name: "forward_dynamics",
+            doc: "Forward dynamics `q̈` (18) from `M q̈ + V + G = [0₆; τ] + Jᵀ F`: joint torques `tau` (12, N·m), contact forces `forces` (12, N, world, leg order).".into(),
+            params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut [f64; 18]),
+            args: quote!(q, qd, tau, forces, normals, out),
+            outputs: vector_outputs(quote!(out), &o.forward_dynamics),
+        },
+        KernelSpec {
+            name: "rnea_derivatives",
+            doc: "Inverse dynamics `τ(q, q̇, q̈)` (18) with `∂τ/∂q` and `∂τ/∂q̇` (18×18), by dual numbers.".into(),
+            params: quote!(#q_param, #qd_param, qdd: &[f64; 18], out: &mut pushrec_codegen::RneaDerivativeOutputs),
+            args: quote!(q, qd, qdd, out),
+            outputs: [
+                vector_outputs(quote!(out.tau), &r.tau),
+                matrix_outputs(quote!(out.dtau_dq), &r.dtau_dq),
+                matrix_outputs(quote!(out.dtau_dqd), &r.dtau_dqd),
+            ]
+            .concat(),
+        },
+        KernelSpec {
+            name: "contact_force_derivatives",
+            doc: "`∂(Jᵀ F)/∂q` (18×18) for contact forces `forces` (12, N, world, leg order) held fixed in the world.".into(),
+            params: quote!(#q_param, forces: &[f64; 12], #n_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, forces, normals, out),
+            outputs: matrix_outputs(quote!(out), &o.contact_force),
+        },
+    ]
 }
 
 fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {

@@ -11,7 +11,10 @@
 
 #![allow(clippy::all, clippy::pedantic, unused_parens)]
 
-pub use pushrec_codegen::{KernelCost, KernelOutputs, Kernels, Normals, FLAT_GROUND};
+pub use pushrec_codegen::{
+    FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
+    FLAT_GROUND,
+};
 
 /// The generated functions and robot constants.
 pub mod kernels {
@@ -88,5 +91,41 @@ impl Kernels for Generated {
     #[inline]
     fn all(&self, q: &[f64; 18], qd: &[f64; 18], normals: &Normals, out: &mut KernelOutputs) {
         kernels::all(q, qd, normals, out)
+    }
+    #[inline]
+    fn mass_matrix_inverse(&self, q: &[f64; 18], out: &mut [[f64; 18]; 18]) {
+        kernels::mass_matrix_inverse(q, out)
+    }
+    #[inline]
+    fn forward_dynamics(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut [f64; 18],
+    ) {
+        kernels::forward_dynamics(q, qd, tau, forces, normals, out)
+    }
+    #[inline]
+    fn rnea_derivatives(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        qdd: &[f64; 18],
+        out: &mut RneaDerivativeOutputs,
+    ) {
+        kernels::rnea_derivatives(q, qd, qdd, out)
+    }
+    #[inline]
+    fn contact_force_derivatives(
+        &self,
+        q: &[f64; 18],
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut [[f64; 18]; 18],
+    ) {
+        kernels::contact_force_derivatives(q, forces, normals, out)
     }
 }
