@@ -337,24 +337,52 @@ pub trait Kernels {
         self.mass_matrix_inverse(q, &mut inverse);
         let mut jacobian = [[0.0; NV]; 12];
         self.foot_jacobian(q, normals, &mut jacobian);
+        for (t, c) in rnea.dtau_dq.iter_mut().flatten().zip(contact.iter().flatten()) {
+            *t -= c;
+        }
+        negated_products(&inverse, &rnea.dtau_dq, &rnea.dtau_dqd, &mut out.dqdd_dq, &mut out.dqdd_dqd);
         for (i, row) in inverse.iter().enumerate() {
-            let (dq, dqd) = (&mut out.dqdd_dq[i], &mut out.dqdd_dqd[i]);
-            dq.fill(0.0);
-            dqd.fill(0.0);
-            for (k, &m) in row.iter().enumerate() {
-                let along_q = rnea.dtau_dq[k].iter().zip(&contact[k]);
-                for ((d, (t, c)), (e, v)) in
-                    dq.iter_mut().zip(along_q).zip(dqd.iter_mut().zip(&rnea.dtau_dqd[k]))
-                {
-                    *d -= m * (t - c);
-                    *e -= m * v;
-                }
-            }
             out.dqdd_dtau[i].copy_from_slice(&row[6..]);
             for (r, jac_row) in jacobian.iter().enumerate() {
                 out.dqdd_dforces[i][r] = row.iter().zip(jac_row).map(|(m, j)| m * j).sum();
             }
         }
+    }
+}
+
+type Matrix = [[f64; NV]; NV];
+
+/// `−m a` and `−m b` (18×18 each), row by row: each output row is a sum of
+/// `a`'s and `b`'s rows, which vectorises. Runs an AVX + FMA build when the
+/// CPU has both, like the generated kernels.
+fn negated_products(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports AVX and FMA, checked just above.
+        return unsafe { negated_products_avx_fma(m, a, b, ma, mb) };
+    }
+    negated_products_body(m, a, b, ma, mb)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,fma")]
+unsafe fn negated_products_avx_fma(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
+    negated_products_body(m, a, b, ma, mb)
+}
+
+#[inline(always)]
+fn negated_products_body(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
+    for i in 0..NV {
+        let (mut ra, mut rb) = ([0.0; NV], [0.0; NV]);
+        for k in 0..NV {
+            let w = m[i][k];
+            for j in 0..NV {
+                ra[j] -= w * a[k][j];
+                rb[j] -= w * b[k][j];
+            }
+        }
+        ma[i] = ra;
+        mb[i] = rb;
     }
 }
 

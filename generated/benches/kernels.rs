@@ -17,7 +17,9 @@
 //! Groups: `<kernel>/generated`, `<kernel>/generic` (GenericKernels through
 //! the `Kernels` trait) and, for M, V+G and J, `<kernel>/algo` (the bare
 //! algorithms: `crba`, `rnea` with gravity, `point_jacobian` x 4, each with
-//! its forward kinematics).
+//! its forward kinematics); then the kernels for optimal control
+//! (`mass_matrix_inverse`, `forward_dynamics`, `rnea_derivatives`,
+//! `contact_force_derivatives`, `fd_derivatives`), generated and generic.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -27,7 +29,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use pushrec_codegen::algo;
 use pushrec_codegen::model::{GRAVITY, NV};
 use pushrec_codegen::reference::GenericKernels;
-use pushrec_codegen::{KernelOutputs, Kernels, Robot, FLAT_GROUND};
+use pushrec_codegen::{
+    FdDerivativeOutputs, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot, FLAT_GROUND,
+};
 use pushrec_generated::{kernels, Generated};
 
 type State = [f64; NV];
@@ -284,6 +288,69 @@ fn kernels_bench(c: &mut Criterion) {
             generic.all(q, qd, &FLAT_GROUND, &mut all);
             all.edge_offset[0]
         });
+        g.finish();
+    }
+    optimal_control(c, states, &generic);
+}
+
+/// The kernels for optimal control. `q̇` doubles as `q̈`; its first 12 entries,
+/// times 3 and 15, as joint torques (N·m) and contact forces (N).
+fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &GenericKernels) {
+    let gen = Generated;
+    let load = |qd: &State, k: f64| -> [f64; 12] { std::array::from_fn(|i| k * qd[i]) };
+    let mut m = [[0.0; NV]; NV];
+    let mut v18 = [0.0; NV];
+    let mut rnea = Box::<RneaDerivativeOutputs>::default();
+    let mut fd = Box::<FdDerivativeOutputs>::default();
+    let kernels: [(&str, &dyn Kernels); 2] = [("generated", &gen), ("generic", generic)];
+    {
+        let mut g = c.benchmark_group("mass_matrix_inverse");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, _qd| {
+                k.mass_matrix_inverse(q, &mut m);
+                m[0][0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("forward_dynamics");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                k.forward_dynamics(q, qd, &load(qd, 3.0), &load(qd, 15.0), &FLAT_GROUND, &mut v18);
+                v18[0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("rnea_derivatives");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                k.rnea_derivatives(q, qd, qd, &mut rnea);
+                rnea.tau[0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("contact_force_derivatives");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                k.contact_force_derivatives(q, &load(qd, 15.0), &FLAT_GROUND, &mut m);
+                m[0][0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("fd_derivatives");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                k.forward_dynamics_derivatives(q, qd, &load(qd, 3.0), &load(qd, 15.0), &FLAT_GROUND, &mut fd);
+                fd.qdd[0]
+            });
+        }
         g.finish();
     }
 }
