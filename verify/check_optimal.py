@@ -16,8 +16,11 @@ the composite root ``PX PY PZ RZ RY RX`` (``model_pin.PinModel``):
   differ from differences of its own ``rnea``/``aba`` by as much as the
   entries themselves), so every column is also compared with five-point
   central differences of Pinocchio's ``rnea`` / ``aba`` with
-  ``J(q)^T F`` (step 1e-3; about 1e-11 relative error on these robots);
-* ``dqdd/dtau = M^-1[:, 6:]``, ``dqdd/dF = M^-1 J^T`` from Pinocchio's.
+  ``J(q)^T F`` (steps 1e-3 for rnea and 1e-4 for aba along q, 0.1 along q̇,
+  where both are quadratic and the rule is exact up to rounding);
+* ``dqdd/dtau = M^-1[:, 6:]``, ``dqdd/dF = M^-1 J^T`` from Pinocchio's (J with
+  rolling ball feet as in ``model_pin``; a robot with ball feet, HyQ, is checked
+  with F = 0 otherwise, since ``aba`` with ``J^T F`` here uses point feet).
 
 Acceptance: max abs error <= 1e-9 * max |entry| of the reference over the sample.
 
@@ -44,7 +47,8 @@ from robot_toml import REPO_DIR  # noqa: E402
 TOL = 1e-9
 BIN_DIR = REPO_DIR / "target" / "verify-bin"
 PAPER_ROBOT = "starleth18"
-STEP = 1e-3          # five-point differences of Pinocchio's rnea and aba along q̇, of rnea along q
+STEP = 1e-3          # five-point differences of Pinocchio's rnea along q
+V_STEP = 0.1         # along q̇: rnea and aba are quadratic in q̇, which the five-point rule differentiates exactly
 ABA_STEP = 1e-4      # of aba along q (its higher derivatives are large; 1e-3 leaves 1e-8 relative)
 
 
@@ -113,38 +117,40 @@ class Reference:
         model, data, perm, ix = self.model, self.data, self.pm.perm, self.ix
         qp, vp, ap = self.pm.to_pin(q), self.pm.to_pin(qd), self.pm.to_pin(qdd)
         minv = pin.computeMinverse(model, data, qp).copy()
-        jac = self.jacobian(qp)
         out = {"Minv": minv[ix], "tau": pin.rnea(model, data, qp, vp, ap)[perm]}
         out["fd"] = self.aba(qp, vp, tau, forces)[perm]
         out["qdd"] = out["fd"]
         d_q, d_v, _ = pin.computeRNEADerivatives(model, data, qp, vp, ap)
         out["dtau_dq legs"], out["dtau_dqd legs"] = d_q[ix][:, 6:], d_v[ix][:, 6:]
         out["dtau_dq"] = self.five_point(lambda x: pin.rnea(model, data, x, vp, ap), qp)[ix]
-        out["dtau_dqd"] = self.five_point(lambda x: pin.rnea(model, data, qp, x, ap), vp)[ix]
+        out["dtau_dqd"] = self.five_point(lambda x: pin.rnea(model, data, qp, x, ap), vp, V_STEP)[ix]
         tau_p = self.generalized(qp, tau, forces)
         if not forces.any():
             a_q, a_v, _ = pin.computeABADerivatives(model, data, qp, vp, tau_p)
             out["dqdd_dq legs"], out["dqdd_dqd legs"] = a_q[ix][:, 6:], a_v[ix][:, 6:]
         out["dqdd_dq"] = self.five_point(lambda x: self.aba(x, vp, tau, forces), qp, ABA_STEP)[ix]
-        out["dqdd_dqd"] = self.five_point(lambda x: pin.aba(model, data, qp, x, tau_p), vp)[ix]
+        out["dqdd_dqd"] = self.five_point(lambda x: pin.aba(model, data, qp, x, tau_p), vp, V_STEP)[ix]
         m_inv = out["Minv"]
+        # The contact Jacobian of the conventions (ball feet roll: J_foot + r [n]x J_shank), level ground.
+        jac = self.pm.kernels(q, qd)["J"]
         out["dqdd_dtau"], out["dqdd_dF"] = m_inv[:, 6:], m_inv @ jac.T
         return {k: v.reshape(-1) for k, v in out.items()}
 
 
 def inputs_for(robot, pm, n, seed):
-    """n states with F != 0, then the same states with F = 0 (78 numbers each)."""
+    """n states with F != 0, then the same states with F = 0 (78 numbers each).
+    A robot with ball feet gets F = 0 throughout: this reference has point feet."""
     Q, QD, _ = draw_states(robot, n, seed, pm)
     rng = np.random.default_rng(seed + 7)
     QDD, TAU, F = rng.uniform(-20, 20, (n, 18)), rng.uniform(-30, 30, (n, 12)), rng.uniform(-150, 150, (n, 12))
+    if any(robot.foot_radii):
+        F[:] = 0.0
     with_forces = np.hstack([Q, QD, QDD, TAU, F])
     return np.vstack([with_forces, np.hstack([Q, QD, QDD, TAU, np.zeros_like(F)])])
 
 
 def check_robot(robot, n, seed, build_binary=True):
     """Rows (subject, quantity, reference, max abs err, scale) for one robot."""
-    if any(robot.foot_radii):
-        raise SystemExit(f"{robot.name}: ball feet; Pinocchio's reference here has point feet only")
     pm = PinModel(robot)
     ref = Reference(pm)
     path = build(robot) if build_binary else BIN_DIR / f"optimal_io-{robot.name}"
@@ -182,10 +188,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--states", type=int, default=200)
     parser.add_argument("--robots", nargs="*", default=[PAPER_ROBOT],
-                        help="robot names or robot.toml paths; 'all' for every point-foot robot")
+                        help="robot names or robot.toml paths; 'all' for every verified robot")
     args = parser.parse_args()
     names = None if args.robots == ["all"] else args.robots
-    robots = [r for r in select_robots(names) if not any(r.foot_radii) or names]
+    robots = select_robots(names)
     rows = []
     for robot in robots:
         rows += check_robot(robot, args.states, DEFAULT_SEED)
