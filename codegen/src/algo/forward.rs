@@ -83,20 +83,38 @@ impl<S: Scalar> Ltdl<S> {
         out
     }
 
-    /// `M⁻¹` (18×18, q order), column by column from unit vectors; the
-    /// entries of each column at or below its body in body order are kept
-    /// and mirrored, so only half of them are computed.
+    /// `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ` (18×18, q order). `X = L⁻¹` has `L`'s pattern
+    /// (`X_ik ≠ 0` only for `k` an ancestor of `i` or `i` itself), row by row
+    /// from `X_ik = δ_ik − Σ_m L_im X_mk` over the ancestors `m` of `i`; then
+    /// `(M⁻¹)_ij = Σ_k X_ik X_jk / D_kk` over the common ancestors `k` of `i`
+    /// and `j`: the base's six bodies for two different legs.
     pub fn inverse(&self) -> Vec<Vec<S>> {
         let n = self.v_index.len();
+        let ancestors = |i: usize| {
+            let mut chain = vec![i];
+            while let Some(p) = self.parent[*chain.last().expect("non-empty")] {
+                chain.push(p);
+            }
+            chain
+        };
+        let mut x = vec![vec![S::zero(); n]; n];
+        for i in 0..n {
+            x[i][i] = S::one();
+            for &m in &ancestors(i)[1..] {
+                for k in ancestors(m) {
+                    x[i][k] = x[i][k] - self.lower[i][m] * x[m][k];
+                }
+            }
+        }
         let mut inv = vec![vec![S::zero(); n]; n];
-        for c in 0..n {
-            let mut e = vec![S::zero(); n];
-            e[self.v_index[c]] = S::one();
-            let column = self.solve(&e);
-            for r in c..n {
-                let (vr, vc) = (self.v_index[r], self.v_index[c]);
-                inv[vr][vc] = column[vr];
-                inv[vc][vr] = column[vr];
+        for i in 0..n {
+            let of_i = ancestors(i);
+            for j in 0..=i {
+                let common = ancestors(j).into_iter().filter(|k| of_i.contains(k));
+                let entry = common.fold(S::zero(), |acc, k| acc + x[i][k] * self.inv_diagonal[k] * x[j][k]);
+                let (vi, vj) = (self.v_index[i], self.v_index[j]);
+                inv[vi][vj] = entry;
+                inv[vj][vi] = entry;
             }
         }
         inv
