@@ -1,0 +1,243 @@
+//! The kernels to emit: each function's name, documentation, parameters and
+//! output slots, over the recorded expression graph.
+
+use super::ident_text;
+use crate::algo;
+use crate::linalg::Vec3;
+use crate::model::{EDGE_NAMES, GRAVITY, LEGS, NV};
+use crate::robot::Robot;
+use crate::sym::{Expr, Graph};
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+
+/// An output slot of a kernel, assigned an expression.
+#[derive(Clone)]
+pub(super) struct Output {
+    pub(super) target: TokenStream,
+    pub(super) expr: Expr,
+}
+
+/// One function to emit.
+pub(super) struct KernelSpec {
+    pub(super) name: &'static str,
+    pub(super) doc: String,
+    pub(super) params: TokenStream,
+    /// The parameter names, to pass them on.
+    pub(super) args: TokenStream,
+    pub(super) outputs: Vec<Output>,
+}
+
+/// The recorded outputs of the kernels for optimal control.
+pub(super) struct Optimal {
+    mass_matrix_inverse: Vec<Vec<Expr>>,
+    forward_dynamics: Vec<Expr>,
+    rnea: algo::RneaDerivatives<Expr>,
+    contact_force: Vec<Vec<Expr>>,
+}
+
+/// Records `M⁻¹`, the forward dynamics and the derivatives, with the new
+/// inputs `tau` and `forces` (12 each, leg order) and `qdd` (18).
+pub(super) fn record_optimal(
+    robot: &Robot,
+    q: &[Expr],
+    qd: &[Expr],
+    normals: &[Vec3<Expr>; LEGS],
+) -> Optimal {
+    let model = &robot.model;
+    let names = model.coordinate_names();
+    let tau: Vec<Expr> =
+        (0..12).map(|i| Graph::input(&format!("tau_{}", ident_text(&names[6 + i])), "tau", &[i])).collect();
+    let forces: Vec<Expr> = (0..12)
+        .map(|i| {
+            let leg = ident_text(&model.legs[i / 3].name);
+            Graph::input(&format!("f_{leg}_{}", ["x", "y", "z"][i % 3]), "forces", &[i])
+        })
+        .collect();
+    let qdd: Vec<Expr> =
+        (0..NV).map(|i| Graph::input(&format!("qdd_{}", ident_text(&names[i])), "qdd", &[i])).collect();
+    Optimal {
+        mass_matrix_inverse: algo::mass_matrix_inverse(model, q),
+        forward_dynamics: algo::forward_dynamics(model, q, qd, &tau, &forces, normals).qdd,
+        rnea: algo::rnea_derivatives(model, q, qd, &qdd, GRAVITY),
+        contact_force: algo::contact_force_derivatives(model, q, &forces, normals),
+    }
+}
+
+/// `out[i][j] = rows[i][j]` for every entry.
+fn matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
+    rows.iter()
+        .enumerate()
+        .flat_map(|(i, row)| {
+            let prefix = prefix.clone();
+            row.iter().enumerate().map(move |(j, &e)| {
+                let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                Output { target: quote!(#prefix[#i][#j]), expr: e }
+            })
+        })
+        .collect()
+}
+
+/// `out[i] = v[i]` for every entry.
+fn vector_outputs(prefix: TokenStream, v: &[Expr]) -> Vec<Output> {
+    v.iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            let i = Literal::usize_unsuffixed(i);
+            Output { target: quote!(#prefix[#i]), expr: e }
+        })
+        .collect()
+}
+
+pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
+    let q_param = quote!(q: &[f64; 18]);
+    let qd_param = quote!(qd: &[f64; 18]);
+    let n_param = quote!(normals: &[[f64; 3]; 4]);
+    let load = quote!(tau: &[f64; 12], forces: &[f64; 12]);
+    let r = &o.rnea;
+    vec![
+        KernelSpec {
+            name: "mass_matrix_inverse",
+            doc: "`M(q)⁻¹` (18×18), from the sparse `LᵀDL` factors of `M`.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, out),
+            outputs: matrix_outputs(quote!(out), &o.mass_matrix_inverse),
+        },
+        KernelSpec {
+            name: "forward_dynamics",
+            doc: "Forward dynamics `q̈` (18) from `M q̈ + V + G = [0₆; τ] + Jᵀ F`: joint torques `tau` (12, N·m), contact forces `forces` (12, N, world, leg order).".into(),
+            params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut [f64; 18]),
+            args: quote!(q, qd, tau, forces, normals, out),
+            outputs: vector_outputs(quote!(out), &o.forward_dynamics),
+        },
+        KernelSpec {
+            name: "rnea_derivatives",
+            doc: "Inverse dynamics `τ(q, q̇, q̈)` (18) with `∂τ/∂q` and `∂τ/∂q̇` (18×18), by dual numbers.".into(),
+            params: quote!(#q_param, #qd_param, qdd: &[f64; 18], out: &mut pushrec_codegen::RneaDerivativeOutputs),
+            args: quote!(q, qd, qdd, out),
+            outputs: [
+                vector_outputs(quote!(out.tau), &r.tau),
+                matrix_outputs(quote!(out.dtau_dq), &r.dtau_dq),
+                matrix_outputs(quote!(out.dtau_dqd), &r.dtau_dqd),
+            ]
+            .concat(),
+        },
+        KernelSpec {
+            name: "contact_force_derivatives",
+            doc: "`∂(Jᵀ F)/∂q` (18×18) for contact forces `forces` (12, N, world, leg order) held fixed in the world.".into(),
+            params: quote!(#q_param, forces: &[f64; 12], #n_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, forces, normals, out),
+            outputs: matrix_outputs(quote!(out), &o.contact_force),
+        },
+    ]
+}
+
+pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
+    let q_param = quote!(q: &[f64; 18]);
+    let qd_param = quote!(qd: &[f64; 18]);
+    let n_param = quote!(normals: &[[f64; 3]; 4]);
+    let matrix = |prefix: TokenStream, rows: &[Vec<Expr>]| -> Vec<Output> {
+        rows.iter()
+            .enumerate()
+            .flat_map(|(i, row)| {
+                let prefix = prefix.clone();
+                row.iter().enumerate().map(move |(j, &e)| {
+                    let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                    Output { target: quote!(#prefix[#i][#j]), expr: e }
+                })
+            })
+            .collect()
+    };
+    let vector = |prefix: TokenStream, v: &[Expr]| -> Vec<Output> {
+        v.iter()
+            .enumerate()
+            .map(|(i, &e)| {
+                let i = Literal::usize_unsuffixed(i);
+                Output { target: quote!(#prefix[#i]), expr: e }
+            })
+            .collect()
+    };
+    let feet: Vec<Vec<Expr>> = d.feet.iter().map(|f| f.0.to_vec()).collect();
+    let s_rows: Vec<Vec<Expr>> = d.stance_map.iter().map(|r| r.to_vec()).collect();
+    let gain_rows: Vec<Vec<Expr>> = d.edge_gain.iter().map(|r| r.to_vec()).collect();
+    let all_outputs = [
+        matrix(quote!(out.mass_matrix), &d.mass_matrix),
+        vector(quote!(out.coriolis), &d.coriolis),
+        vector(quote!(out.gravity), &d.gravity),
+        matrix(quote!(out.feet), &feet),
+        matrix(quote!(out.foot_jacobian), &d.foot_jacobian),
+        vector(quote!(out.foot_bias), &d.foot_bias),
+        matrix(quote!(out.stance_map), &s_rows),
+        vector(quote!(out.stance_offset), &d.stance_offset),
+        matrix(quote!(out.edge_gain), &gain_rows),
+        vector(quote!(out.edge_offset), &d.edge_offset),
+    ]
+    .concat();
+    let edges = EDGE_NAMES.join(", ");
+    vec![
+        KernelSpec {
+            name: "mass_matrix",
+            doc: "Mass matrix `M(q)` (18×18) in the conventions' coordinates.".into(),
+            params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
+            args: quote!(q, out),
+            outputs: matrix(quote!(out), &d.mass_matrix),
+        },
+        KernelSpec {
+            name: "coriolis",
+            doc: "Coriolis and centrifugal terms `V(q, q̇) = C q̇` (18), gravity excluded.".into(),
+            params: quote!(#q_param, #qd_param, out: &mut [f64; 18]),
+            args: quote!(q, qd, out),
+            outputs: vector(quote!(out), &d.coriolis),
+        },
+        KernelSpec {
+            name: "gravity",
+            doc: "Gravity terms `G(q)` (18) for g = (0, 0, −9.81) m/s².".into(),
+            params: quote!(#q_param, out: &mut [f64; 18]),
+            args: quote!(q, out),
+            outputs: vector(quote!(out), &d.gravity),
+        },
+        KernelSpec {
+            name: "feet",
+            doc: "Foot contact points in the world frame (m), leg order, for the ground normals `normals` (unit, world).".into(),
+            params: quote!(#q_param, #n_param, out: &mut [[f64; 3]; 4]),
+            args: quote!(q, normals, out),
+            outputs: matrix(quote!(out), &feet),
+        },
+        KernelSpec {
+            name: "foot_jacobian",
+            doc: "Contact Jacobians `J` (12×18): world velocity of each foot's material contact point (`J_v + r [n]× J_ω`).".into(),
+            params: quote!(#q_param, #n_param, out: &mut [[f64; 18]; 12]),
+            args: quote!(q, normals, out),
+            outputs: matrix(quote!(out), &d.foot_jacobian),
+        },
+        KernelSpec {
+            name: "foot_bias",
+            doc: "`J̇ q̇` (12, m/s², world) of the contact Jacobians, the ground normals held fixed.".into(),
+            params: quote!(#q_param, #qd_param, #n_param, out: &mut [f64; 12]),
+            args: quote!(q, qd, normals, out),
+            outputs: vector(quote!(out), &d.foot_bias),
+        },
+        KernelSpec {
+            name: "stance_map",
+            doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
+            params: quote!(#q_param, #qd_param, #n_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
+            args: quote!(q, qd, normals, s, c),
+            outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
+        },
+        KernelSpec {
+            name: "edge_rows",
+            doc: format!(
+                "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
+            ),
+            params: quote!(#q_param, #qd_param, #n_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
+            args: quote!(q, qd, normals, gain, offset),
+            outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
+        },
+        KernelSpec {
+            name: "all",
+            doc: "Every kernel at once, sharing the kinematics between them.".into(),
+            params: quote!(#q_param, #qd_param, #n_param, out: &mut pushrec_codegen::KernelOutputs),
+            args: quote!(q, qd, normals, out),
+            outputs: all_outputs,
+        },
+    ]
+}
