@@ -2,14 +2,23 @@
 //! each as a straight-line Rust function (`quote` → `syn::File` →
 //! `prettyplease`), under a `tera`-rendered provenance header.
 
+mod header;
+mod lane_code;
+mod specs;
+
+pub use header::fnv1a;
+
 use crate::algo;
-use crate::lanes::{self, Lanes, LegInputs, LANES};
+use crate::lanes::{self, Lanes, LegInputs};
 use crate::linalg::Vec3;
-use crate::model::{EDGE_NAMES, LEGS, NV};
+use crate::model::{LEGS, NV};
 use crate::robot::Robot;
 use crate::sym::{Expr, Graph, Node, OpCounts};
+use header::{constants, header};
+use lane_code::LaneValue;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
+use specs::{kernel_specs, optimal_specs, record_optimal, KernelSpec, Output};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
@@ -41,23 +50,6 @@ pub struct KernelReport {
     pub in_lanes: usize,
 }
 
-/// An output slot of a kernel, assigned an expression.
-#[derive(Clone)]
-struct Output {
-    target: TokenStream,
-    expr: Expr,
-}
-
-/// One function to emit.
-struct KernelSpec {
-    name: &'static str,
-    doc: String,
-    params: TokenStream,
-    /// The parameter names, to pass them on.
-    args: TokenStream,
-    outputs: Vec<Output>,
-}
-
 /// Generates the kernels of `robot`. `toml_text` and `urdf_text` are the
 /// exact sources (hashed into the header and embedded for the runtime).
 pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
@@ -67,9 +59,15 @@ pub fn generate(robot: &Robot, toml_text: &str, urdf_text: &str) -> Generated {
         (0..NV).map(|i| Graph::input(&format!("q_{}", ident_text(&names[i])), "q", &[i])).collect();
     let qd: Vec<Expr> =
         (0..NV).map(|i| Graph::input(&format!("qd_{}", ident_text(&names[i])), "qd", &[i])).collect();
-    let dynamics = algo::dynamics(&robot.model, &q, &qd, &normal_inputs(robot));
+    let normals = normal_inputs(robot);
+    let dynamics = algo::dynamics(&robot.model, &q, &qd, &normals);
+    // The kernels for optimal control come after: recording them adds nodes
+    // and inputs behind those of `dynamics`, which keeps their numbers, so
+    // the kernels above are emitted exactly as without them.
+    let optimal = record_optimal(robot, &q, &qd, &normals);
     let graph = Graph::take();
-    let specs = kernel_specs(&dynamics);
+    let mut specs = kernel_specs(&dynamics);
+    specs.extend(optimal_specs(&optimal));
     let legs = leg_inputs(robot, &graph);
     let mut items = Vec::new();
     let mut kernels = Vec::new();
@@ -107,7 +105,7 @@ fn normal_inputs(robot: &Robot) -> [Vec3<Expr>; LEGS] {
     })
 }
 
-/// Each input's leg and place in the leg (`q`, then `q̇`, then the normal),
+/// Each input's leg and place in the leg (`q`, `q̇`, the normal, `τ`, the contact force, `q̈`),
 /// for the leg-parallel code.
 fn leg_inputs(robot: &Robot, graph: &Graph) -> LegInputs {
     let mut coordinate = [None; NV];
@@ -125,120 +123,12 @@ fn leg_inputs(robot: &Robot, graph: &Graph) -> LegInputs {
             ("q", &[i]) => coordinate[i],
             ("qd", &[i]) => coordinate[i].map(|(l, k)| (l, 3 + k)),
             ("normals", &[l, a]) => Some((l, 6 + a as u32)),
+            ("tau", &[i]) => coordinate[6 + i].map(|(l, k)| (l, 9 + k)),
+            ("forces", &[i]) => Some((i / 3, 12 + (i % 3) as u32)),
+            ("qdd", &[i]) => coordinate[i].map(|(l, k)| (l, 15 + k)),
             _ => None,
         })
         .collect()
-}
-
-fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
-    let q_param = quote!(q: &[f64; 18]);
-    let qd_param = quote!(qd: &[f64; 18]);
-    let n_param = quote!(normals: &[[f64; 3]; 4]);
-    let matrix = |prefix: TokenStream, rows: &[Vec<Expr>]| -> Vec<Output> {
-        rows.iter()
-            .enumerate()
-            .flat_map(|(i, row)| {
-                let prefix = prefix.clone();
-                row.iter().enumerate().map(move |(j, &e)| {
-                    let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                    Output { target: quote!(#prefix[#i][#j]), expr: e }
-                })
-            })
-            .collect()
-    };
-    let vector = |prefix: TokenStream, v: &[Expr]| -> Vec<Output> {
-        v.iter()
-            .enumerate()
-            .map(|(i, &e)| {
-                let i = Literal::usize_unsuffixed(i);
-                Output { target: quote!(#prefix[#i]), expr: e }
-            })
-            .collect()
-    };
-    let feet: Vec<Vec<Expr>> = d.feet.iter().map(|f| f.0.to_vec()).collect();
-    let s_rows: Vec<Vec<Expr>> = d.stance_map.iter().map(|r| r.to_vec()).collect();
-    let gain_rows: Vec<Vec<Expr>> = d.edge_gain.iter().map(|r| r.to_vec()).collect();
-    let all_outputs = [
-        matrix(quote!(out.mass_matrix), &d.mass_matrix),
-        vector(quote!(out.coriolis), &d.coriolis),
-        vector(quote!(out.gravity), &d.gravity),
-        matrix(quote!(out.feet), &feet),
-        matrix(quote!(out.foot_jacobian), &d.foot_jacobian),
-        vector(quote!(out.foot_bias), &d.foot_bias),
-        matrix(quote!(out.stance_map), &s_rows),
-        vector(quote!(out.stance_offset), &d.stance_offset),
-        matrix(quote!(out.edge_gain), &gain_rows),
-        vector(quote!(out.edge_offset), &d.edge_offset),
-    ]
-    .concat();
-    let edges = EDGE_NAMES.join(", ");
-    vec![
-        KernelSpec {
-            name: "mass_matrix",
-            doc: "Mass matrix `M(q)` (18×18) in the conventions' coordinates.".into(),
-            params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
-            args: quote!(q, out),
-            outputs: matrix(quote!(out), &d.mass_matrix),
-        },
-        KernelSpec {
-            name: "coriolis",
-            doc: "Coriolis and centrifugal terms `V(q, q̇) = C q̇` (18), gravity excluded.".into(),
-            params: quote!(#q_param, #qd_param, out: &mut [f64; 18]),
-            args: quote!(q, qd, out),
-            outputs: vector(quote!(out), &d.coriolis),
-        },
-        KernelSpec {
-            name: "gravity",
-            doc: "Gravity terms `G(q)` (18) for g = (0, 0, −9.81) m/s².".into(),
-            params: quote!(#q_param, out: &mut [f64; 18]),
-            args: quote!(q, out),
-            outputs: vector(quote!(out), &d.gravity),
-        },
-        KernelSpec {
-            name: "feet",
-            doc: "Foot contact points in the world frame (m), leg order, for the ground normals `normals` (unit, world).".into(),
-            params: quote!(#q_param, #n_param, out: &mut [[f64; 3]; 4]),
-            args: quote!(q, normals, out),
-            outputs: matrix(quote!(out), &feet),
-        },
-        KernelSpec {
-            name: "foot_jacobian",
-            doc: "Contact Jacobians `J` (12×18): world velocity of each foot's material contact point (`J_v + r [n]× J_ω`).".into(),
-            params: quote!(#q_param, #n_param, out: &mut [[f64; 18]; 12]),
-            args: quote!(q, normals, out),
-            outputs: matrix(quote!(out), &d.foot_jacobian),
-        },
-        KernelSpec {
-            name: "foot_bias",
-            doc: "`J̇ q̇` (12, m/s², world) of the contact Jacobians, the ground normals held fixed.".into(),
-            params: quote!(#q_param, #qd_param, #n_param, out: &mut [f64; 12]),
-            args: quote!(q, qd, normals, out),
-            outputs: vector(quote!(out), &d.foot_bias),
-        },
-        KernelSpec {
-            name: "stance_map",
-            doc: "Stance map `S` (18×6) and offset `c` (18): `q̈ = S β̈ + c` with all feet held.".into(),
-            params: quote!(#q_param, #qd_param, #n_param, s: &mut [[f64; 6]; 18], c: &mut [f64; 18]),
-            args: quote!(q, qd, normals, s, c),
-            outputs: [matrix(quote!(s), &s_rows), vector(quote!(c), &d.stance_offset)].concat(),
-        },
-        KernelSpec {
-            name: "edge_rows",
-            doc: format!(
-                "Edge-moment rows `L¹` (4×6) and `L²` (4, N·m), edges {edges}: `M_e = L¹_e β̈ + L²_e`."
-            ),
-            params: quote!(#q_param, #qd_param, #n_param, gain: &mut [[f64; 6]; 4], offset: &mut [f64; 4]),
-            args: quote!(q, qd, normals, gain, offset),
-            outputs: [matrix(quote!(gain), &gain_rows), vector(quote!(offset), &d.edge_offset)].concat(),
-        },
-        KernelSpec {
-            name: "all",
-            doc: "Every kernel at once, sharing the kinematics between them.".into(),
-            params: quote!(#q_param, #qd_param, #n_param, out: &mut pushrec_codegen::KernelOutputs),
-            args: quote!(q, qd, normals, out),
-            outputs: all_outputs,
-        },
-    ]
 }
 
 /// How a node appears in the function: its tokens and their precedence.
@@ -366,27 +256,6 @@ fn emit_function(graph: &Graph, spec: &KernelSpec, legs: &LegInputs) -> (TokenSt
 enum Item {
     Node(Expr),
     Group(usize),
-}
-
-/// A lane group's value: its variable, or a product written inline at its one user.
-#[derive(Clone)]
-struct LaneValue {
-    tokens: TokenStream,
-    product: Option<(TokenStream, TokenStream)>,
-}
-
-/// An operand slot of a lane group: the four lanes' operands as one vector.
-enum Slot {
-    /// Another group's vector; per lane whether it holds the operand negated.
-    Group(usize, Vec<bool>),
-    /// The left (`false`) or right (`true`) half of a 4-lane group, for a 2-lane one.
-    Half(usize, bool, Vec<bool>),
-    /// A node outside the legs, the same in every lane; per lane its sign.
-    Shared(Expr, Vec<bool>),
-    /// A constant per lane (signs applied).
-    Constant(Vec<f64>),
-    /// Anything else: the four operands' values gathered into a vector.
-    Gather(Vec<TokenStream>),
 }
 
 /// The state of one function's emission.
@@ -550,276 +419,8 @@ impl<'a> Body<'a> {
             self.lets.push(quote!(#target = #value;));
         }
     }
-
-    fn emit_group(&mut self, g: usize) {
-        let nodes = self.lanes.groups[g].nodes.clone();
-        let ident = self.names.unique(&lane_name(self.graph, &nodes));
-        if self.lanes.is_leaf(self.graph, g) {
-            let values = nodes.iter().map(|e| self.rendered[e].tokens.clone());
-            let ty = lane_type(nodes.len());
-            self.lets.push(quote!(let #ident = #ty::new([#(#values),*]);));
-            self.lane_values.insert(g, LaneValue { tokens: quote!(#ident), product: None });
-            return;
-        }
-        let (value, negated) = self.lane_expression(g);
-        self.lanes.groups[g].negated = negated.clone();
-        let inline = value.product.is_some()
-            && nodes.iter().all(|e| self.uses.get(e) == Some(&1) && !self.stored_here.contains_key(e));
-        let value = if inline {
-            let tokens = value.tokens;
-            LaneValue { tokens: quote!((#tokens)), product: value.product }
-        } else {
-            let tokens = value.tokens;
-            self.lets.push(quote!(let #ident = #tokens;));
-            LaneValue { tokens: quote!(#ident), product: None }
-        };
-        for (l, &e) in nodes.iter().enumerate() {
-            let lane = Literal::usize_unsuffixed(l);
-            let v = &value.tokens;
-            let tokens = if negated[l] { quote!(-#v.lanes()[#lane]) } else { quote!(#v.lanes()[#lane]) };
-            let precedence = if negated[l] { UNARY } else { ATOM };
-            self.store(e, &tokens);
-            self.rendered.insert(e, Rendered { tokens, precedence, size: 0, product: None });
-        }
-        self.lane_values.insert(g, value);
-    }
-
-    /// Each lane's operands of the group's nodes as `(operand, negated)`, negations stripped.
-    fn lane_operands(&self, e: Expr) -> Vec<(Expr, bool)> {
-        let graph = self.graph;
-        let strip = |o: Expr, minus: bool| {
-            let (x, n) = lanes::strip(graph, o);
-            (x, n != minus)
-        };
-        match graph.node(e) {
-            Node::Sub(a, b) => vec![strip(a, false), strip(b, true)],
-            node => node.operands().into_iter().map(|o| strip(o, false)).collect(),
-        }
-    }
-
-    /// The operand slots of group `g`, commutative operands ordered alike in every lane.
-    fn slots(&self, g: usize) -> Vec<Slot> {
-        let graph = self.graph;
-        let nodes = &self.lanes.groups[g].nodes;
-        let key = |x: Expr| -> (u8, u64) {
-            match (self.lanes.place.get(&x), graph.constant(x)) {
-                (Some(&(h, _)), _) => (0, h as u64),
-                (None, Some(_)) => (2, 0),
-                (None, None) => (1, x.0 as u64),
-            }
-        };
-        let commutative = matches!(graph.node(nodes[0]), Node::Add(..) | Node::Sub(..) | Node::Mul(..));
-        let per_lane: Vec<Vec<(Expr, bool)>> = nodes
-            .iter()
-            .map(|&e| {
-                let mut ops = self.lane_operands(e);
-                if commutative {
-                    ops.sort_by_key(|&(x, _)| key(x));
-                }
-                ops
-            })
-            .collect();
-        (0..per_lane[0].len()).map(|i| self.slot(per_lane.iter().map(|ops| ops[i]).collect(), &key)).collect()
-    }
-
-    /// One operand slot from each lane's `(operand, negated)`.
-    fn slot(&self, lane: Vec<(Expr, bool)>, key: &dyn Fn(Expr) -> (u8, u64)) -> Slot {
-        let graph = self.graph;
-        let keys: Vec<(u8, u64)> = lane.iter().map(|&(x, _)| key(x)).collect();
-        let same = keys.iter().all(|k| *k == keys[0]);
-        let signs: Vec<bool> = lane.iter().map(|&(_, s)| s).collect();
-        // An operand group lines up when each lane's operand is its own lane
-        // of it (shifted by `offset`: the right half of a 4-lane group).
-        let n = lane.len();
-        let aligned = |h: usize, offset: usize| {
-            lane.iter().enumerate().all(|(l, (x, _))| self.lanes.place[x] == (h, l + offset))
-        };
-        let held = |h: usize, offset: usize| -> Vec<bool> {
-            let held = &self.lanes.groups[h].negated[offset..];
-            signs.iter().zip(held).map(|(s, h)| s != h).collect()
-        };
-        let width = |h: usize| self.lanes.groups[h].nodes.len();
-        match (same, keys[0].0) {
-            (true, 0) if width(keys[0].1 as usize) == n && aligned(keys[0].1 as usize, 0) => {
-                let h = keys[0].1 as usize;
-                Slot::Group(h, held(h, 0))
-            }
-            (true, 0) if width(keys[0].1 as usize) == LANES && n == 2 => {
-                let h = keys[0].1 as usize;
-                match (aligned(h, 0), aligned(h, 2)) {
-                    (true, _) => Slot::Half(h, false, held(h, 0)),
-                    (_, true) => Slot::Half(h, true, held(h, 2)),
-                    _ => self.gather(&lane),
-                }
-            }
-            (true, 1) => Slot::Shared(lane[0].0, signs),
-            (true, 2) => {
-                let c: Vec<f64> =
-                    lane.iter().map(|&(x, _)| graph.constant(x).expect("a constant slot")).collect();
-                Slot::Constant(signed(&c, &signs))
-            }
-            _ => self.gather(&lane),
-        }
-    }
-
-    /// The lanes' operands gathered from their scalar values into a vector.
-    fn gather(&self, lane: &[(Expr, bool)]) -> Slot {
-        let value = |&(x, s): &(Expr, bool)| {
-            let r = &self.rendered[&x];
-            if s {
-                negated(r)
-            } else {
-                r.tokens.clone()
-            }
-        };
-        Slot::Gather(lane.iter().map(value).collect())
-    }
-
-    /// The slot's vector as held (its per-lane signs aside), and those signs.
-    fn slot_vector(&self, slot: &Slot, n: usize) -> (TokenStream, Vec<bool>) {
-        let ty = lane_type(n);
-        match slot {
-            Slot::Group(h, signs) => (self.lane_values[h].tokens.clone(), signs.clone()),
-            Slot::Half(h, right, signs) => {
-                let v = &self.lane_values[h].tokens;
-                let half = if *right { quote!(right) } else { quote!(left) };
-                (quote!(#v.#half()), signs.clone())
-            }
-            Slot::Shared(x, signs) => {
-                let t = &self.rendered[x].tokens;
-                (quote!(#ty::splat(#t)), signs.clone())
-            }
-            Slot::Constant(c) => (lane_constant(c), vec![false; n]),
-            Slot::Gather(values) => (quote!(#ty::new([#(#values),*])), vec![false; n]),
-        }
-    }
-
-    /// Group `g` as a vector expression, and which lanes it holds negated.
-    fn lane_expression(&self, g: usize) -> (LaneValue, Vec<bool>) {
-        let slots = self.slots(g);
-        let n = self.lanes.groups[g].nodes.len();
-        let node = self.graph.node(self.lanes.groups[g].nodes[0]);
-        let plain = |tokens| (LaneValue { tokens, product: None }, vec![false; n]);
-        match (node, &slots[..]) {
-            (Node::Sqrt(_), [a]) => {
-                let (x, s) = self.slot_vector(a, n);
-                if s.iter().any(|&m| m) {
-                    let k = lane_constant(&signed(&vec![1.0; n], &s));
-                    plain(quote!((#x * #k).sqrt()))
-                } else {
-                    plain(quote!(#x.sqrt()))
-                }
-            }
-            (Node::Mul(..), [a, b]) | (Node::Div(..), [a, b]) => {
-                let div = matches!(node, Node::Div(..));
-                let ((x, sx), (y, sy)) = (self.slot_vector(a, n), self.slot_vector(b, n));
-                let (x, y, negated) = match (a, b) {
-                    (Slot::Constant(c), _) => (lane_constant(&signed(c, &sy)), y, vec![false; n]),
-                    (_, Slot::Constant(c)) => (x, lane_constant(&signed(c, &sx)), vec![false; n]),
-                    _ => (x, y, sx.iter().zip(&sy).map(|(p, q)| p != q).collect()),
-                };
-                if div {
-                    (LaneValue { tokens: quote!(#x / #y), product: None }, negated)
-                } else {
-                    (LaneValue { tokens: quote!(#x * #y), product: Some((x, y)) }, negated)
-                }
-            }
-            (_, [a, b]) => self.lane_sum(a, b, n),
-            _ => unreachable!("lane groups are sums, products, quotients or roots"),
-        }
-    }
-
-    /// `±x ± y` of two slots.
-    fn lane_sum(&self, a: &Slot, b: &Slot, n: usize) -> (LaneValue, Vec<bool>) {
-        let ((x, sx), (y, sy)) = (self.slot_vector(a, n), self.slot_vector(b, n));
-        let product = |s: &Slot| match s {
-            Slot::Group(h, _) => self.lane_values[h].product.clone(),
-            _ => None,
-        };
-        let plus = vec![false; n];
-        // With a constant, the lanes hold the other slot's sign: `±c + y`.
-        let (x, sx, y, sy, pa, pb, negated) = match (a, b) {
-            (Slot::Constant(c), _) => {
-                (lane_constant(&signed(c, &sy)), plus.clone(), y, plus, None, product(b), sy)
-            }
-            (_, Slot::Constant(c)) => {
-                (x, plus.clone(), lane_constant(&signed(c, &sx)), plus, product(a), None, sx)
-            }
-            _ => (x, sx.clone(), y, sy, product(a), product(b), sx),
-        };
-        let minus: Vec<bool> = sx.iter().zip(&sy).map(|(p, q)| p != q).collect();
-        let ty = lane_type(n);
-        let tokens = if minus.iter().all(|&m| !m) {
-            match (pa, pb) {
-                (_, Some((p, q))) => quote!(#ty::madd(#p, #q, #x)),
-                (Some((p, q)), _) => quote!(#ty::madd(#p, #q, #y)),
-                _ => quote!(#x + #y),
-            }
-        } else if minus.iter().all(|&m| m) {
-            match (pa, pb) {
-                (_, Some((p, q))) => quote!(#ty::madd(-#p, #q, #x)),
-                (Some((p, q)), _) => quote!(#ty::madd(#p, #q, -#y)),
-                _ => quote!(#x - #y),
-            }
-        } else {
-            let k = lane_constant(&signed(&vec![1.0; n], &minus));
-            quote!(#ty::madd(#y, #k, #x))
-        };
-        (LaneValue { tokens, product: None }, negated)
-    }
 }
 
-/// `c` with the lanes `negated` negated.
-fn signed(c: &[f64], negated: &[bool]) -> Vec<f64> {
-    c.iter().zip(negated).map(|(&c, &n)| if n { -c } else { c }).collect()
-}
-
-/// The vector type of `n` lanes: `F4::<F>` or `F2::<F>`.
-fn lane_type(n: usize) -> TokenStream {
-    match n {
-        4 => quote!(F4::<F>),
-        _ => quote!(F2::<F>),
-    }
-}
-
-/// The name of a group's vector: what its nodes' labels have in common
-/// (`s_haa` for `s_lf_haa`, `s_lh_haa`, …; `p_thigh_x` for `p_lf_thigh_x`, …),
-/// `v` and the first node's number otherwise.
-fn lane_name(graph: &Graph, nodes: &[Expr]) -> String {
-    let fallback = format!("v{}", nodes[0].0);
-    let labels: Vec<Vec<String>> = nodes
-        .iter()
-        .filter_map(|&e| match graph.node(e) {
-            Node::Input(n) => Some(graph.inputs[n as usize].name.clone()),
-            _ => graph.labels.get(&e).map(|l| ident_text(l)),
-        })
-        .map(|l| l.split('_').map(String::from).collect())
-        .collect();
-    if labels.len() < nodes.len() || labels.iter().any(|l| l.len() != labels[0].len()) {
-        return fallback;
-    }
-    let common: Vec<&str> = (0..labels[0].len())
-        .filter(|&i| labels.iter().all(|l| l[i] == labels[0][i]))
-        .map(|i| labels[0][i].as_str())
-        .filter(|t| !t.is_empty())
-        .collect();
-    if common.len() + 1 != labels[0].len() {
-        return fallback;
-    }
-    let side = if nodes.len() == LANES { "" } else { "_pair" };
-    format!("{}{side}", common.join("_"))
-}
-
-/// A vector constant.
-fn lane_constant(c: &[f64]) -> TokenStream {
-    let ty = lane_type(c.len());
-    if c.iter().all(|&v| v.to_bits() == c[0].to_bits()) {
-        let v = literal(c[0]).tokens;
-        return quote!(#ty::splat(#v));
-    }
-    let values = c.iter().map(|&v| literal(v).tokens);
-    quote!(#ty::new([#(#values),*]))
-}
 /// Whether any of the nodes `live` is an input read from `array`.
 fn graph_reads(graph: &Graph, live: &[Expr], array: &str) -> bool {
     live.iter().any(|&e| matches!(graph.node(e), Node::Input(n) if graph.inputs[n as usize].array == array))
@@ -975,93 +576,6 @@ pub fn ident_text(name: &str) -> String {
         s.insert(0, '_');
     }
     s
-}
-
-fn constants(robot: &Robot, kernels: &[KernelReport], toml_text: &str, urdf_text: &str) -> TokenStream {
-    let name = &robot.name;
-    let coords = robot.model.coordinate_names();
-    let coords = coords.iter().map(|c| c.as_str());
-    let toml_path = absolute(&robot.toml_path);
-    let urdf_path = absolute(&robot.urdf_path);
-    let (toml_hash, urdf_hash) = (fnv1a(toml_text), fnv1a(urdf_text));
-    let counts = kernels.iter().map(|k| {
-        let n = &k.name;
-        let o = k.ops;
-        let (a, m, d, g, t, s, l, v) = (o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines, k.in_lanes);
-        quote!(pushrec_codegen::KernelCost { name: #n, adds: #a, muls: #m, divs: #d, negs: #g, trig: #t, sqrts: #s, lines: #l, in_lanes: #v })
-    });
-    let n_kernels = kernels.len();
-    quote! {
-        /// Name of the robot (URDF `<robot name>`).
-        pub const ROBOT_NAME: &str = #name;
-        /// The 18 coordinates in q order.
-        pub const COORDINATES: [&str; 18] = [#(#coords),*];
-        /// Path of the robot.toml the kernels were generated from.
-        pub const ROBOT_TOML_PATH: &str = #toml_path;
-        /// Path of the URDF the kernels were generated from.
-        pub const URDF_PATH: &str = #urdf_path;
-        /// The robot.toml text the kernels were generated from.
-        pub const ROBOT_TOML: &str = include_str!(#toml_path);
-        /// The URDF text the kernels were generated from.
-        pub const URDF: &str = include_str!(#urdf_path);
-        /// FNV-1a 64-bit hashes of robot.toml and the URDF.
-        pub const SOURCE_HASHES: [u64; 2] = [#toml_hash, #urdf_hash];
-        /// Version of pushrec-codegen that wrote this file.
-        pub const GENERATOR_VERSION: &str = #GENERATOR_VERSION;
-        /// Operation counts and generated lines of each kernel.
-        pub const KERNEL_COSTS: [pushrec_codegen::KernelCost; #n_kernels] = [#(#counts),*];
-    }
-}
-
-fn absolute(path: &Path) -> String {
-    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string()
-}
-
-/// FNV-1a, 64 bit: a stable content hash for the provenance header.
-pub fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
-const HEADER: &str = r#"// @generated by pushrec-codegen {{ version }} — DO NOT EDIT.
-//
-// Dynamics kernels of robot `{{ robot }}`, straight-line code from the
-// expression graph of pushrec-codegen's generic algorithms (CRBA, RNEA,
-// point Jacobians, stance map, edge moments), shared subexpressions computed once.
-//
-// Sources:
-//   {{ toml }}  (FNV-1a {{ toml_hash }})
-//   {{ urdf }}  (FNV-1a {{ urdf_hash }})
-//
-// `cargo build` regenerates this file when a source or the generator changes.
-// Print it with `pushrec codegen --print`.
-//
-// kernel          adds   muls   divs   negs   trig   sqrt  lines  lanes
-// (lanes: operations computed in lanes, four or two legs at a time)
-{% for k in kernels %}// {{ k.name | truncate(length=14, end="") }}{{ k.pad }}{{ k.counts }}
-{% endfor %}"#;
-
-fn header(robot: &Robot, toml_text: &str, urdf_text: &str, kernels: &[KernelReport]) -> String {
-    let rows: Vec<HashMap<&str, String>> = kernels
-        .iter()
-        .map(|k| {
-            let o = k.ops;
-            let counts: String = [o.adds, o.muls, o.divs, o.negs, o.trig, o.sqrts, k.lines, k.in_lanes]
-                .iter()
-                .map(|c| format!("{c:>7}"))
-                .collect();
-            let pad = " ".repeat(14usize.saturating_sub(k.name.len()));
-            HashMap::from([("name", k.name.clone()), ("pad", pad), ("counts", counts)])
-        })
-        .collect();
-    let mut context = tera::Context::new();
-    context.insert("version", GENERATOR_VERSION);
-    context.insert("robot", &robot.name);
-    context.insert("toml", &absolute(&robot.toml_path));
-    context.insert("urdf", &absolute(&robot.urdf_path));
-    context.insert("toml_hash", &format!("{:016x}", fnv1a(toml_text)));
-    context.insert("urdf_hash", &format!("{:016x}", fnv1a(urdf_text)));
-    context.insert("kernels", &rows);
-    tera::Tera::one_off(HEADER, &context, false).expect("the header template renders")
 }
 
 /// Loads `robot.toml` and generates its kernels; the error names the file at fault.
