@@ -84,13 +84,18 @@ impl LimitRows {
         LimitRows { enabled: false, rate: LIMIT_RATE, knees: [knee; 4], joints: [None; 12] }
     }
 
-    /// The rows `gain · β̈ ≥ bound` of this tick (disabled rows: bound `−∞`),
-    /// knees first (leg order), then the joints' upper and lower bounds.
+    /// The rows `gain · β̈ ≥ bound` of this tick, knees first (leg order),
+    /// then the joints' upper and lower bounds. With the rows off every bound
+    /// is `−∞` and the gains are left as they were.
     pub fn write(&self, k: &KernelOutputs, q: &[f64; 18], qd: &[f64; 18], rows: &mut LimitRowData) {
+        if !self.enabled {
+            rows.bound = [f64::NEG_INFINITY; LIMIT_ROWS];
+            return;
+        }
         let barrier = |distance: f64, rate: f64| -2.0 * self.rate * rate - self.rate * self.rate * distance;
         let mut put = |r: usize, i: usize, sign: f64, bound: f64| {
             rows.gain[r] = k.stance_map[i].map(|s| sign * s);
-            rows.bound[r] = if self.enabled { bound - sign * k.stance_offset[i] } else { f64::NEG_INFINITY };
+            rows.bound[r] = bound - sign * k.stance_offset[i];
         };
         for (leg, knee) in self.knees.iter().enumerate() {
             let i = 6 + 3 * leg + 2;
