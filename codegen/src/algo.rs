@@ -89,6 +89,11 @@ pub struct Dynamics<S> {
     pub edge_gain: [[S; 6]; 4],
     /// Edge offsets `L²`, 4, N·m.
     pub edge_offset: [S; 4],
+    /// The segments' gravito-inertial wrench per unit `q̈`, 6×18: force (N), then
+    /// moment about the world origin (N·m); see [`WrenchMap`].
+    pub wrench_gain: [[S; NV]; 6],
+    /// The wrench at `q̈ = 0`, 6.
+    pub wrench_offset: [S; 6],
 }
 
 impl<S: Scalar> Motion<S> {
@@ -463,23 +468,28 @@ impl<S: Scalar> MassMoments<S> {
     }
 }
 
-/// The edge-moment rows: `M_e = L¹_e β̈ + L²_e` for the edges 41, 34, 23, 12.
-///
-/// With the segment CoM accelerations `a_k = J_k q̈ + b_k = J_k (S β̈ + c) + b_k`,
-/// the mass-weighted Jacobians `Σ m_k J_k` and `Σ m_k p_k × J_k` come from the
+/// The gravito-inertial wrench of the segments as an affine map of `q̈`:
+/// `Σ m_k (g − a_k)` (N) and `Σ p_k × m_k (g − a_k)` about the world origin
+/// (N·m), with `a_k = J_k q̈ + J̇_k q̇` (rotational inertia left out, as in the
+/// conventions' edge moment).
+#[derive(Clone, Debug)]
+pub struct WrenchMap<S> {
+    /// `Σ m_k J_k`, one 3-vector per coordinate (so `∂F/∂q̈ = −Σ m_k J_k`), kg.
+    pub force_jacobian: [Vec3<S>; NV],
+    /// `Σ m_k p_k × J_k`, one 3-vector per coordinate (`∂M_o/∂q̈` with a minus), kg·m.
+    pub moment_jacobian: [Vec3<S>; NV],
+    /// `Σ m_k (g − J̇_k q̇)`, N.
+    pub force_offset: Vec3<S>,
+    /// `Σ p_k × m_k (g − J̇_k q̇)`, N·m.
+    pub moment_offset: Vec3<S>,
+}
+
+/// The segments' wrench map. `Σ m_k J_k` and `Σ m_k p_k × J_k` come from the
 /// mass moments of each joint's subtree (one backward pass, like CRBA's
-/// composite inertias) and are multiplied by `S` and `c` once. That gives
-/// `Σ m_k A_k`, `Σ m_k p_k × A_k`, `Σ m_k (g − d_k)` and `Σ m_k p_k × (g − d_k)`;
-/// each edge then takes moments about its start foot `P_j`.
-pub fn edge_rows<S: Scalar>(
-    model: &Model,
-    kin: &Kinematics<S>,
-    qd: &[S],
-    feet: &[Vec3<S>; LEGS],
-    stance: &(Vec<[S; 6]>, Vec<S>),
-) -> ([[S; 6]; 4], [S; 4]) {
+/// composite inertias). The Jacobians are stored with a positive sign
+/// (`Σ m_k J_k`), the wrench being `offset − jacobian · q̈`.
+pub fn wrench_map<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S]) -> WrenchMap<S> {
     let (vel, bias) = motion_pass(model, kin, qd, &[S::zero(); NV], [0.0; 3]);
-    let (s, c) = stance;
     let mut subtree = vec![MassMoments::<S>::zero(); model.bodies.len()];
     let mut force_offset = Vec3::<S>::zero();
     let mut moment_offset = Vec3::<S>::zero();
@@ -498,12 +508,12 @@ pub fn edge_rows<S: Scalar>(
             subtree[p] = subtree[p].add(&subtree[i]);
         }
     }
-    let mut force_jac = [Vec3::<S>::zero(); NV];
-    let mut moment_jac = [Vec3::<S>::zero(); NV];
+    let mut force_jacobian = [Vec3::<S>::zero(); NV];
+    let mut moment_jacobian = [Vec3::<S>::zero(); NV];
     for (j, body) in model.bodies.iter().enumerate() {
         let (v, sub, pose) = (body.v_index, &subtree[j], &kin.world[j]);
         let m = S::from_f64(sub.mass);
-        (force_jac[v], moment_jac[v]) = match body.motion {
+        (force_jacobian[v], moment_jacobian[v]) = match body.motion {
             JointMotion::Revolute { axis } => {
                 let a = pose.rotation.mul_vec(&Vec3::constant(axis));
                 let o = &pose.translation;
@@ -516,13 +526,28 @@ pub fn edge_rows<S: Scalar>(
             }
         };
     }
+    WrenchMap { force_jacobian, moment_jacobian, force_offset, moment_offset }
+}
+
+/// The edge-moment rows: `M_e = L¹_e β̈ + L²_e` for the edges 41, 34, 23, 12.
+///
+/// The wrench map ([`wrench_map`]) is multiplied by `S` and `c` once. That gives
+/// `Σ m_k A_k`, `Σ m_k p_k × A_k`, `Σ m_k (g − d_k)` and `Σ m_k p_k × (g − d_k)`;
+/// each edge then takes moments about its start foot `P_j`.
+pub fn edge_rows<S: Scalar>(
+    wrench: &WrenchMap<S>,
+    feet: &[Vec3<S>; LEGS],
+    stance: &(Vec<[S; 6]>, Vec<S>),
+) -> ([[S; 6]; 4], [S; 4]) {
+    let (s, c) = stance;
+    let WrenchMap { force_jacobian: force_jac, moment_jacobian: moment_jac, .. } = wrench;
     let times = |jac: &[Vec3<S>; NV], col: &dyn Fn(usize) -> S| {
         (0..NV).fold(Vec3::<S>::zero(), |acc, v| acc.add(&jac[v].scale(col(v))))
     };
-    let force_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(&force_jac, &|v| s[v][b]));
-    let moment_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(&moment_jac, &|v| s[v][b]));
-    let force_offset = force_offset.sub(&times(&force_jac, &|v| c[v]));
-    let moment_offset = moment_offset.sub(&times(&moment_jac, &|v| c[v]));
+    let force_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(force_jac, &|v| s[v][b]));
+    let moment_gain: [Vec3<S>; 6] = std::array::from_fn(|b| times(moment_jac, &|v| s[v][b]));
+    let force_offset = wrench.force_offset.sub(&times(force_jac, &|v| c[v]));
+    let moment_offset = wrench.moment_offset.sub(&times(moment_jac, &|v| c[v]));
     let mut gain = [[S::zero(); 6]; 4];
     let mut offset = [S::zero(); 4];
     for (e, &(i, j)) in EDGES.iter().enumerate() {
@@ -547,7 +572,8 @@ pub fn dynamics<S: Scalar>(model: &Model, q: &[S], qd: &[S], normals: &[Vec3<S>;
         model.feet.iter().zip(normals).flat_map(|(f, n)| contact_jacobian(model, &kin, f, n)).collect();
     let foot_bias = foot_bias(model, &kin, qd, normals);
     let stance = stance_map(&foot_jacobian, &foot_bias);
-    let (edge_gain, edge_offset) = edge_rows(model, &kin, qd, &feet, &stance);
+    let wrench = wrench_map(model, &kin, qd);
+    let (edge_gain, edge_offset) = edge_rows(&wrench, &feet, &stance);
     Dynamics {
         mass_matrix: crba(model, &kin),
         coriolis: rnea(model, &kin, qd, &zero, [0.0; 3]),
@@ -559,5 +585,24 @@ pub fn dynamics<S: Scalar>(model: &Model, q: &[S], qd: &[S], normals: &[Vec3<S>;
         stance_offset: stance.1,
         edge_gain,
         edge_offset,
+        wrench_gain: wrench_rows(&wrench),
+        wrench_offset: std::array::from_fn(|r| {
+            if r < 3 {
+                wrench.force_offset.0[r]
+            } else {
+                wrench.moment_offset.0[r - 3]
+            }
+        }),
     }
+}
+
+/// The wrench map as 6 rows of 18 (force, then moment about the world origin)
+/// with the wrench's sign: `[F; M_o] = rows · q̈ + offset`.
+fn wrench_rows<S: Scalar>(w: &WrenchMap<S>) -> [[S; NV]; 6] {
+    std::array::from_fn(|r| {
+        std::array::from_fn(|v| {
+            let column = if r < 3 { &w.force_jacobian[v] } else { &w.moment_jacobian[v] };
+            -column.0[r % 3]
+        })
+    })
 }

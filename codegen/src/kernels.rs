@@ -223,6 +223,13 @@ pub struct KernelOutputs {
     pub edge_gain: [[f64; 6]; 4],
     /// Edge offsets `L²`, 4, N·m.
     pub edge_offset: [f64; 4],
+    /// The segments' gravito-inertial wrench `[Σ m_k (g − a_k); Σ p_k × m_k (g − a_k)]`
+    /// (world; force in N, moment about the world origin in N·m) per unit `q̈`,
+    /// 6×18: `W = wrench_gain · q̈ + wrench_offset`. Edge moments of any stance
+    /// set follow from it ([`crate::stance`]).
+    pub wrench_gain: [[f64; NV]; 6],
+    /// `W` at `q̈ = 0`, 6.
+    pub wrench_offset: [f64; 6],
 }
 
 /// Joint torques (12, N·m, leg order HAA, HFE, KFE) or contact forces (12, N,

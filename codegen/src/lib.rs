@@ -9,6 +9,7 @@
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
 //!   the edge-moment rows, forward dynamics, `M⁻¹` and the derivatives of the
 //!   dynamics ([`dual`] numbers), written once over a [`Scalar`].
+//! - [`stance`] composes the stance map and edge rows of any stance set.
 //! - With `f64` they are the generic reference ([`mod@reference`]); with
 //!   `sym::Expr` they record the expression graph that `emit` prints.
 
@@ -31,6 +32,7 @@ pub mod reference;
 pub mod robot;
 pub mod scalar;
 pub mod spatial;
+pub mod stance;
 pub mod trig;
 #[cfg(feature = "load")]
 pub mod urdf;

@@ -107,6 +107,8 @@ impl Kernels for GenericKernels {
         out.stance_offset.copy_from_slice(&d.stance_offset);
         out.edge_gain = d.edge_gain;
         out.edge_offset = d.edge_offset;
+        out.wrench_gain = d.wrench_gain;
+        out.wrench_offset = d.wrench_offset;
     }
     fn mass_matrix_inverse(&self, q: &State, out: &mut [[f64; NV]; NV]) {
         copy_rows(&algo::mass_matrix_inverse(&self.model, q), out);

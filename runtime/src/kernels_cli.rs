@@ -1,6 +1,7 @@
 //! `pushrec kernels`: evaluates the kernels on states read as JSON Lines.
 
 use crate::protocol::{numbered_lines, parse_kernel_state, LineError};
+use pushrec_codegen::stance::StanceRows;
 use pushrec_codegen::{KernelOutputs, Kernels};
 use serde::Serialize;
 use std::io::{BufRead, Write};
@@ -19,12 +20,18 @@ struct KernelLine<'a> {
     #[serde(rename = "Jdot_qd")]
     foot_bias: &'a [f64; 12],
     feet: [f64; 12],
+    /// The stance set of `S`, `c`, `L1`, `L2` (legs on the ground, cycle order).
+    stance: String,
     #[serde(rename = "S")]
-    stance_map: &'a [[f64; 6]; 18],
+    stance_map: Vec<&'a [f64]>,
+    #[serde(rename = "c")]
+    stance_offset: &'a [f64; 18],
     #[serde(rename = "L1")]
-    edge_gain: &'a [[f64; 6]; 4],
+    edge_gain: Vec<&'a [f64]>,
     #[serde(rename = "L2")]
-    edge_offset: &'a [f64; 4],
+    edge_offset: &'a [f64],
+    /// The support edges of `L1` and `L2`, e.g. `"31"` (edge from foot 1 to foot 3).
+    edges: Vec<String>,
 }
 
 /// Why `kernels` stopped.
@@ -38,7 +45,7 @@ pub enum KernelsError {
     Io(#[from] std::io::Error),
 }
 
-/// Reads states from `input` (with optional ground normals, see
+/// Reads states from `input` (with optional ground normals and stance set, see
 /// [`parse_kernel_state`]) and writes one JSON line per state to `output`.
 /// Stops at the first bad line. Blank lines are skipped.
 pub fn run(
@@ -47,6 +54,7 @@ pub fn run(
     mut output: impl Write,
 ) -> Result<usize, KernelsError> {
     let mut out = KernelOutputs::default();
+    let mut rows = StanceRows::default();
     let mut count = 0;
     for item in numbered_lines(input) {
         let (number, line) = item?;
@@ -54,9 +62,10 @@ pub fn run(
         if line.trim().is_empty() {
             continue;
         }
-        let (q, qd, normals) = parse_kernel_state(&line, number)?;
-        kernels.all(&q, &qd, &normals, &mut out);
-        serde_json::to_writer(&mut output, &to_line(&out)).map_err(std::io::Error::other)?;
+        let state = parse_kernel_state(&line, number)?;
+        kernels.all(&state.q, &state.qd, &state.normals, &mut out);
+        rows.update(&out, state.stance.unwrap_or_default());
+        serde_json::to_writer(&mut output, &to_line(&out, &rows)).map_err(std::io::Error::other)?;
         output.write_all(b"\n")?;
         count += 1;
     }
@@ -64,7 +73,7 @@ pub fn run(
     Ok(count)
 }
 
-fn to_line(out: &KernelOutputs) -> KernelLine<'_> {
+fn to_line<'a>(out: &'a KernelOutputs, rows: &'a StanceRows) -> KernelLine<'a> {
     let mut feet = [0.0; 12];
     for (l, p) in out.feet.iter().enumerate() {
         feet[3 * l..3 * l + 3].copy_from_slice(p);
@@ -76,8 +85,11 @@ fn to_line(out: &KernelOutputs) -> KernelLine<'_> {
         foot_jacobian: &out.foot_jacobian,
         foot_bias: &out.foot_bias,
         feet,
-        stance_map: &out.stance_map,
-        edge_gain: &out.edge_gain,
-        edge_offset: &out.edge_offset,
+        stance: rows.set.to_string(),
+        stance_map: rows.stance_map.iter().map(|r| &r[..rows.dim]).collect(),
+        stance_offset: &rows.stance_offset,
+        edge_gain: rows.edge_gain[..rows.edge_count].iter().map(|r| &r[..rows.dim]).collect(),
+        edge_offset: &rows.edge_offset[..rows.edge_count],
+        edges: rows.edges[..rows.edge_count].iter().map(|(i, j)| format!("{}{}", i + 1, j + 1)).collect(),
     }
 }

@@ -3,6 +3,7 @@
 //! Parsing never panics: every problem is an [`LineError`] naming the line
 //! number and what is wrong.
 
+use pushrec_codegen::stance::StanceSet;
 use serde_json::{Map, Value};
 
 /// A bad input line: its 1-based number and the problem.
@@ -99,15 +100,25 @@ pub fn parse_state(text: &str, line: usize) -> Result<([f64; 18], [f64; 18]), Li
     Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?))
 }
 
+/// A line of `pushrec kernels`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KernelState {
+    /// `q` (18).
+    pub q: [f64; 18],
+    /// `q̇` (18).
+    pub qd: [f64; 18],
+    /// The unit ground normal under each foot (world z for every foot when absent).
+    pub normals: pushrec_codegen::Normals,
+    /// The stance set whose `S`, `c`, `L¹`, `L²` to give (the four-foot ones when absent).
+    pub stance: Option<StanceSet>,
+}
+
 /// A line of `pushrec kernels`: `{"q": [18], "qd": [18]}` with an optional
 /// `"normals": [12]`, the unit ground normal under each foot (world, leg order,
-/// three numbers per foot; world z for every foot when absent).
-pub fn parse_kernel_state(
-    text: &str,
-    line: usize,
-) -> Result<([f64; 18], [f64; 18], pushrec_codegen::Normals), LineError> {
+/// three numbers per foot) and an optional `"stance": [4 booleans]`.
+pub fn parse_kernel_state(text: &str, line: usize) -> Result<KernelState, LineError> {
     let object = parse_object(text, line)?;
-    only_keys(&object, &["q", "qd", "normals"], line)?;
+    only_keys(&object, &["q", "qd", "normals", "stance"], line)?;
     let normals = match object.contains_key("normals") {
         false => pushrec_codegen::FLAT_GROUND,
         true => {
@@ -115,7 +126,37 @@ pub fn parse_kernel_state(
             std::array::from_fn(|l| [flat[3 * l], flat[3 * l + 1], flat[3 * l + 2]])
         }
     };
-    Ok((finite_array(&object, "q", line)?, finite_array(&object, "qd", line)?, normals))
+    Ok(KernelState {
+        q: finite_array(&object, "q", line)?,
+        qd: finite_array(&object, "qd", line)?,
+        normals,
+        stance: optional_stance(&object, line)?,
+    })
+}
+
+/// Reads the optional key `"stance"`: four booleans in leg order (`true` = foot
+/// on the ground), at least two of them `true`.
+pub fn optional_stance(object: &Map<String, Value>, line: usize) -> Result<Option<StanceSet>, LineError> {
+    let err = |problem: String| LineError { line, problem };
+    let values = match object.get("stance") {
+        None => return Ok(None),
+        Some(Value::Array(values)) if values.len() == 4 => values,
+        Some(other) => {
+            return Err(err(format!(
+                "\"stance\" must be an array of 4 booleans (leg order LF, LH, RH, RF), found {}",
+                match other {
+                    Value::Array(v) => format!("{} entries", v.len()),
+                    v => kind(v).to_string(),
+                }
+            )))
+        }
+    };
+    let mut feet = [false; 4];
+    for (leg, v) in values.iter().enumerate() {
+        feet[leg] =
+            v.as_bool().ok_or_else(|| err(format!("\"stance\"[{leg}] is not a boolean but {}", kind(v))))?;
+    }
+    StanceSet::new(feet).map(Some).map_err(|e| err(format!("\"stance\": {e}")))
 }
 
 /// One input line: its 1-based number and its text, or why it is not text.

@@ -52,6 +52,8 @@ fn flat(o: &KernelOutputs) -> Vec<(&'static str, Vec<f64>)> {
         ("c", o.stance_offset.to_vec()),
         ("L1", o.edge_gain.iter().flatten().copied().collect()),
         ("L2", o.edge_offset.to_vec()),
+        ("W", o.wrench_gain.iter().flatten().copied().collect()),
+        ("W0", o.wrench_offset.to_vec()),
     ]
 }
 
@@ -231,6 +233,8 @@ proptest! {
             k.foot_bias(&q, &qd, &FLAT_GROUND, &mut one.foot_bias);
             k.stance_map(&q, &qd, &FLAT_GROUND, &mut one.stance_map, &mut one.stance_offset);
             k.edge_rows(&q, &qd, &FLAT_GROUND, &mut one.edge_gain, &mut one.edge_offset);
+            // The wrench map has no kernel of its own: it exists for the stance sets' edge rows.
+            (one.wrench_gain, one.wrench_offset) = (fused.wrench_gain, fused.wrench_offset);
             for ((kernel, x), (_, y)) in flat(&one).iter().zip(flat(&fused).iter()) {
                 let scale = max_abs(y).max(1e-300);
                 let err = x.iter().zip(y).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));

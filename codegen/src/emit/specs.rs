@@ -159,6 +159,7 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
     let feet: Vec<Vec<Expr>> = d.feet.iter().map(|f| f.0.to_vec()).collect();
     let s_rows: Vec<Vec<Expr>> = d.stance_map.iter().map(|r| r.to_vec()).collect();
     let gain_rows: Vec<Vec<Expr>> = d.edge_gain.iter().map(|r| r.to_vec()).collect();
+    let wrench_rows: Vec<Vec<Expr>> = d.wrench_gain.iter().map(|r| r.to_vec()).collect();
     let all_outputs = [
         matrix(quote!(out.mass_matrix), &d.mass_matrix),
         vector(quote!(out.coriolis), &d.coriolis),
@@ -170,6 +171,8 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
         vector(quote!(out.stance_offset), &d.stance_offset),
         matrix(quote!(out.edge_gain), &gain_rows),
         vector(quote!(out.edge_offset), &d.edge_offset),
+        matrix(quote!(out.wrench_gain), &wrench_rows),
+        vector(quote!(out.wrench_offset), &d.wrench_offset),
     ]
     .concat();
     let edges = EDGE_NAMES.join(", ");
