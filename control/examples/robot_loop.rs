@@ -33,6 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // knees kept 10 mm short of full extension, joints 0.05 rad inside their URDF ranges
         limits: LimitRows::for_robot(&robot, REACH_MARGIN, JOINT_LIMIT_MARGIN, LIMIT_RATE),
         max_leg_condition: LEG_CONDITION_MAX,
+        swing: pushrec_control::SwingGains::default(),
     };
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
 
@@ -56,6 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             base_desired: target,
             base_rate_desired: [0.0; 6],
             contact_frames: ground,
+            ..TickInput::default()
         };
         let out = controller.tick(&input); // no heap allocation with the dense backend
         peak = out.tau.iter().fold(peak, |m, t| m.max(t.abs())); // → send out.tau to the drives

@@ -20,7 +20,8 @@ mod settings;
 use limits::LimitRowData;
 pub use limits::{KneeLimit, LimitRows};
 use nalgebra::{Matrix3, SVector, Vector3};
-use pushrec_codegen::model::EDGES;
+use pushrec_codegen::stance::{StanceRows, MAX_BETA};
+pub use pushrec_codegen::stance::{StanceError, StanceSet};
 use pushrec_codegen::{KernelOutputs, Kernels};
 #[cfg(feature = "clarabel")]
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
@@ -30,7 +31,8 @@ use qp_rows::{
 };
 use reduced::{Affine12, Reduced};
 pub use settings::{
-    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, TorqueLaw,
+    torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, SwingGains,
+    TorqueLaw, SWING_KP, SWING_KV, SWING_WEIGHT,
     BASE_ANGULAR_RATE_MAX, BASE_SPEED_MAX, BASE_TILT_MAX, BASE_XY_MAX, BASE_YAW_MAX, BASE_Z_MAX,
     JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX, LEG_CONDITION_MAX,
 };
@@ -49,6 +51,37 @@ pub struct TickInput {
     pub base_rate_desired: [f64; 6],
     /// Contact frame of each foot (columns t1, t2, n), world.
     pub contact_frames: [Matrix3<f64>; 4],
+    /// The feet on the ground this tick (three or four; all four by default).
+    pub stance: StanceSet,
+    /// Each swing foot's target (ignored for a stance foot), world.
+    pub swing_targets: [SwingTarget; 4],
+}
+
+/// Where a swing foot should be: its contact point's position (m), velocity
+/// (m/s) and acceleration (m/s², the feed-forward term), world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SwingTarget {
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Acceleration, m/s².
+    pub acceleration: [f64; 3],
+}
+
+impl Default for TickInput {
+    /// At the origin, at rest, flat ground's contact frames, four feet down.
+    fn default() -> Self {
+        TickInput {
+            q: [0.0; 18],
+            qd: [0.0; 18],
+            base_desired: [0.0; 6],
+            base_rate_desired: [0.0; 6],
+            contact_frames: [Matrix3::identity(); 4],
+            stance: StanceSet::ALL,
+            swing_targets: [SwingTarget::default(); 4],
+        }
+    }
 }
 
 impl TickInput {
@@ -117,6 +150,16 @@ pub enum TickError {
     /// The feet do not span the base wrench (degenerate support).
     #[error("the support is degenerate")]
     DegenerateSupport,
+    /// A stance set of two feet: its support is a segment, about which no
+    /// contact force gives a moment, so the robot cannot stand on it.
+    #[error(
+        "stance set {}: two feet cannot hold the robot statically; the controller needs three or four feet down",
+        stance_label(feet)
+    )]
+    TwoFootStance {
+        /// The stance set, leg order (`true` = on the ground).
+        feet: [bool; 4],
+    },
 }
 
 /// Diagnostics of one tick.
@@ -150,6 +193,14 @@ pub struct Diagnostics {
     /// Least singular value of each leg's 3×3 foot Jacobian (joint rates to
     /// foot velocity), m/rad, leg order; 0 where the state was refused before the kernels ran.
     pub leg_sigma_min: [f64; 4],
+    /// The stance set of the tick: [`Diagnostics::edge_moments`] are its support
+    /// edges ([`StanceSet::edges`], the unused entries 0) and a swing foot's predicted force is 0.
+    pub stance: StanceSet,
+}
+
+/// The legs on the ground as digits in cycle order, e.g. `123`.
+fn stance_label(feet: &[bool; 4]) -> String {
+    StanceSet::new(*feet).map_or_else(|_| format!("{feet:?}"), |set| set.to_string())
 }
 
 /// Names of the 18 coordinates of `q` in the conventions' order (base, then legs LF, LH, RH, RF).
@@ -196,13 +247,25 @@ impl<const N: usize, const M: usize> Stage<N, M> {
     }
 }
 
-/// QP solvers sized for the two problem shapes: the plain QP and its elastic
-/// form (25 more variables: a slack per stability and friction row, one for the position-limit rows).
+/// A plain QP of `N` variables and its elastic form (25 more variables: a
+/// slack per stability and friction row, one for the position-limit rows).
+struct Pair<const N: usize, const NE: usize> {
+    plain: Stage<N, ROWS>,
+    elastic: Stage<NE, ELASTIC_ROWS>,
+}
+
+impl<const N: usize, const NE: usize> Pair<N, NE> {
+    fn new(backend: Backend) -> Self {
+        Pair { plain: Stage::new(backend), elastic: Stage::new(backend) }
+    }
+}
+
+/// QP solvers sized for every problem shape, all allocated at set-up.
 enum Solvers {
-    /// Paper and consistent laws: 6 variables (β̈).
-    Base(Stage<6, ROWS>, Stage<{ 6 + SLACKS }, ELASTIC_ROWS>),
-    /// Optimal law: β̈ and 6 internal-force coordinates.
-    Internal(Stage<12, ROWS>, Stage<{ 12 + SLACKS }, ELASTIC_ROWS>),
+    /// Paper and consistent laws over β̈: 6 variables with four feet down, 9 with three.
+    Base(Pair<6, { 6 + SLACKS }>, Pair<9, { 9 + SLACKS }>),
+    /// Optimal law: β̈ and the 3P − 6 internal-force coordinates, 12 variables with four or three feet.
+    Internal(Pair<12, { 12 + SLACKS }>),
 }
 
 /// The push-recovery controller over kernels `K`.
@@ -210,7 +273,11 @@ pub struct Controller<K: Kernels> {
     settings: ControllerSettings,
     kernels: K,
     outputs: Box<KernelOutputs>,
-    reduced: Box<Reduced>,
+    /// `S_P`, `c_P` and the edge rows of the tick's stance set (workspace).
+    stance_rows: Box<StanceRows>,
+    /// The reduced dynamics with four feet down and with three (workspaces).
+    reduced: Box<Reduced<6>>,
+    reduced_triangle: Box<Reduced<9>>,
     solvers: Solvers,
     /// The position-limit rows of the tick (workspace).
     limit_rows: Box<LimitRowData>,
@@ -225,12 +292,21 @@ impl<K: Kernels> Controller<K> {
     /// (NaN, out of bounds, singular leg).
     pub fn new(settings: ControllerSettings, kernels: K, safe_tau: [f64; 12]) -> Self {
         let solvers = match (settings.torque_law, settings.backend) {
-            (TorqueLaw::Optimal, backend) => Solvers::Internal(Stage::new(backend), Stage::new(backend)),
-            (_, backend) => Solvers::Base(Stage::new(backend), Stage::new(backend)),
+            (TorqueLaw::Optimal, backend) => Solvers::Internal(Pair::new(backend)),
+            (_, backend) => Solvers::Base(Pair::new(backend), Pair::new(backend)),
         };
-        let (outputs, reduced) = (Box::default(), Box::new(Reduced::zeros()));
-        let limit_rows = Box::new(LimitRowData::off());
-        Controller { settings, kernels, outputs, reduced, solvers, limit_rows, safe_tau, last_acc: [0.0; 6] }
+        Controller {
+            settings,
+            kernels,
+            outputs: Box::default(),
+            stance_rows: Box::default(),
+            reduced: Box::new(Reduced::zeros()),
+            reduced_triangle: Box::new(Reduced::zeros()),
+            solvers,
+            limit_rows: Box::new(LimitRowData::off()),
+            safe_tau,
+            last_acc: [0.0; 6],
+        }
     }
 
     /// Replaces the torques returned for an unusable state.
@@ -253,11 +329,11 @@ impl<K: Kernels> Controller<K> {
     pub fn tick(&mut self, input: &TickInput) -> TickOutput {
         match self.try_tick(input) {
             Ok(out) => out,
-            Err(error) => self.refuse(error),
+            Err(error) => self.refuse(error, input.stance),
         }
     }
 
-    fn refuse(&self, error: TickError) -> TickOutput {
+    fn refuse(&self, error: TickError, stance: StanceSet) -> TickOutput {
         let leg_sigma_min = match error {
             TickError::SingularLeg(_)
             | TickError::IllConditionedLeg { .. }
@@ -277,6 +353,7 @@ impl<K: Kernels> Controller<K> {
             friction_slack: 0.0,
             limit_slack: 0.0,
             leg_sigma_min,
+            stance,
         };
         TickOutput { tau: clamp_torques(&self.safe_tau, &self.settings.torque_limits), diagnostics }
     }
@@ -286,42 +363,43 @@ impl<K: Kernels> Controller<K> {
             return Err(TickError::NonFiniteState);
         }
         check_bounds(&self.settings.state_bounds, input)?;
+        if input.stance.count() < 3 {
+            return Err(TickError::TwoFootStance { feet: input.stance.feet() });
+        }
         self.kernels.all(&input.q, &input.qd, &input.ground_normals(), &mut self.outputs);
         check_legs(&self.outputs)?;
         let singular_values = leg_singular_values(&self.outputs);
         check_conditioning(&singular_values, self.settings.max_leg_condition)?;
-        self.settings.limits.write(&self.outputs, &input.q, &input.qd, &mut self.limit_rows);
-        self.reduced.update(&self.outputs);
-        let reduced = &*self.reduced;
-        let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
+        self.stance_rows.update(&self.outputs, input.stance);
+        self.settings.limits.write(&self.stance_rows, &input.q, &input.qd, &mut self.limit_rows);
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
         let context = QpContext {
             settings: &self.settings,
             input,
+            outputs: &self.outputs,
+            stance: &self.stance_rows,
             acc_desired: &acc_desired,
             edges: &edges,
             limits: &self.limit_rows,
             last_acc: &self.last_acc,
         };
-        let started = Instant::now();
-        let solved = match &mut self.solvers {
-            Solvers::Base(plain, elastic) => {
-                let torques =
-                    reduced.torques(self.settings.torque_law, &forces).ok_or(TickError::DegenerateSupport)?;
-                solve_law(plain, elastic, &context, &forces, &torques)
-            }
-            Solvers::Internal(plain, elastic) => {
-                let basis = reduced.internal_force_basis().ok_or(TickError::DegenerateSupport)?;
-                let forces = with_internal(&forces, &basis);
-                let torques = reduced.torques_realising(&forces);
-                solve_law(plain, elastic, &context, &forces, &torques)
+        let law = self.settings.torque_law;
+        let (solved, qp_time_ns) = match (&mut self.solvers, input.stance.is_all()) {
+            (Solvers::Base(four, _), true) => base_law(&mut self.reduced, four, &context, law)?,
+            (Solvers::Base(_, three), false) => base_law(&mut self.reduced_triangle, three, &context, law)?,
+            (Solvers::Internal(pair), true) => internal_law::<6, 6, 12, _>(&mut self.reduced, pair, &context)?,
+            (Solvers::Internal(pair), false) => {
+                internal_law::<9, 3, 12, _>(&mut self.reduced_triangle, pair, &context)?
             }
         };
-        let qp_time_ns = started.elapsed().as_nanos() as u64;
         let acc = solved.acc;
         self.last_acc = acc;
-        let edge_moments = std::array::from_fn(|e| dot6(&edges.0[e], &acc) + edges.1[e]);
+        let beta = input.stance.dim();
+        let edge_moments = std::array::from_fn(|e| match e < edges.2 {
+            true => edges.0[e][..beta].iter().zip(&solved.beta_acc[..beta]).map(|(x, y)| x * y).sum::<f64>() + edges.1[e],
+            false => 0.0,
+        });
         let diagnostics = Diagnostics {
             acc_desired,
             acc_admissible: acc,
@@ -335,18 +413,61 @@ impl<K: Kernels> Controller<K> {
             friction_slack: solved.slack[1],
             limit_slack: solved.slack[2],
             leg_sigma_min: singular_values.map(|s| s[0]),
+            stance: input.stance,
         };
         Ok(TickOutput { tau: solved.tau, diagnostics })
     }
 
-    /// Edge rows of the chosen stability model (the full model's for `none`,
-    /// for the diagnostics only).
-    fn edge_rows(&self, input: &TickInput) -> ([[f64; 6]; 4], [f64; 4]) {
+    /// Edge rows of the chosen stability model over β̈ (the full model's for
+    /// `none`, for the diagnostics only), and how many support edges there are.
+    fn edge_rows(&self, input: &TickInput) -> EdgeRows {
+        let rows = &*self.stance_rows;
         match self.settings.stability {
-            StabilityModel::Full | StabilityModel::None => (self.outputs.edge_gain, self.outputs.edge_offset),
-            StabilityModel::Zmp => zmp_rows(&self.outputs.feet, &input.q, self.settings.total_mass),
+            StabilityModel::Full | StabilityModel::None => (rows.edge_gain, rows.edge_offset, rows.edge_count),
+            StabilityModel::Zmp => {
+                let (gain, offset) = zmp_edge_rows(&self.outputs.feet, &input.q, self.settings.total_mass, input.stance);
+                (gain, offset, rows.edge_count)
+            }
         }
     }
+}
+
+/// Edge rows `L¹` (over β̈), `L²` and the number of support edges in use.
+type EdgeRows = ([[f64; MAX_BETA]; 4], [f64; 4], usize);
+
+/// The paper and consistent laws' tick over the `B` entries of β̈: the reduced
+/// dynamics, the minimum-norm forces, the law's torques, then the QP. Returns
+/// the solve and its wall time, ns (the reduced dynamics and forces excluded).
+fn base_law<const B: usize, const NE: usize>(
+    reduced: &mut Reduced<B>,
+    pair: &mut Pair<B, NE>,
+    context: &QpContext,
+    law: TorqueLaw,
+) -> Result<(Solved, u64), TickError> {
+    reduced.update(context.outputs, context.stance);
+    let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
+    let started = Instant::now();
+    let torques = reduced.torques(law, &forces).ok_or(TickError::DegenerateSupport)?;
+    let solved = solve_law(pair, context, &forces, &torques);
+    Ok((solved, started.elapsed().as_nanos() as u64))
+}
+
+/// The optimal law's tick: β̈ (`B`) and `Z = 3P − 6` internal-force
+/// coordinates, `N = B + Z` variables.
+fn internal_law<const B: usize, const Z: usize, const N: usize, const NE: usize>(
+    reduced: &mut Reduced<B>,
+    pair: &mut Pair<N, NE>,
+    context: &QpContext,
+) -> Result<(Solved, u64), TickError> {
+    const { assert!(N == B + Z, "β̈ and the internal forces") };
+    reduced.update(context.outputs, context.stance);
+    let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
+    let started = Instant::now();
+    let basis = reduced.internal_force_basis::<Z>().ok_or(TickError::DegenerateSupport)?;
+    let forces = with_internal::<B, Z, N>(&forces, &basis);
+    let torques = reduced.torques_realising(&forces);
+    let solved = solve_law(pair, context, &forces, &torques);
+    Ok((solved, started.elapsed().as_nanos() as u64))
 }
 
 fn solver<const N: usize, const M: usize>(backend: Backend) -> Box<dyn QpSolver<N, M> + Send> {
@@ -434,13 +555,21 @@ fn check_conditioning(singular_values: &[[f64; 3]; 4], limit: f64) -> Result<(),
     Ok(())
 }
 
-/// Point-mass tumbling rows: all mass at the base origin, accelerating with the base.
+/// Point-mass tumbling rows about the four support edges (41, 34, 23, 12): all
+/// mass at the base origin, accelerating with the base.
 pub fn zmp_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64) -> ([[f64; 6]; 4], [f64; 4]) {
+    let (gain, offset) = zmp_edge_rows(feet, q, mass, StanceSet::ALL);
+    (gain.map(|row| std::array::from_fn(|b| row[b])), offset)
+}
+
+/// Point-mass tumbling rows about the support edges of `stance` (the unused ones 0), over β̈.
+fn zmp_edge_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64, stance: StanceSet) -> ([[f64; MAX_BETA]; 4], [f64; 4]) {
     let p = Vector3::new(q[0], q[1], q[2]);
     let g = Vector3::from(pushrec_codegen::model::GRAVITY);
-    let mut gain = [[0.0; 6]; 4];
+    let mut gain = [[0.0; MAX_BETA]; 4];
     let mut offset = [0.0; 4];
-    for (e, &(i, j)) in EDGES.iter().enumerate() {
+    let (edges, count) = stance.edges();
+    for (e, &(i, j)) in edges.iter().enumerate().take(count) {
         let (pi, pj) = (Vector3::from(feet[i]), Vector3::from(feet[j]));
         let dir = (pi - pj).normalize();
         let r = p - pj;
@@ -452,28 +581,24 @@ pub fn zmp_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64) -> ([[f64; 6]; 4
     (gain, offset)
 }
 
-/// `F = A_F β̈ + b_F + N z`: the minimum-norm forces plus internal forces.
-fn with_internal(forces: &Affine12<6>, basis: &nalgebra::SMatrix<f64, 12, 6>) -> Affine12<12> {
-    let mut gain = nalgebra::SMatrix::<f64, 12, 12>::zeros();
-    gain.fixed_columns_mut::<6>(0).copy_from(&forces.gain);
-    gain.fixed_columns_mut::<6>(6).copy_from(basis);
-    Affine12 { gain, offset: forces.offset }
-}
-
-/// Extends a 6-variable map to `N` variables (zero columns).
-fn widen<const N: usize>(map: &Affine12<6>) -> Affine12<N> {
+/// `F = A_F β̈ + b_F + N z`: the minimum-norm forces plus internal forces
+/// (`N = B + Z` variables).
+fn with_internal<const B: usize, const Z: usize, const N: usize>(
+    forces: &Affine12<B>,
+    basis: &nalgebra::SMatrix<f64, 12, Z>,
+) -> Affine12<N> {
     let mut gain = nalgebra::SMatrix::<f64, 12, N>::zeros();
-    gain.fixed_columns_mut::<6>(0).copy_from(&map.gain);
-    Affine12 { gain, offset: map.offset }
-}
-
-fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    gain.fixed_columns_mut::<B>(0).copy_from(&forces.gain);
+    gain.fixed_columns_mut::<Z>(B).copy_from(basis);
+    Affine12 { gain, offset: forces.offset }
 }
 
 /// The solved tick.
 struct Solved {
+    /// The base accelerations `β̈[..6]`.
     acc: [f64; 6],
+    /// All of `β̈` (its first `dim β` entries).
+    beta_acc: [f64; MAX_BETA],
     forces: [f64; 12],
     tau: [f64; 12],
     info: QpInfo,
@@ -483,28 +608,15 @@ struct Solved {
     slack: [f64; 3],
 }
 
-trait AsAffine<const N: usize> {
-    fn as_n(&self) -> Affine12<N>;
-}
-
-impl<const N: usize> AsAffine<N> for Affine12<6> {
-    fn as_n(&self) -> Affine12<N> {
-        widen(self)
-    }
-}
-
-impl AsAffine<12> for Affine12<12> {
-    fn as_n(&self) -> Affine12<12> {
-        *self
-    }
-}
-
 /// What every law's QP is built from, besides its force and torque maps.
 struct QpContext<'a> {
     settings: &'a ControllerSettings,
     input: &'a TickInput,
+    outputs: &'a KernelOutputs,
+    /// `S_P`, `c_P` of the tick's stance set.
+    stance: &'a StanceRows,
     acc_desired: &'a [f64; 6],
-    edges: &'a ([[f64; 6]; 4], [f64; 4]),
+    edges: &'a EdgeRows,
     /// Position-limit rows.
     limits: &'a LimitRowData,
     /// `β̈` applied on the previous tick (zero before the first).
@@ -522,32 +634,64 @@ fn usable<const N: usize>(x: &[f64; N], tau: &SVector<f64, 12>, limits: &[f64; 1
         && tau.iter().zip(limits).all(|(t, l)| t.is_finite() && t.abs() <= l.abs() * (1.0 + TORQUE_TOLERANCE))
 }
 
+/// Adds each swing foot's tracking to the cost: with `q̈ = S_P β̈ + c_P` its
+/// acceleration is `a = J_f S_P β̈ + J_f c_P + J̇_f q̇`, and the cost
+/// `w |a − a_d|²`, `a_d = a_ref + K_p (p_ref − p) + K_v (v_ref − J_f q̇)`.
+fn write_swing_tracking<const N: usize>(problem: &mut QpProblem<N, ROWS>, context: &QpContext) {
+    let QpContext { settings, input, outputs: k, stance, .. } = *context;
+    let gains = &settings.swing;
+    let beta = stance.dim;
+    for leg in (0..4).filter(|&l| !input.stance.in_stance(l)) {
+        let target = &input.swing_targets[leg];
+        for axis in 0..3 {
+            let row = &k.foot_jacobian[3 * leg + axis];
+            let mut gain = [0.0; MAX_BETA];
+            let (mut bias, mut velocity) = (k.foot_bias[3 * leg + axis], 0.0);
+            for (v, &j) in row.iter().enumerate() {
+                for (g, s) in gain.iter_mut().zip(&stance.stance_map[v]) {
+                    *g += j * s;
+                }
+                bias += j * stance.stance_offset[v];
+                velocity += j * input.qd[v];
+            }
+            let desired = target.acceleration[axis]
+                + gains.kp * (target.position[axis] - k.feet[leg][axis])
+                + gains.kv * (target.velocity[axis] - velocity);
+            qp_rows::add_tracking(problem, &gain[..beta], desired - bias, gains.weight);
+        }
+    }
+}
+
 /// Builds and solves the QP and maps x back to β̈, F and τ. If the full QP
 /// has no usable answer, the elastic QP is solved instead (stability and
 /// friction rows soft, torque rows hard, β̈ kept near the last tick's); if
 /// that has none either, the tick holds (`β̈ = 0`). The torques are clamped into their limits in every case.
-fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
-    plain: &mut Stage<N, ROWS>,
-    elastic: &mut Stage<NE, ELASTIC_ROWS>,
+fn solve_law<const N: usize, const NE: usize>(
+    pair: &mut Pair<N, NE>,
     context: &QpContext,
-    forces: &A,
-    torques: &A,
+    forces: &Affine12<N>,
+    torques: &Affine12<N>,
 ) -> Solved {
-    let QpContext { settings: s, input, acc_desired, edges, limits, last_acc } = *context;
-    let (forces, torques) = (forces.as_n(), torques.as_n());
+    let QpContext { settings: s, input, stance, acc_desired, edges, limits, last_acc, .. } = *context;
+    let beta = stance.dim;
     let data = RowData {
+        beta,
+        stance: input.stance.feet(),
         edges: (&edges.0, &edges.1),
+        edge_count: edges.2,
         min_edge_moment: s.min_edge_moment,
-        forces: &forces,
+        forces,
         frames: &input.contact_frames,
         mu_pyramid: s.mu / std::f64::consts::SQRT_2,
         min_normal_force: s.min_normal_force,
         limits,
-        torques: &torques,
+        torques,
         torque_limits: &s.torque_limits,
     };
+    let Pair { plain, elastic } = pair;
     let problem = &mut *plain.problem;
-    qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization);
+    qp_rows::write_cost(problem, &s.weights, acc_desired, s.force_regularization, beta);
+    write_swing_tracking(problem, context);
     let groups =
         RowGroups { stability: s.stability != StabilityModel::None, friction: s.friction_rows, torque: true };
     qp_rows::write_rows(problem, &data, groups);
@@ -572,6 +716,7 @@ fn solve_law<const N: usize, const NE: usize, A: AsAffine<N>>(
     let forces_v = forces.at(&SVector::from(x));
     Solved {
         acc: std::array::from_fn(|i| x[i]),
+        beta_acc: std::array::from_fn(|i| if i < beta { x[i] } else { 0.0 }),
         forces: std::array::from_fn(|i| forces_v[i]),
         tau: clamp_torques(&std::array::from_fn(|i| tau_v[i]), &s.torque_limits),
         info,

@@ -14,7 +14,8 @@
 //! crosses it. `ω` is [`LimitRows::rate`].
 
 use pushrec_codegen::reach::{wrap_angle, LegReach};
-use pushrec_codegen::{KernelOutputs, Robot};
+use pushrec_codegen::stance::{StanceRows, MAX_BETA};
+use pushrec_codegen::Robot;
 
 /// Rows of the knee limits, one per leg.
 pub const KNEE_ROWS: usize = 4;
@@ -84,18 +85,19 @@ impl LimitRows {
         LimitRows { enabled: false, rate: LIMIT_RATE, knees: [knee; 4], joints: [None; 12] }
     }
 
-    /// The rows `gain · β̈ ≥ bound` of this tick, knees first (leg order),
-    /// then the joints' upper and lower bounds. With the rows off every bound
-    /// is `−∞` and the gains are left as they were.
-    pub fn write(&self, k: &KernelOutputs, q: &[f64; 18], qd: &[f64; 18], rows: &mut LimitRowData) {
+    /// The rows `gain · β̈ ≥ bound` of this tick for the stance set of
+    /// `stance` (its `S_P`, `c_P`), knees first (leg order), then the joints'
+    /// upper and lower bounds. With the rows off every bound is `−∞` and the
+    /// gains are left as they were.
+    pub fn write(&self, stance: &StanceRows, q: &[f64; 18], qd: &[f64; 18], rows: &mut LimitRowData) {
         if !self.enabled {
             rows.bound = [f64::NEG_INFINITY; LIMIT_ROWS];
             return;
         }
         let barrier = |distance: f64, rate: f64| -2.0 * self.rate * rate - self.rate * self.rate * distance;
         let mut put = |r: usize, i: usize, sign: f64, bound: f64| {
-            rows.gain[r] = k.stance_map[i].map(|s| sign * s);
-            rows.bound[r] = bound - sign * k.stance_offset[i];
+            rows.gain[r] = stance.stance_map[i].map(|s| sign * s);
+            rows.bound[r] = bound - sign * stance.stance_offset[i];
         };
         for (leg, knee) in self.knees.iter().enumerate() {
             let i = 6 + 3 * leg + 2;
@@ -117,8 +119,8 @@ impl LimitRows {
 /// The position-limit rows of one tick, `gain · β̈ ≥ bound`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LimitRowData {
-    /// Row gains over `β̈`.
-    pub gain: [[f64; 6]; LIMIT_ROWS],
+    /// Row gains over `β̈` (the first `dim β` entries of each).
+    pub gain: [[f64; MAX_BETA]; LIMIT_ROWS],
     /// Bounds (`−∞`: the row is off), rad/s².
     pub bound: [f64; LIMIT_ROWS],
 }
@@ -126,6 +128,6 @@ pub struct LimitRowData {
 impl LimitRowData {
     /// All rows off.
     pub fn off() -> LimitRowData {
-        LimitRowData { gain: [[0.0; 6]; LIMIT_ROWS], bound: [f64::NEG_INFINITY; LIMIT_ROWS] }
+        LimitRowData { gain: [[0.0; MAX_BETA]; LIMIT_ROWS], bound: [f64::NEG_INFINITY; LIMIT_ROWS] }
     }
 }

@@ -1,8 +1,11 @@
 //! The QP of the tick (paper Eqs. 42–43) in the form `½xᵀHx + fᵀx`,
-//! `A x ≥ b`, over `N` variables whose first six are `β̈`.
+//! `A x ≥ b`, over `N` variables whose first are `β̈` (six with four feet
+//! down, nine with three: the base, then the swing leg's joints).
 //!
-//! Row layout (76 rows): 4 stability rows (edges 41, 34, 23, 12), 20
-//! friction rows (5 per foot: ±t1, ±t2 against `μ_n f_n`, and `f_n ≥ f_min`),
+//! Row layout (76 rows): 4 stability rows (edges 41, 34, 23, 12; with three
+//! feet the triangle's three edges and the fourth off), 20
+//! friction rows (5 per foot: ±t1, ±t2 against `μ_n f_n`, and `f_n ≥ f_min`;
+//! a swing foot's off),
 //! 28 position-limit rows ([`crate::limits`]: 4 knees, then 12 joints' upper
 //! and 12 lower range bounds), 24 torque rows (`τ ≤ τ_max`, then `τ ≥ τ_min`).
 //! A disabled row has the bound `−∞`.
@@ -10,6 +13,7 @@
 use super::limits::{LimitRowData, LIMIT_ROWS};
 use super::reduced::Affine12;
 use nalgebra::Matrix3;
+use pushrec_codegen::stance::MAX_BETA;
 use pushrec_qp::QpProblem;
 
 /// Rows of the QP.
@@ -73,8 +77,14 @@ pub struct RowGroups {
 
 /// Everything the rows are built from.
 pub struct RowData<'a, const N: usize> {
-    /// Edge rows `L¹` (4 × 6) and `L²` (4).
-    pub edges: (&'a [[f64; 6]; 4], &'a [f64; 4]),
+    /// Entries of `β̈` (the first of the `N` variables): 6 with four feet down, 9 with three.
+    pub beta: usize,
+    /// The feet in stance, leg order: a swing foot's friction rows are off.
+    pub stance: [bool; 4],
+    /// Edge rows `L¹` (`edge_count` × `beta` in use) and `L²`.
+    pub edges: (&'a [[f64; MAX_BETA]; 4], &'a [f64; 4]),
+    /// Support edges in use (4 with four feet down, 3 with three); the other stability rows are off.
+    pub edge_count: usize,
     /// Margin `m_min`, N·m.
     pub min_edge_moment: f64,
     /// Contact forces, world, as a map of x.
@@ -93,13 +103,16 @@ pub struct RowData<'a, const N: usize> {
     pub torque_limits: &'a [f64; 12],
 }
 
-/// Writes the cost: `W`-weighted distance of `β̈` to `acc_desired`, plus
-/// `regularization · |x[6..]|²`.
+/// Writes the cost: `W`-weighted distance of the base accelerations `x[..6]`
+/// to `acc_desired`, plus `regularization · |x[beta..]|²` (the internal
+/// forces). A swing leg's entries `x[6..beta]` get their cost from
+/// [`add_tracking`].
 pub fn write_cost<const N: usize>(
     p: &mut QpProblem<N, ROWS>,
     weights: &[f64; 6],
     acc_desired: &[f64; 6],
     regularization: f64,
+    beta: usize,
 ) {
     p.hessian = [[0.0; N]; N];
     p.linear = [0.0; N];
@@ -107,9 +120,20 @@ pub fn write_cost<const N: usize>(
         if i < 6 {
             p.hessian[i][i] = 2.0 * weights[i];
             p.linear[i] = -2.0 * weights[i] * acc_desired[i];
-        } else {
+        } else if i >= beta {
             p.hessian[i][i] = 2.0 * regularization;
         }
+    }
+}
+
+/// Adds `weight · (gain · x − target)²` to the cost (`gain` over the first
+/// `gain.len()` variables): one axis of a swing foot's acceleration tracking.
+pub fn add_tracking<const N: usize>(p: &mut QpProblem<N, ROWS>, gain: &[f64], target: f64, weight: f64) {
+    for (i, &gi) in gain.iter().enumerate() {
+        for (j, &gj) in gain.iter().enumerate() {
+            p.hessian[i][j] += 2.0 * weight * gi * gj;
+        }
+        p.linear[i] -= 2.0 * weight * target * gi;
     }
 }
 
@@ -118,7 +142,7 @@ pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, gr
     p.n_eq = 0;
     write_stability(p, d, groups.stability);
     write_friction(p, d, groups.friction);
-    write_limits(p, d.limits);
+    write_limits(p, d.limits, d.beta);
     write_torque(p, d, groups.torque);
 }
 
@@ -195,8 +219,9 @@ fn write_stability<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, e
     for e in 0..4 {
         let row = &mut p.rows[STABILITY + e];
         *row = [0.0; N];
-        row[..6].copy_from_slice(&gain[e]);
-        p.bounds[STABILITY + e] = if enabled { d.min_edge_moment - offset[e] } else { f64::NEG_INFINITY };
+        row[..d.beta].copy_from_slice(&gain[e][..d.beta]);
+        let on = enabled && e < d.edge_count;
+        p.bounds[STABILITY + e] = if on { d.min_edge_moment - offset[e] } else { f64::NEG_INFINITY };
     }
 }
 
@@ -221,16 +246,17 @@ fn write_friction<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, en
             for (j, value) in p.rows[r].iter_mut().enumerate() {
                 *value = row[j];
             }
-            p.bounds[r] = if enabled { least - c_world.dot(&offset) } else { f64::NEG_INFINITY };
+            let on = enabled && d.stance[foot];
+            p.bounds[r] = if on { least - c_world.dot(&offset) } else { f64::NEG_INFINITY };
         }
     }
 }
 
-fn write_limits<const N: usize>(p: &mut QpProblem<N, ROWS>, limits: &LimitRowData) {
+fn write_limits<const N: usize>(p: &mut QpProblem<N, ROWS>, limits: &LimitRowData, beta: usize) {
     for (r, (gain, bound)) in limits.gain.iter().zip(&limits.bound).enumerate() {
         let row = &mut p.rows[LIMITS + r];
         *row = [0.0; N];
-        row[..6].copy_from_slice(gain);
+        row[..beta].copy_from_slice(&gain[..beta]);
         p.bounds[LIMITS + r] = *bound;
     }
 }

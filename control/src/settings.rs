@@ -76,7 +76,37 @@ pub struct ControllerSettings {
     /// the controller acts on ([`LEG_CONDITION_MAX`] by default; `∞`: only an
     /// exactly singular leg is refused).
     pub max_leg_condition: f64,
+    /// How a swing foot tracks its target (stance sets with a foot in the air).
+    pub swing: SwingGains,
 }
+
+/// The swing feet's tracking: the QP's cost holds `w |a_foot(β̈) − a_d|²`
+/// with `a_d = a_ref + K_p (p_ref − p) + K_v (v_ref − v)` (world frame), beside
+/// the base's `W`-weighted term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingGains {
+    /// `K_p`, 1/s².
+    pub kp: f64,
+    /// `K_v`, 1/s.
+    pub kv: f64,
+    /// `w`, per (m/s²)², relative to the base's `W`.
+    pub weight: f64,
+}
+
+impl Default for SwingGains {
+    /// `K_p` 400 1/s², `K_v` 40 1/s (critically damped at 20 rad/s, as the
+    /// position-limit barrier), `w` 1.
+    fn default() -> Self {
+        SwingGains { kp: SWING_KP, kv: SWING_KV, weight: SWING_WEIGHT }
+    }
+}
+
+/// Default [`SwingGains::kp`], 1/s².
+pub const SWING_KP: f64 = 400.0;
+/// Default [`SwingGains::kv`], 1/s.
+pub const SWING_KV: f64 = 40.0;
+/// Default [`SwingGains::weight`].
+pub const SWING_WEIGHT: f64 = 1.0;
 
 /// Default [`ControllerSettings::max_leg_condition`].
 pub const LEG_CONDITION_MAX: f64 = 100.0;

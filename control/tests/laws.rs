@@ -38,6 +38,7 @@ fn settings(robot: &Robot, law: TorqueLaw) -> ControllerSettings {
         state_bounds: pushrec_control::StateBounds::for_robot(robot),
         limits: pushrec_control::LimitRows::off(),
         max_leg_condition: f64::INFINITY,
+        swing: pushrec_control::SwingGains::default(),
     }
 }
 
@@ -48,6 +49,7 @@ fn input(q: [f64; 18], qd: [f64; 18], desired: [f64; 6]) -> TickInput {
         base_desired: desired,
         base_rate_desired: [0.0; 6],
         contact_frames: [Matrix3::identity(); 4],
+        ..TickInput::default()
     }
 }
 

@@ -95,7 +95,7 @@ fn internal_force_basis_is_orthonormal_and_wrench_free() {
     for (q, qd) in states() {
         Generated.all(&q, &qd, &FLAT_GROUND, &mut k);
         let r = Reduced::new(&k);
-        let n = r.internal_force_basis().expect("full-rank support");
+        let n = r.internal_force_basis::<6>().expect("full-rank support");
         let gram = n.transpose() * n - SMatrix::<f64, 6, 6>::identity();
         let wrench = r.j_base.transpose() * n;
         assert!(gram.amax() < 1e-13, "NᵀN − I = {:e}", gram.amax());
@@ -115,5 +115,5 @@ fn a_rank_deficient_support_has_no_basis_and_no_forces() {
     }
     let r = Reduced::new(&k);
     assert!(r.min_norm_forces().is_none());
-    assert!(r.internal_force_basis().is_none());
+    assert!(r.internal_force_basis::<6>().is_none());
 }

@@ -65,6 +65,7 @@ pub fn _rust_ns_per_call(
                     base_desired: target,
                     base_rate_desired: [0.0; 6],
                     contact_frames: frames,
+                    ..TickInput::default()
                 })
                 .collect();
             let start = Instant::now();
@@ -135,6 +136,7 @@ pub fn _rust_ns_each<'py>(
                     base_desired: target,
                     base_rate_desired: [0.0; 6],
                     contact_frames: frames,
+                    ..TickInput::default()
                 };
                 time(k, &mut || {
                     black_box(controller.tick(black_box(&input)));

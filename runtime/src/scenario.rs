@@ -212,6 +212,7 @@ impl Scenario {
             state_bounds: StateBounds::for_robot(robot),
             limits: self.limit_rows(robot),
             max_leg_condition: c.max_leg_condition,
+            swing: pushrec_control::SwingGains::default(),
         })
     }
 

@@ -111,6 +111,7 @@ pub fn serve<K: Kernels>(
                     base_desired: desired,
                     base_rate_desired: r.base_rate_desired,
                     contact_frames: frames,
+                    ..TickInput::default()
                 };
                 let out = controller.tick(&tick);
                 // A refused state (NaN, out of bounds, singular leg) is no pose to hold.

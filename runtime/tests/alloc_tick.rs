@@ -165,6 +165,7 @@ fn refused_states_allocate_nothing() {
         base_desired: [0.0, 0.0, 0.3735, 0.0, 0.0, 0.0],
         base_rate_desired: [0.0; 6],
         contact_frames: [nalgebra::Matrix3::identity(); 4],
+        ..TickInput::default()
     };
     let mut nan = good.clone();
     nan.qd[9] = f64::NAN;

@@ -25,6 +25,7 @@ fn standing() -> TickInput {
         base_desired,
         base_rate_desired: [0.0; 6],
         contact_frames: [Matrix3::identity(); 4],
+        ..TickInput::default()
     }
 }
 

@@ -11,6 +11,7 @@ use common::{kkt_error, quadprog_solve};
 use nalgebra::SMatrix;
 use pushrec::scenario::Scenario;
 use pushrec_codegen::{KernelOutputs, Kernels, FLAT_GROUND};
+use pushrec_codegen::stance::{StanceRows, StanceSet};
 use pushrec_control::limits::LimitRowData;
 use pushrec_control::qp_rows::{write_cost, write_rows, RowData, RowGroups, ROWS};
 use pushrec_control::reduced::{Affine12, Reduced};
@@ -45,7 +46,7 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
     let reduced = Reduced::new(&k);
     let min_norm = reduced.min_norm_forces().expect("support");
     let (forces, torques): (Affine12<N>, Affine12<N>) = if N == 12 {
-        let basis = reduced.internal_force_basis().expect("basis");
+        let basis = reduced.internal_force_basis::<6>().expect("basis");
         let mut forces = widen::<N>(&min_norm);
         forces.gain.fixed_columns_mut::<6>(6).copy_from(&basis);
         let torques = reduced.torques_realising(&forces);
@@ -55,9 +56,13 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         (widen(&min_norm), widen(&torques))
     };
     let mut limit_rows = LimitRowData::off();
-    settings.limits.write(&k, &input.q, &input.qd, &mut limit_rows);
+    let stance = StanceRows::new(&k, StanceSet::ALL);
+    settings.limits.write(&stance, &input.q, &input.qd, &mut limit_rows);
     let data = RowData {
-        edges: (&k.edge_gain, &k.edge_offset),
+        beta: 6,
+        stance: [true; 4],
+        edges: (&stance.edge_gain, &stance.edge_offset),
+        edge_count: 4,
         min_edge_moment: settings.min_edge_moment,
         forces: &forces,
         frames: &input.contact_frames,
@@ -68,7 +73,7 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         torque_limits: &settings.torque_limits,
     };
     let mut p = QpProblem::<N, ROWS>::zeroed();
-    write_cost(&mut p, &settings.weights, &pd_law(settings, input), settings.force_regularization);
+    write_cost(&mut p, &settings.weights, &pd_law(settings, input), settings.force_regularization, 6);
     write_rows(&mut p, &data, RowGroups { stability: true, friction: true, torque: true });
     p
 }

@@ -250,17 +250,20 @@ proptest! {
         let mut next = || it.next().expect("enough values");
         let forces = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
         let torques = Affine12::<6> { gain: SMatrix::from_fn(|_, _| next()), offset: SVector::from_fn(|_, _| 10.0 * next()) };
-        let gain: [[f64; 6]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+        let gain: [[f64; 12]; 4] = std::array::from_fn(|_| std::array::from_fn(|b| if b < 6 { next() } else { 0.0 }));
         let offset: [f64; 4] = std::array::from_fn(|_| next());
         let limit_rows = LimitRowData {
-            gain: std::array::from_fn(|_| std::array::from_fn(|_| next())),
+            gain: std::array::from_fn(|_| std::array::from_fn(|b| if b < 6 { next() } else { 0.0 })),
             bound: std::array::from_fn(|_| 10.0 * next()),
         };
         let frames: [Matrix3<f64>; 4] = std::array::from_fn(|f| {
             *Rotation3::from_euler_angles(angles[3 * f], angles[3 * f + 1], angles[3 * f + 2]).matrix()
         });
         let mut data = RowData {
+            beta: 6,
+            stance: [true; 4],
             edges: (&gain, &offset),
+            edge_count: 4,
             min_edge_moment: m_min,
             forces: &forces,
             frames: &frames,
@@ -316,7 +319,7 @@ proptest! {
     ) {
         use pushrec_control::qp_rows::{write_cost, ROWS};
         let mut p = pushrec_qp::QpProblem::<12, ROWS>::zeroed();
-        write_cost(&mut p, &w, &a, rho);
+        write_cost(&mut p, &w, &a, rho, 6);
         let direct: f64 = (0..6).map(|i| w[i] * (x[i] - a[i]).powi(2) - w[i] * a[i] * a[i]).sum::<f64>()
             + rho * x[6..].iter().map(|z| z * z).sum::<f64>();
         prop_assert!((p.objective(&x) - direct).abs() <= 1e-9 * (1.0 + direct.abs()), "{} vs {}", p.objective(&x), direct);

@@ -91,6 +91,7 @@ fn a_nearly_stretched_leg_is_refused_by_its_condition_number_and_reported() {
         base_desired: std::array::from_fn(|i| q0[i]),
         base_rate_desired: [0.0; 6],
         contact_frames: s.pyramid_frames(&ground),
+        ..TickInput::default()
     };
     let settings = s.controller_settings(&robot).expect("settings");
     let limit = settings.max_leg_condition;
