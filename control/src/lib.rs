@@ -20,8 +20,8 @@ mod settings;
 use limits::LimitRowData;
 pub use limits::{KneeLimit, LimitRows};
 use nalgebra::{Matrix3, SVector, Vector3};
-use pushrec_codegen::stance::{StanceRows, MAX_BETA};
 pub use pushrec_codegen::stance::{StanceError, StanceSet};
+use pushrec_codegen::stance::{StanceRows, MAX_BETA};
 use pushrec_codegen::{KernelOutputs, Kernels};
 #[cfg(feature = "clarabel")]
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings};
@@ -32,9 +32,8 @@ use qp_rows::{
 use reduced::{Affine12, Reduced};
 pub use settings::{
     torque_limits, Backend, ControllerSettings, MissingTorqueLimit, StabilityModel, StateBounds, SwingGains,
-    TorqueLaw, SWING_KP, SWING_KV, SWING_WEIGHT,
-    BASE_ANGULAR_RATE_MAX, BASE_SPEED_MAX, BASE_TILT_MAX, BASE_XY_MAX, BASE_YAW_MAX, BASE_Z_MAX,
-    JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX, LEG_CONDITION_MAX,
+    TorqueLaw, BASE_ANGULAR_RATE_MAX, BASE_SPEED_MAX, BASE_TILT_MAX, BASE_XY_MAX, BASE_YAW_MAX, BASE_Z_MAX,
+    JOINT_ANGLE_MAX, JOINT_RANGE_MARGIN, JOINT_RATE_MAX, LEG_CONDITION_MAX, SWING_KP, SWING_KV, SWING_WEIGHT,
 };
 use std::time::Instant;
 
@@ -388,7 +387,9 @@ impl<K: Kernels> Controller<K> {
         let (solved, qp_time_ns) = match (&mut self.solvers, input.stance.is_all()) {
             (Solvers::Base(four, _), true) => base_law(&mut self.reduced, four, &context, law)?,
             (Solvers::Base(_, three), false) => base_law(&mut self.reduced_triangle, three, &context, law)?,
-            (Solvers::Internal(pair), true) => internal_law::<6, 6, 12, _>(&mut self.reduced, pair, &context)?,
+            (Solvers::Internal(pair), true) => {
+                internal_law::<6, 6, 12, _>(&mut self.reduced, pair, &context)?
+            }
             (Solvers::Internal(pair), false) => {
                 internal_law::<9, 3, 12, _>(&mut self.reduced_triangle, pair, &context)?
             }
@@ -397,7 +398,10 @@ impl<K: Kernels> Controller<K> {
         self.last_acc = acc;
         let beta = input.stance.dim();
         let edge_moments = std::array::from_fn(|e| match e < edges.2 {
-            true => edges.0[e][..beta].iter().zip(&solved.beta_acc[..beta]).map(|(x, y)| x * y).sum::<f64>() + edges.1[e],
+            true => {
+                edges.0[e][..beta].iter().zip(&solved.beta_acc[..beta]).map(|(x, y)| x * y).sum::<f64>()
+                    + edges.1[e]
+            }
             false => 0.0,
         });
         let diagnostics = Diagnostics {
@@ -423,9 +427,12 @@ impl<K: Kernels> Controller<K> {
     fn edge_rows(&self, input: &TickInput) -> EdgeRows {
         let rows = &*self.stance_rows;
         match self.settings.stability {
-            StabilityModel::Full | StabilityModel::None => (rows.edge_gain, rows.edge_offset, rows.edge_count),
+            StabilityModel::Full | StabilityModel::None => {
+                (rows.edge_gain, rows.edge_offset, rows.edge_count)
+            }
             StabilityModel::Zmp => {
-                let (gain, offset) = zmp_edge_rows(&self.outputs.feet, &input.q, self.settings.total_mass, input.stance);
+                let (gain, offset) =
+                    zmp_edge_rows(&self.outputs.feet, &input.q, self.settings.total_mass, input.stance);
                 (gain, offset, rows.edge_count)
             }
         }
@@ -563,7 +570,12 @@ pub fn zmp_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64) -> ([[f64; 6]; 4
 }
 
 /// Point-mass tumbling rows about the support edges of `stance` (the unused ones 0), over β̈.
-fn zmp_edge_rows(feet: &[[f64; 3]; 4], q: &[f64; 18], mass: f64, stance: StanceSet) -> ([[f64; MAX_BETA]; 4], [f64; 4]) {
+fn zmp_edge_rows(
+    feet: &[[f64; 3]; 4],
+    q: &[f64; 18],
+    mass: f64,
+    stance: StanceSet,
+) -> ([[f64; MAX_BETA]; 4], [f64; 4]) {
     let p = Vector3::new(q[0], q[1], q[2]);
     let g = Vector3::from(pushrec_codegen::model::GRAVITY);
     let mut gain = [[0.0; MAX_BETA]; 4];

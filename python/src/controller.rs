@@ -75,8 +75,14 @@ impl PyController {
         };
         let out_array = out.map(|o| writable_unborrowed(o, "out", &[12])).transpose()?;
         self.target.get_or_insert(desired);
-        let input =
-            TickInput { q, qd, base_desired: desired, base_rate_desired: rate, contact_frames: self.frames, ..TickInput::default() };
+        let input = TickInput {
+            q,
+            qd,
+            base_desired: desired,
+            base_rate_desired: rate,
+            contact_frames: self.frames,
+            ..TickInput::default()
+        };
         let result = self
             .controller
             .get_mut()

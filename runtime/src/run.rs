@@ -95,7 +95,14 @@ pub fn replay_inputs(scenario: &Scenario, run: &RunOutput) -> Vec<TickInput> {
 }
 
 fn tick_input(q: &[f64; 18], qd: &[f64; 18], target: &[f64; 6], frames: &[Matrix3<f64>; 4]) -> TickInput {
-    TickInput { q: *q, qd: *qd, base_desired: *target, base_rate_desired: [0.0; 6], contact_frames: *frames, ..TickInput::default() }
+    TickInput {
+        q: *q,
+        qd: *qd,
+        base_desired: *target,
+        base_rate_desired: [0.0; 6],
+        contact_frames: *frames,
+        ..TickInput::default()
+    }
 }
 
 fn fallen(q: &[f64; 18], q0: &[f64; 18]) -> Option<String> {

@@ -47,7 +47,14 @@ fn standing() -> [f64; 18] {
 
 fn input(q: [f64; 18], qd: [f64; 18]) -> TickInput {
     let base_desired = std::array::from_fn(|i| standing()[i]);
-    TickInput { q, qd, base_desired, base_rate_desired: [0.0; 6], contact_frames: [Matrix3::identity(); 4], ..TickInput::default() }
+    TickInput {
+        q,
+        qd,
+        base_desired,
+        base_rate_desired: [0.0; 6],
+        contact_frames: [Matrix3::identity(); 4],
+        ..TickInput::default()
+    }
 }
 
 fn law() -> impl Strategy<Value = TorqueLaw> {

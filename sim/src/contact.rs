@@ -16,6 +16,33 @@ pub enum ContactModel {
     Soft,
 }
 
+/// Whether a foot is on the ground (held, or on its spring) or in the air.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FootPhase {
+    /// On the ground: held at its anchor (rigid ground) or on its spring with
+    /// its tangential directions held (soft ground); its force is judged.
+    #[default]
+    Stance,
+    /// In the air: no contact force, not judged, until it touches down.
+    Swing,
+}
+
+/// A swing foot meeting the ground: the plastic impact that stopped it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Impact {
+    /// Simulated time at the end of the integration step in which the foot reached the ground, s.
+    pub time: f64,
+    /// Foot, 0-based in leg order (LF, LH, RH, RF).
+    pub foot: usize,
+    /// The foot's contact-point velocity just before, world, m/s.
+    pub velocity_before: [f64; 3],
+    /// The impulse the ground gave that foot, world, N·s.
+    pub impulse: [f64; 3],
+    /// Where it is held from now on (its contact point projected on the ground), world, m.
+    pub anchor: [f64; 3],
+}
+
 /// The verdict on one foot's contact force.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct Verdict {
@@ -99,9 +126,13 @@ pub(crate) struct Monitor {
 }
 
 impl Monitor {
-    /// Records the forces of one integration step at time `t`; returns the verdicts.
-    pub fn record(&mut self, t: f64, local: &[[f64; 3]; 4], mu: f64) -> [Verdict; 4] {
-        let verdicts = local.map(|f| judge(&f, mu));
+    /// Records the forces of one integration step at time `t`; returns the
+    /// verdicts. A swing foot is not in contact: it gets the clean verdict.
+    pub fn record(&mut self, t: f64, local: &[[f64; 3]; 4], mu: f64, phase: &[FootPhase; 4]) -> [Verdict; 4] {
+        let verdicts: [Verdict; 4] = std::array::from_fn(|f| match phase[f] {
+            FootPhase::Stance => judge(&local[f], mu),
+            FootPhase::Swing => Verdict::default(),
+        });
         for foot in 0..4 {
             self.update(foot, t, &local[foot], verdicts[foot]);
         }
@@ -178,7 +209,7 @@ fn extend(open: &mut ViolationInterval, t: f64, force: &[f64; 3], verdict: Verdi
 
 #[cfg(test)]
 mod tests {
-    use super::Monitor;
+    use super::{FootPhase, Monitor};
 
     /// A violation still running when the intervals are read ends "now": its
     /// end and duration are taken at the reading time, not at its last step.
@@ -187,7 +218,7 @@ mod tests {
         let (slipping, held) = ([10.0, 0.0, 1.0], [0.0, 0.0, 100.0]);
         let mut monitor = Monitor::default();
         for t in [0.1, 0.2] {
-            monitor.record(t, &[slipping, held, held, held], 0.5);
+            monitor.record(t, &[slipping, held, held, held], 0.5, &[FootPhase::Stance; 4]);
         }
         let intervals = monitor.intervals(0.35);
         assert_eq!(intervals.len(), 1);
@@ -195,7 +226,7 @@ mod tests {
         assert!(open.open && open.slip && !open.lift_off);
         assert_eq!((open.foot, open.start, open.end), (0, 0.1, 0.35));
         assert!((open.duration - 0.25).abs() < 1e-15, "duration {}", open.duration);
-        monitor.record(0.4, &[held; 4], 0.5);
+        monitor.record(0.4, &[held; 4], 0.5, &[FootPhase::Stance; 4]);
         let closed = &monitor.intervals(0.5)[0];
         assert!(!closed.open);
         assert_eq!((closed.end, closed.duration), (0.4, 0.4 - 0.1));

@@ -7,7 +7,7 @@
 //! found from the Cholesky factor of `M` and the Schur complement
 //! `D M⁻¹ Dᵀ` (D: the held rows), then `q̈ = M⁻¹ (h + Dᵀ λ)`.
 
-use super::contact::ContactModel;
+use super::contact::{ContactModel, FootPhase};
 use super::linalg::{cholesky, dot, solve};
 use super::SimError;
 use crate::ground::Ground;
@@ -35,6 +35,8 @@ pub(crate) struct Contacts {
     pub radius: [f64; 4],
     /// Baumgarte natural frequency, rad/s.
     pub omega: f64,
+    /// Each foot's phase: a swing foot has no held direction.
+    pub phase: [FootPhase; 4],
 }
 
 /// One held direction: a foot and a unit world vector.
@@ -97,7 +99,10 @@ fn held_directions(c: &Contacts) -> Vec<Held> {
             vec![c.ground.frame.column(0).into_owned(), c.ground.frame.column(1).into_owned()]
         }
     };
-    (0..4).flat_map(|foot| dirs.iter().map(move |&dir| Held { foot, dir })).collect()
+    (0..4)
+        .filter(|&foot| c.phase[foot] == FootPhase::Stance)
+        .flat_map(|foot| dirs.iter().map(move |&dir| Held { foot, dir }))
+        .collect()
 }
 
 /// Adds the soft-ground spring-damper forces to `t.rhs`; returns them (world, N).
@@ -208,4 +213,56 @@ fn baumgarte_rhs(c: &Contacts, t: &Terms, h: &Held, row: &[f64; 18], qd: &[f64; 
     };
     let w = c.omega;
     -bias - 2.0 * w * dot(row, qd) - w * w * error
+}
+
+/// The plastic impact of a touch-down: `q̇⁺ = q̇⁻ − M⁻¹Dᵀ(D M⁻¹ Dᵀ)⁻¹ D q̇⁻`,
+/// the inertia-weighted projection of `q̇⁻` onto the held directions `D` of
+/// `c` (every stance foot, the one touching down included). Returns `q̇⁺` and
+/// the impulse the ground gives each foot (world, N·s), or None if the
+/// complement is singular.
+pub(crate) fn plastic_impact(
+    c: &Contacts,
+    q: &[f64; 18],
+    qd: &[f64; 18],
+) -> Option<([f64; 18], [[f64; 3]; 4])> {
+    let mut t = terms(q, qd, &[0.0; 12], &[0.0; 18], Some(&c.ground));
+    let mut chol = t.mass;
+    if !cholesky(&mut chol, 18) {
+        return None;
+    }
+    let held = held_directions(c);
+    t.rhs = [0.0; 18];
+    let rows: Vec<[f64; 18]> = held.iter().map(|h| row(&t, h)).collect();
+    let minv_dt: Vec<[f64; 18]> = rows
+        .iter()
+        .map(|r| {
+            let mut y = *r;
+            solve(&chol, 18, &mut y);
+            y
+        })
+        .collect();
+    let m = held.len();
+    let mut schur = [[0.0; 12]; 12];
+    let mut impulse = [0.0; 12];
+    for k in 0..m {
+        for l in 0..m {
+            schur[k][l] = dot(&rows[k], &minv_dt[l]);
+        }
+        impulse[k] = -dot(&rows[k], qd);
+    }
+    if !cholesky(&mut schur, m) {
+        return None;
+    }
+    solve(&schur, m, &mut impulse);
+    let mut after = *qd;
+    let mut on_feet = [[0.0; 3]; 4];
+    for ((h, y), p) in held.iter().zip(&minv_dt).zip(&impulse) {
+        for i in 0..18 {
+            after[i] += y[i] * p;
+        }
+        for (f, d) in on_feet[h.foot].iter_mut().zip(h.dir.iter()) {
+            *f += d * p;
+        }
+    }
+    Some((after, on_feet))
 }

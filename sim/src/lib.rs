@@ -41,7 +41,8 @@ mod settings;
 mod standing;
 
 pub use contact::{
-    judge, judge_with_slack, ContactEvent, ContactModel, Verdict, ViolationInterval, CONE_SLACK,
+    judge, judge_with_slack, ContactEvent, ContactModel, FootPhase, Impact, Verdict, ViolationInterval,
+    CONE_SLACK,
 };
 pub use dynamics::Evaluation;
 pub use energy::mechanical_energy;
@@ -68,6 +69,8 @@ pub struct StepReport {
     /// The run failed (`on_violation = "stop"` and a violation occurred); the
     /// state is left at the start of the violating integration step.
     pub failed: bool,
+    /// Per foot: a swing foot touched down during the period (see [`Simulator::impacts`]).
+    pub touch_down: [bool; 4],
 }
 
 /// The simulated robot: state, time, contacts and the push.
@@ -83,6 +86,7 @@ pub struct Simulator {
     last: Evaluation,
     monitor: Monitor,
     stopped: Option<f64>,
+    impacts: Vec<Impact>,
 }
 
 impl Simulator {
@@ -123,7 +127,7 @@ impl Simulator {
         let radius = robot.foot_radius();
         let omega = 2.0 * std::f64::consts::PI * settings.baumgarte_hz;
         Ok(Simulator {
-            contacts: Contacts { model, ground, anchors, radius, omega },
+            contacts: Contacts { model, ground, anchors, radius, omega, phase: [FootPhase::Stance; 4] },
             push: push.map(ActivePush::new).transpose()?,
             substeps: settings.substeps,
             on_violation: settings.on_violation,
@@ -133,6 +137,7 @@ impl Simulator {
             last: Evaluation::default(),
             monitor: Monitor::default(),
             stopped: None,
+            impacts: Vec::new(),
         })
     }
 
@@ -161,7 +166,48 @@ impl Simulator {
         &self.contacts.ground
     }
 
-    /// Foot anchors of the held directions (foot positions at the start), world, m.
+    /// Each foot's phase (on the ground or in the air).
+    pub fn phases(&self) -> [FootPhase; 4] {
+        self.contacts.phase
+    }
+
+    /// Lifts foot `foot` (0-based, leg order) off the ground: from now on it is
+    /// free (no contact force, not judged) until it touches down again. A foot
+    /// already in the air stays so. Meaningless, and refused, without contacts.
+    pub fn lift(&mut self, foot: usize) -> Result<(), SimError> {
+        if foot >= 4 || self.contacts.model == ContactModel::Free {
+            return Err(SimError::Invalid(format!("lift: foot {foot} (0..4) with ground contact")));
+        }
+        self.contacts.phase[foot] = FootPhase::Swing;
+        Ok(())
+    }
+
+    /// What a touch-down of swing foot `foot` held at `anchor` would do now,
+    /// the state left as it is: `q̇⁺` after the plastic impact (the
+    /// inertia-weighted projection onto every stance foot's held directions,
+    /// this one's included) and each foot's impulse (world, N·s). `t` labels errors.
+    pub fn impact_if_down(
+        &self,
+        foot: usize,
+        anchor: [f64; 3],
+        t: f64,
+    ) -> Result<([f64; 18], [[f64; 3]; 4]), SimError> {
+        if foot >= 4 || self.contacts.model == ContactModel::Free {
+            return Err(SimError::Invalid(format!("impact: foot {foot} (0..4) with ground contact")));
+        }
+        let mut contacts = self.contacts.clone();
+        (contacts.phase[foot], contacts.anchors[foot]) = (FootPhase::Stance, anchor);
+        dynamics::plastic_impact(&contacts, &self.q, &self.qd)
+            .ok_or(SimError::Singular { what: "touch-down impact", time: t })
+    }
+
+    /// Every touch-down so far, in time order.
+    pub fn impacts(&self) -> &[Impact] {
+        &self.impacts
+    }
+
+    /// Foot anchors of the held directions (where each foot was at the start
+    /// or touched down last), world, m.
     pub fn anchors(&self) -> &[[f64; 3]; 4] {
         &self.contacts.anchors
     }
@@ -251,9 +297,49 @@ impl Simulator {
                 return Ok(report);
             }
             self.commit(first.qdd, tau, t, h)?;
+            self.touch_down(t + h, &mut report)?;
         }
         self.time = t0 + dt;
         Ok(report)
+    }
+
+    /// Puts down every swing foot whose contact point has reached the ground
+    /// (height ≤ 0) moving towards it: the plastic impact projects `q̇` onto
+    /// the new set of held directions, and the foot is held from then on where
+    /// it met the ground. On soft ground the spring acts by itself; the impact
+    /// stops the foot along the held tangents only.
+    fn touch_down(&mut self, t: f64, report: &mut StepReport) -> Result<(), SimError> {
+        if !self.contacts.phase.contains(&FootPhase::Swing) {
+            return Ok(());
+        }
+        let normals = self.contacts.ground.normals();
+        let (mut feet, mut jac) = ([[0.0; 3]; 4], [[0.0; 18]; 12]);
+        Generated.feet(&self.q, &normals, &mut feet);
+        Generated.foot_jacobian(&self.q, &normals, &mut jac);
+        let n = self.contacts.ground.normal();
+        let swing = self.contacts.phase.map(|p| p == FootPhase::Swing);
+        for foot in (0..4).filter(|&f| swing[f]) {
+            let velocity: [f64; 3] =
+                std::array::from_fn(|r| (0..18).map(|c| jac[3 * foot + r][c] * self.qd[c]).sum());
+            let p = Vector3::from(feet[foot]);
+            let height = self.contacts.ground.height(&p);
+            if height > 0.0 || n.dot(&Vector3::from(velocity)) >= 0.0 {
+                continue;
+            }
+            let anchor: [f64; 3] = (p - n * height).into();
+            let (after, impulses) = self.impact_if_down(foot, anchor, t)?;
+            (self.contacts.phase[foot], self.contacts.anchors[foot], self.qd) =
+                (FootPhase::Stance, anchor, after);
+            self.impacts.push(Impact {
+                time: t,
+                foot,
+                velocity_before: velocity,
+                impulse: impulses[foot],
+                anchor,
+            });
+            report.touch_down[foot] = true;
+        }
+        Ok(())
     }
 
     /// Stage-1 evaluation of the integration step from `t` of length `h`.
@@ -268,7 +354,7 @@ impl Simulator {
             return false;
         }
         let local = first.forces.map(|f| self.to_local(&f));
-        let verdicts = self.monitor.record(t, &local, self.contacts.ground.mu);
+        let verdicts = self.monitor.record(t, &local, self.contacts.ground.mu, &self.contacts.phase);
         for (foot, v) in verdicts.iter().enumerate() {
             report.lift_off[foot] |= v.lift_off;
             report.slip[foot] |= v.slip;
