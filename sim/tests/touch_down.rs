@@ -107,7 +107,12 @@ fn touch_down_is_a_plastic_impact() {
                 assert!(speed < 0.01, "the foot stopped: {after:?}");
             }
             // Soft: only the tangents are held, the spring takes the normal.
-            _ => assert!(after[0].hypot(after[1]) < 0.01, "{after:?} {impact:?} t {} feet {:?}", sim.time(), sim.feet()),
+            _ => assert!(
+                after[0].hypot(after[1]) < 0.01,
+                "{after:?} {impact:?} t {} feet {:?}",
+                sim.time(),
+                sim.feet()
+            ),
         }
         let lost = before - mechanical_energy(&robot, sim.q(), sim.qd()).0;
         assert!(lost > 0.0, "{kind:?}: the impact loses kinetic energy, here {lost} J");

@@ -1,0 +1,32 @@
+//! # pushrec-gait
+//!
+//! What the feet do, tick by tick: which feet are on the ground, where each
+//! swing foot should be, and where the base should go. It decides; the
+//! controller ([`pushrec_control::Controller`]) balances. Robot-side like the
+//! controller: no files, no drawing, no threads, and no allocation per tick.
+//!
+//! - [`swing`]: minimum-jerk (quintic) profiles for the swing feet and the base.
+//! - [`lift`]: a scripted foot lift: shift the base over the other three feet,
+//!   lift the foot, hold it up, put it down on contact, shift back.
+
+#![warn(missing_docs)]
+
+pub mod lift;
+pub mod swing;
+
+pub use lift::{LiftPhase, LiftPlan, LiftPlanError, Lifter};
+pub use swing::Quintic;
+
+/// What the feet and the base should do this tick: the parts of the
+/// controller's [`pushrec_control::TickInput`] a gait decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootCommand {
+    /// The feet on the ground.
+    pub stance: pushrec_control::StanceSet,
+    /// Each swing foot's target (a stance foot's entry is unused), world.
+    pub swing_targets: [pushrec_control::SwingTarget; 4],
+    /// Desired base pose `β_d` (x, y, z, roll, pitch, yaw), m and rad.
+    pub base_desired: [f64; 6],
+    /// Desired base rates `β̇_d`, m/s and rad/s.
+    pub base_rate_desired: [f64; 6],
+}

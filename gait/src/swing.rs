@@ -1,0 +1,55 @@
+//! Minimum-jerk profiles: a quintic from rest to rest, with its rate and
+//! acceleration, for the swing feet and the base's weight shift.
+
+/// `x(t) = x₀ + (x₁ − x₀) s(τ)`, `s = 10τ³ − 15τ⁴ + 6τ⁵`, `τ = (t − t₀)/T`
+/// clamped to `[0, 1]`: at rest at both ends, zero acceleration there too.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quintic {
+    /// Start time `t₀`, s.
+    pub start: f64,
+    /// Duration `T`, s (> 0).
+    pub duration: f64,
+    /// Value at the start.
+    pub from: f64,
+    /// Value at the end.
+    pub to: f64,
+}
+
+impl Quintic {
+    /// Value, rate (per s) and acceleration (per s²) at time `t` (s).
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        let tau = ((t - self.start) / self.duration).clamp(0.0, 1.0);
+        let moving = (0.0..1.0).contains(&tau) && t > self.start;
+        let span = self.to - self.from;
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau);
+        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau);
+        let (rate, acc) = match moving {
+            true => (span * ds / self.duration, span * dds / (self.duration * self.duration)),
+            false => (0.0, 0.0),
+        };
+        let value = if tau >= 1.0 { self.to } else { self.from + span * s };
+        [value, rate, acc]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Quintic;
+
+    #[test]
+    fn rate_and_acceleration_are_the_derivatives() {
+        let q = Quintic { start: 0.5, duration: 0.3, from: 0.1, to: -0.2 };
+        let h = 1e-6;
+        for k in 1..30 {
+            let t = 0.5 + 0.01 * k as f64;
+            let [_, rate, acc] = q.at(t);
+            let fd_rate = (q.at(t + h)[0] - q.at(t - h)[0]) / (2.0 * h);
+            let fd_acc = (q.at(t + h)[1] - q.at(t - h)[1]) / (2.0 * h);
+            assert!((rate - fd_rate).abs() < 1e-6, "t {t}: {rate} vs {fd_rate}");
+            assert!((acc - fd_acc).abs() < 1e-4, "t {t}: {acc} vs {fd_acc}");
+        }
+        assert_eq!(q.at(0.0), [0.1, 0.0, 0.0]);
+        assert_eq!(q.at(1.0), [-0.2, 0.0, 0.0]);
+    }
+}
