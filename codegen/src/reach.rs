@@ -112,14 +112,22 @@ pub fn knee_index(leg: usize) -> usize {
 /// ball's centre for a ball foot) at configuration `q`, m.
 pub fn hip_foot_distance(model: &Model, leg: usize, q: &[f64; NV]) -> f64 {
     let kin: Kinematics<f64> = forward_kinematics(model, q);
-    let hip_pitch = 6 + 3 * leg + 1;
     let foot = &model.feet[leg];
-    let p_hip = model
+    let p_foot = point_position(&kin, foot.body, foot.point);
+    let d = p_foot.sub(&hip_pitch_origin(model, &kin, leg));
+    d.dot(&d).sqrt()
+}
+
+/// World position of leg `leg`'s hip-pitch joint origin at configuration `q`, m.
+pub fn hip_position(model: &Model, leg: usize, q: &[f64; NV]) -> [f64; 3] {
+    hip_pitch_origin(model, &forward_kinematics(model, q), leg).0
+}
+
+fn hip_pitch_origin(model: &Model, kin: &Kinematics<f64>, leg: usize) -> Vec3<f64> {
+    let hip_pitch = 6 + 3 * leg + 1;
+    model
         .bodies
         .iter()
         .position(|b| b.v_index == hip_pitch)
-        .map_or(Vec3::zero(), |b| kin.world[b].translation);
-    let p_foot = point_position(&kin, foot.body, foot.point);
-    let d = p_foot.sub(&p_hip);
-    d.dot(&d).sqrt()
+        .map_or(Vec3::zero(), |b| kin.world[b].translation)
 }

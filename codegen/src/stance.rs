@@ -235,8 +235,8 @@ impl StanceRows {
                 ];
                 dir[0] * moment[0] + dir[1] * moment[1] + dir[2] * moment[2]
             };
-            for b in 0..self.dim {
-                self.edge_gain[e][b] = about_foot(std::array::from_fn(|r| gain[r][b]));
+            for (b, g) in self.edge_gain[e][..self.dim].iter_mut().enumerate() {
+                *g = about_foot(std::array::from_fn(|r| gain[r][b]));
             }
             self.edge_offset[e] = about_foot(offset);
         }

@@ -16,7 +16,6 @@ pub const PRESS_DEPTH: f64 = 0.02;
 
 /// The lift's script. Times in s from the start of the run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(deny_unknown_fields))]
 pub struct LiftPlan {
     /// The foot to lift, 0-based leg order (0 LF, 1 LH, 2 RH, 3 RF).
     pub leg: usize,
@@ -92,7 +91,7 @@ impl LiftPlan {
                 self.shift_back_start,
             ),
         ] {
-            if !(earlier <= later) {
+            if earlier > later || later.is_nan() {
                 return err(format!("lift: {after} = {later} must come after {before} = {earlier}"));
             }
         }

@@ -7,10 +7,11 @@ use crate::scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
 use pushrec_codegen::reach::LegReach;
 use pushrec_codegen::Robot;
-use pushrec_control::{Controller, Fallback, MissingTorqueLimit, TickInput};
+use pushrec_control::{Controller, Fallback, MissingTorqueLimit, StanceSet, SwingTarget, TickInput};
+use pushrec_gait::{FootCommand, Lifter};
 use pushrec_generated::Generated;
 use pushrec_sim::Ground;
-use pushrec_sim::{standing_state, SimError, Simulator, ViolationInterval};
+use pushrec_sim::{standing_state, FootPhase, Impact, SimError, Simulator, ViolationInterval};
 
 /// Base height loss (m) or tilt (rad) beyond which the robot has fallen.
 pub const FALL_HEIGHT: f64 = 0.15;
@@ -26,6 +27,9 @@ pub enum RunError {
     /// The simulator refused the set-up.
     #[error("simulator: {0}")]
     Sim(#[from] SimError),
+    /// The scenario's foot lift cannot be carried out on this robot.
+    #[error("lift: {0}")]
+    Lift(String),
 }
 
 /// The result of a run.
@@ -37,6 +41,8 @@ pub struct RunOutput {
     pub violations: Vec<ViolationInterval>,
     /// Why the run ended early (fall, simulator stop or error), if it did.
     pub ended_early: Option<String>,
+    /// Every touch-down of a swing foot.
+    pub impacts: Vec<Impact>,
 }
 
 /// Runs `scenario` on `robot`; `progress` is called with the fraction done.
@@ -53,8 +59,12 @@ pub fn simulate(
     let mut controller = Controller::new(settings, Generated, [0.0; 12]);
     let frames = scenario.pyramid_frames(&ground);
     let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
-    let nominal = controller.tick(&tick_input(&q0, &[0.0; 18], &target, &frames));
+    let nominal = controller.tick(&tick_input(&q0, &[0.0; 18], &standing(&target), &frames));
     controller.set_safe_torques(nominal.tau);
+    let mut lifter = match &scenario.lift {
+        Some(lift) => Some(lifter(robot, scenario, lift, &target, &sim.feet())?),
+        None => None,
+    };
     let dt = scenario.control_dt();
     let ticks = (scenario.duration / dt).round() as usize;
     let mut noise = Noise::new(scenario.sim.seed, scenario.sim.noise_q, scenario.sim.noise_qd);
@@ -64,9 +74,20 @@ pub fn simulate(
     for k in 0..ticks {
         let (q, qd) = (*sim.q(), *sim.qd());
         let (qm, qdm) = noise.measure(&q, &qd);
-        let out = controller.tick(&tick_input(&qm, &qdm, &target, &frames));
+        let t = dt * k as f64;
+        let in_contact = sim.phases().map(|p| p == FootPhase::Stance);
+        let command = lifter.as_mut().map_or_else(|| standing(&target), |l| l.tick(t, &in_contact));
+        for leg in (0..4).filter(|&l| in_contact[l] && !command.stance.in_stance(l)) {
+            sim.lift(leg)?;
+        }
+        let out = controller.tick(&tick_input(&qm, &qdm, &command, &frames));
+        let impacts_before = sim.impacts().len();
         let step = sim.step(&out.tau, dt);
-        samples.push(sample(&sim, &out, (&q, &qd, &knees), &target, &limits, &ground, dt * k as f64));
+        let mut sample = sample(&sim, &out, (&q, &qd, &knees), &command, &limits, &ground, t);
+        for impact in &sim.impacts()[impacts_before..] {
+            sample.impulse[impact.foot] = impact.impulse;
+        }
+        samples.push(sample);
         match step {
             Err(e) => ended_early = Some(format!("simulator stopped at t = {:.3} s: {e}", sim.time())),
             Ok(report) if report.failed => {
@@ -84,24 +105,71 @@ pub fn simulate(
         }
     }
     progress(1.0);
-    Ok(RunOutput { samples, violations: sim.violations(), ended_early })
+    Ok(RunOutput { samples, violations: sim.violations(), ended_early, impacts: sim.impacts().to_vec() })
+}
+
+/// Four feet down, the base held at `target`.
+fn standing(target: &[f64; 6]) -> FootCommand {
+    FootCommand {
+        stance: StanceSet::ALL,
+        swing_targets: [SwingTarget::default(); 4],
+        base_desired: *target,
+        base_rate_desired: [0.0; 6],
+    }
+}
+
+/// The scenario's lift for a robot standing at `base` on `feet`, with its swing
+/// targets checked against the leg's reach from the shifted base.
+fn lifter(
+    robot: &Robot,
+    scenario: &Scenario,
+    lift: &crate::scenario::LiftSettings,
+    base: &[f64; 6],
+    feet: &[[f64; 3]; 4],
+) -> Result<Lifter, RunError> {
+    let plan = lift.plan().map_err(RunError::Lift)?;
+    let lifter = Lifter::new(plan, *base, feet).map_err(|e| RunError::Lift(e.0))?;
+    let [x, y] = lifter.shifted_base();
+    let q = robot.stance_q([x, y, base[2], base[3], base[4], base[5]]);
+    let hip = pushrec_codegen::reach::hip_position(&robot.model, plan.leg, &q);
+    let reach = LegReach::of(&robot.model, plan.leg).max_distance() - scenario.control.reach_margin;
+    let (radius, normal) = (robot.foot_radius()[plan.leg], Ground::new(&scenario.terrain).normal());
+    for target in lifter.swing_extremes() {
+        let centre: [f64; 3] = std::array::from_fn(|k| target[k] + radius * normal[k]);
+        let distance = (0..3).map(|k| (centre[k] - hip[k]).powi(2)).sum::<f64>().sqrt();
+        if distance > reach {
+            return Err(RunError::Lift(format!(
+                "{}'s target ({:.3}, {:.3}, {:.3}) m is {distance:.3} m from its hip, beyond the leg's reach \
+                 {reach:.3} m (full extension less control.reach_margin) from the shifted base",
+                lift.leg, target[0], target[1], target[2]
+            )));
+        }
+    }
+    Ok(lifter)
 }
 
 /// The controller inputs of every tick of a run (true state, the run's
 /// target, the scenario's pyramid frames), for replaying it in tests and benchmarks.
 pub fn replay_inputs(scenario: &Scenario, run: &RunOutput) -> Vec<TickInput> {
     let frames = scenario.pyramid_frames(&Ground::new(&scenario.terrain));
-    run.samples.iter().map(|x| tick_input(&x.q, &x.qd, &x.base_desired, &frames)).collect()
+    let command = |x: &Sample| FootCommand {
+        stance: x.stance_set(),
+        swing_targets: x.swing_target.map(|position| SwingTarget { position, ..SwingTarget::default() }),
+        base_desired: x.base_desired,
+        base_rate_desired: x.base_rate_desired,
+    };
+    run.samples.iter().map(|x| tick_input(&x.q, &x.qd, &command(x), &frames)).collect()
 }
 
-fn tick_input(q: &[f64; 18], qd: &[f64; 18], target: &[f64; 6], frames: &[Matrix3<f64>; 4]) -> TickInput {
+fn tick_input(q: &[f64; 18], qd: &[f64; 18], command: &FootCommand, frames: &[Matrix3<f64>; 4]) -> TickInput {
     TickInput {
         q: *q,
         qd: *qd,
-        base_desired: *target,
-        base_rate_desired: [0.0; 6],
+        base_desired: command.base_desired,
+        base_rate_desired: command.base_rate_desired,
         contact_frames: *frames,
-        ..TickInput::default()
+        stance: command.stance,
+        swing_targets: command.swing_targets,
     }
 }
 
@@ -117,7 +185,7 @@ fn sample(
     sim: &Simulator,
     out: &pushrec_control::TickOutput,
     (q, qd, knees): (&[f64; 18], &[f64; 18], &Knees),
-    target: &[f64; 6],
+    command: &FootCommand,
     limits: &[f64; 12],
     ground: &Ground,
     t: f64,
@@ -128,7 +196,8 @@ fn sample(
         t,
         q: *q,
         qd: *qd,
-        base_desired: *target,
+        base_desired: command.base_desired,
+        base_rate_desired: command.base_rate_desired,
         acc_desired: d.acc_desired,
         acc_admissible: d.acc_admissible,
         tau: out.tau,
@@ -146,6 +215,12 @@ fn sample(
         qp_time_us: d.qp_time_ns as f64 * 1e-3,
         leg_reach: knees.reach(q),
         knee_bend: knees.bend(q),
+        stance: command.stance.feet(),
+        swing_target: std::array::from_fn(|l| match command.stance.in_stance(l) {
+            true => [0.0; 3],
+            false => command.swing_targets[l].position,
+        }),
+        impulse: [[0.0; 3]; 4],
     }
 }
 

@@ -39,7 +39,63 @@ pub struct Scenario {
     /// Paper figures to compare with in the report (optional).
     #[serde(default)]
     pub paper: Option<PaperFigures>,
+    /// A scripted foot lift (absent: every foot stays down).
+    #[serde(default)]
+    pub lift: Option<LiftSettings>,
 }
+
+/// `[lift]`: lift one foot, hold it up, put it down (see [`pushrec_gait::LiftPlan`]). Times in s.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiftSettings {
+    /// The foot: `LF`, `LH`, `RH` or `RF`.
+    pub leg: String,
+    /// When the base starts to shift over the other three feet.
+    pub shift_start: f64,
+    /// How long the shift (and the shift back) takes.
+    pub shift_duration: f64,
+    /// How far the base goes towards the centroid of the other three feet (0–1).
+    pub shift_fraction: f64,
+    /// When the foot leaves the ground.
+    pub lift_start: f64,
+    /// How long it takes to rise.
+    pub lift_duration: f64,
+    /// How high it rises, m.
+    pub height: f64,
+    /// When it starts to come down.
+    pub lower_start: f64,
+    /// How long the lowering takes.
+    pub lower_duration: f64,
+    /// When the base shifts back.
+    pub shift_back_start: f64,
+}
+
+impl LiftSettings {
+    /// The plan, with the leg's name turned into its index.
+    pub fn plan(&self) -> Result<pushrec_gait::LiftPlan, String> {
+        let leg = LEG_NAMES
+            .iter()
+            .position(|&n| n == self.leg)
+            .ok_or_else(|| format!("lift.leg = \"{}\" must be one of LF, LH, RH, RF", self.leg))?;
+        let plan = pushrec_gait::LiftPlan {
+            leg,
+            shift_start: self.shift_start,
+            shift_duration: self.shift_duration,
+            shift_fraction: self.shift_fraction,
+            lift_start: self.lift_start,
+            lift_duration: self.lift_duration,
+            height: self.height,
+            lower_start: self.lower_start,
+            lower_duration: self.lower_duration,
+            shift_back_start: self.shift_back_start,
+        };
+        plan.validate().map_err(|e| e.0)?;
+        Ok(plan)
+    }
+}
+
+/// Leg names in leg order.
+const LEG_NAMES: [&str; 4] = ["LF", "LH", "RH", "RF"];
 
 /// Controller settings.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -101,6 +157,15 @@ pub struct ControlSettings {
     /// (`inf`: only an exactly singular leg is refused).
     #[serde(default = "default_leg_condition")]
     pub max_leg_condition: f64,
+    /// A swing foot's tracking stiffness `K_p`, 1/s².
+    #[serde(default = "default_swing_kp")]
+    pub swing_kp: f64,
+    /// A swing foot's tracking damping `K_v`, 1/s.
+    #[serde(default = "default_swing_kv")]
+    pub swing_kv: f64,
+    /// Weight of a swing foot's tracking in the QP's cost, relative to `weights`.
+    #[serde(default = "default_swing_weight")]
+    pub swing_weight: f64,
 }
 
 /// The paper's Table II-style figures, for side-by-side reporting.
@@ -150,6 +215,15 @@ fn default_limit_rate() -> f64 {
 }
 fn default_leg_condition() -> f64 {
     LEG_CONDITION_MAX
+}
+fn default_swing_kp() -> f64 {
+    pushrec_control::SWING_KP
+}
+fn default_swing_kv() -> f64 {
+    pushrec_control::SWING_KV
+}
+fn default_swing_weight() -> f64 {
+    pushrec_control::SWING_WEIGHT
 }
 
 /// A scenario that cannot be used: the file, the field and the problem.
@@ -212,7 +286,7 @@ impl Scenario {
             state_bounds: StateBounds::for_robot(robot),
             limits: self.limit_rows(robot),
             max_leg_condition: c.max_leg_condition,
-            swing: pushrec_control::SwingGains::default(),
+            swing: pushrec_control::SwingGains { kp: c.swing_kp, kv: c.swing_kv, weight: c.swing_weight },
         })
     }
 
@@ -258,6 +332,19 @@ impl Scenario {
         }
         if let Some(mu) = c.mu {
             check("control.mu", mu, 0.0, 10.0)?;
+        }
+        check("control.swing_kp", c.swing_kp, 0.0, 1e6)?;
+        check("control.swing_kv", c.swing_kv, 0.0, 1e4)?;
+        check("control.swing_weight", c.swing_weight, 1e-9, 1e9)?;
+        if let Some(lift) = &self.lift {
+            let plan = lift.plan()?;
+            if plan.shift_back_start + plan.shift_duration > self.duration {
+                return Err(format!(
+                    "lift: the shift back ends at {} s, after the run's duration {} s",
+                    plan.shift_back_start + plan.shift_duration,
+                    self.duration
+                ));
+            }
         }
         check("terrain.mu", t.mu, 0.0, 10.0)?;
         check("terrain.incline_deg", t.incline_deg, -45.0, 45.0)?;

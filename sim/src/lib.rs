@@ -87,7 +87,14 @@ pub struct Simulator {
     monitor: Monitor,
     stopped: Option<f64>,
     impacts: Vec<Impact>,
+    /// Per foot: whether it has risen [`TOUCH_DOWN_CLEARANCE`] above the ground since it lifted.
+    cleared: [bool; 4],
 }
+
+/// How far a lifted foot must rise before reaching the ground again counts as
+/// a touch-down (or sink, if it never rose), m: it leaves the ground from on it,
+/// and the first instants of a lift must not read as a landing.
+pub const TOUCH_DOWN_CLEARANCE: f64 = 1e-3;
 
 impl Simulator {
     /// A simulator at time 0 in state `(q0, q̇0)` (m, rad, m/s, rad/s). The
@@ -138,6 +145,7 @@ impl Simulator {
             monitor: Monitor::default(),
             stopped: None,
             impacts: Vec::new(),
+            cleared: [false; 4],
         })
     }
 
@@ -179,6 +187,7 @@ impl Simulator {
             return Err(SimError::Invalid(format!("lift: foot {foot} (0..4) with ground contact")));
         }
         self.contacts.phase[foot] = FootPhase::Swing;
+        self.cleared[foot] = false;
         Ok(())
     }
 
@@ -304,7 +313,8 @@ impl Simulator {
     }
 
     /// Puts down every swing foot whose contact point has reached the ground
-    /// (height ≤ 0) moving towards it: the plastic impact projects `q̇` onto
+    /// (height ≤ 0 once it has been [`TOUCH_DOWN_CLEARANCE`] above it since it
+    /// lifted, or that far below it if it never was) moving towards it: the plastic impact projects `q̇` onto
     /// the new set of held directions, and the foot is held from then on where
     /// it met the ground. On soft ground the spring acts by itself; the impact
     /// stops the foot along the held tangents only.
@@ -323,7 +333,9 @@ impl Simulator {
                 std::array::from_fn(|r| (0..18).map(|c| jac[3 * foot + r][c] * self.qd[c]).sum());
             let p = Vector3::from(feet[foot]);
             let height = self.contacts.ground.height(&p);
-            if height > 0.0 || n.dot(&Vector3::from(velocity)) >= 0.0 {
+            self.cleared[foot] |= height > TOUCH_DOWN_CLEARANCE;
+            let reached = if self.cleared[foot] { height <= 0.0 } else { height <= -TOUCH_DOWN_CLEARANCE };
+            if !reached || n.dot(&Vector3::from(velocity)) >= 0.0 {
                 continue;
             }
             let anchor: [f64; 3] = (p - n * height).into();

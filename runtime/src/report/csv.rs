@@ -21,6 +21,11 @@ const PUSH_AXES: [&str; 3] = ["x", "y", "z"];
 /// `push_{x,y,z}` (N, world), each leg's hip–foot distance over its full
 /// extension `reach_<leg>` (1 = straight) and knee bend `knee_bend_<leg>` (rad,
 /// positive the way the stance bends it), `qp_iterations`, `fallback` (0/1).
+///
+/// A run in which a foot leaves the ground has more columns ([`FEET_COLUMNS`]
+/// after these), and its `edge_<ij>` columns hold the moments of the tick's
+/// support edges in the conventions' order (`support_edges` names them; with
+/// three feet the fourth is 0).
 pub fn csv_header() -> Vec<String> {
     let mut h = vec!["t".to_string()];
     h.extend(BASE.iter().map(|c| c.to_string()));
@@ -42,6 +47,23 @@ pub fn csv_header() -> Vec<String> {
     h
 }
 
+/// The columns a run with a swing foot adds: `stance` (legs on the ground,
+/// e.g. `123`), `support_edges` (e.g. `31 23 12`), then per leg `swing_<leg>`
+/// (0/1), the swing target `swing_target_<leg>_{x,y,z}` (m, world; 0 in
+/// stance) and the touch-down impulse `impulse_<leg>_{x,y,z}` (N·s, world; 0
+/// but in the tick whose period held the touch-down).
+pub fn feet_header() -> Vec<String> {
+    let mut h = vec!["stance".to_string(), "support_edges".to_string()];
+    h.extend(LEGS.iter().map(|l| format!("swing_{l}")));
+    for prefix in ["swing_target", "impulse"] {
+        h.extend(LEGS.iter().flat_map(|l| PUSH_AXES.iter().map(move |a| format!("{prefix}_{l}_{a}"))));
+    }
+    h
+}
+
+/// How many columns [`feet_header`] adds.
+pub const FEET_COLUMNS: usize = 2 + 4 + 24;
+
 fn leg_joint_names(prefix: &str) -> Vec<String> {
     LEGS.iter().flat_map(|l| JOINTS.iter().map(move |j| format!("{prefix}_{l}_{j}"))).collect()
 }
@@ -57,16 +79,21 @@ pub fn write_csv(samples: &[Sample], path: &Path) -> Result<(), ReportError> {
     if samples.is_empty() {
         return Err(ReportError::empty(path));
     }
-    let mut text = csv_header().join(",");
+    let with_feet = samples.iter().any(|s| !s.stance_set().is_all());
+    let mut header = csv_header();
+    if with_feet {
+        header.extend(feet_header());
+    }
+    let mut text = header.join(",");
     text.push('\n');
     for s in samples {
-        push_row(&mut text, s);
+        push_row(&mut text, s, with_feet);
     }
     let mut file = std::fs::File::create(path).map_err(|e| ReportError::io(path, e))?;
     file.write_all(text.as_bytes()).map_err(|e| ReportError::io(path, e))
 }
 
-fn push_row(out: &mut String, s: &Sample) {
+fn push_row(out: &mut String, s: &Sample, with_feet: bool) {
     let mut values: Vec<f64> = Vec::with_capacity(120);
     values.push(s.t);
     values.extend_from_slice(&s.q[..6]);
@@ -87,5 +114,15 @@ fn push_row(out: &mut String, s: &Sample) {
         // Writing into a String cannot fail.
         let _ = write!(out, "{v:e},");
     }
-    let _ = writeln!(out, "{},{}", s.qp_iterations, u8::from(s.fallback));
+    let _ = write!(out, "{},{}", s.qp_iterations, u8::from(s.fallback));
+    if with_feet {
+        let _ = write!(out, ",{},{}", s.stance_set(), s.edge_names().join(" "));
+        for l in 0..4 {
+            let _ = write!(out, ",{}", u8::from(!s.stance_set().in_stance(l)));
+        }
+        for v in s.swing_target.iter().chain(&s.impulse).flatten() {
+            let _ = write!(out, ",{v:e}");
+        }
+    }
+    out.push('\n');
 }

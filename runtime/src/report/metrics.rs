@@ -202,6 +202,34 @@ pub struct Metrics {
     pub non_finite_ticks: usize,
     /// The tolerances used.
     pub tolerance: Tolerance,
+    /// The swing feet and their touch-downs (absent when every foot stayed down).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feet: Option<FeetStats>,
+}
+
+/// What the feet did in a run where some foot left the ground.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeetStats {
+    /// Each leg's ticks in the air, leg order.
+    pub swing_ticks: [usize; 4],
+    /// Each touch-down: leg, time (s) and impulse (world, N·s).
+    pub impacts: Vec<TouchDown>,
+    /// Largest `|z − z_target|` of a swing foot while its target is still
+    /// (held up), m; None if no foot was held still in the air.
+    pub held_height_error: Option<f64>,
+    /// The stance set with the least tumbling margin, and that margin, N·m.
+    pub least_margin_stance: String,
+}
+
+/// A swing foot meeting the ground.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TouchDown {
+    /// Leg name.
+    pub leg: String,
+    /// Time of the tick whose period held it, s.
+    pub t: f64,
+    /// The impulse of the ground on the foot, world, N·s.
+    pub impulse: [f64; 3],
 }
 
 /// Why metrics cannot be computed.
@@ -270,6 +298,35 @@ pub fn compute_metrics(samples: &[Sample], tolerance: &Tolerance) -> Result<Metr
         qp: qp_stats(samples),
         non_finite_ticks: samples.iter().filter(|s| !sample_finite(s)).count(),
         tolerance: *tolerance,
+        feet: feet_stats(samples),
+    })
+}
+
+/// The swing feet's statistics, None when every foot stayed down.
+fn feet_stats(samples: &[Sample]) -> Option<FeetStats> {
+    let swing = |s: &Sample, l: usize| !s.stance_set().in_stance(l);
+    if !samples.iter().any(|s| (0..4).any(|l| swing(s, l))) {
+        return None;
+    }
+    let impacts = samples
+        .iter()
+        .flat_map(|s| (0..4).filter(|&l| s.impulse[l] != [0.0; 3]).map(move |l| (s, l)))
+        .map(|(s, l)| TouchDown { leg: LEGS[l].into(), t: s.t, impulse: s.impulse[l] })
+        .collect();
+    let held = samples.windows(2).flat_map(|w| {
+        (0..4)
+            .filter(move |&l| {
+                swing(&w[0], l) && swing(&w[1], l) && w[0].swing_target[l] == w[1].swing_target[l]
+            })
+            .map(move |l| (w[1].feet[l][2] - w[1].swing_target[l][2]).abs())
+    });
+    let held_height_error = held.fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))));
+    let least = samples.iter().min_by(|a, b| a.min_edge_moment().total_cmp(&b.min_edge_moment()));
+    Some(FeetStats {
+        swing_ticks: std::array::from_fn(|l| samples.iter().filter(|s| swing(s, l)).count()),
+        impacts,
+        held_height_error,
+        least_margin_stance: least.map_or_else(String::new, |s| s.stance_set().to_string()),
     })
 }
 
@@ -316,12 +373,15 @@ fn error_stats(samples: &[Sample], i: usize) -> ErrorStats {
     ErrorStats { rms, max, t_max }
 }
 
+/// The least edge moment over every tick's support edges.
 fn stability_margin(samples: &[Sample]) -> StabilityMargin {
     let mut best = StabilityMargin { min: f64::INFINITY, t: samples[0].t, edge: EDGES[0].into() };
     for s in samples {
-        for (e, &m) in s.edge_moments.iter().enumerate() {
+        let count = s.stance_set().edges().1;
+        for (e, &m) in s.edge_moments[..count].iter().enumerate() {
             if m < best.min {
-                best = StabilityMargin { min: m, t: s.t, edge: EDGES[e].into() };
+                let edge = if count == 4 { EDGES[e].into() } else { s.edge_names()[e].clone() };
+                best = StabilityMargin { min: m, t: s.t, edge };
             }
         }
     }
@@ -379,7 +439,8 @@ fn knee_stats(samples: &[Sample], leg: usize) -> KneeStats {
     }
 }
 
-/// Cone statistics of leg `leg`, forces `(t1, t2, n)` taken by `force`.
+/// Cone statistics of leg `leg`, forces `(t1, t2, n)` taken by `force`, over
+/// the ticks its foot is in stance (a swing foot is not in contact).
 fn cone_stats(
     samples: &[Sample],
     leg: usize,
@@ -388,7 +449,7 @@ fn cone_stats(
 ) -> ConeStats {
     let (mut violations, mut lift_off, mut slip) = (Runs::default(), Runs::default(), Runs::default());
     let (mut peak_ratio, mut min_normal) = (None, f64::INFINITY);
-    for s in samples {
+    for s in samples.iter().filter(|s| s.stance_set().in_stance(leg)) {
         let f = force(s);
         let (ft, fn_) = ((f[0] * f[0] + f[1] * f[1]).sqrt(), f[2]);
         min_normal = min_normal.min(fn_);

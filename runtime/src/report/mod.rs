@@ -15,11 +15,12 @@ mod overlay;
 mod replay;
 mod snapshots;
 
-pub use csv::{csv_header, write_csv};
+pub use csv::{csv_header, feet_header, write_csv, FEET_COLUMNS};
 pub use figures::{write_figures, FIGURE_STEMS};
 pub use metrics::{
-    compute_metrics, write_summary, ConeStats, ErrorStats, Interval, KneeStats, Metrics, MetricsError,
-    QpStats, RunInfo, StabilityMargin, Summary, Tolerance, TorquePeak, LIFT_OFF_FORCE,
+    compute_metrics, write_summary, ConeStats, ErrorStats, FeetStats, Interval, KneeStats, Metrics,
+    MetricsError, QpStats, RunInfo, StabilityMargin, Summary, Tolerance, TorquePeak, TouchDown,
+    LIFT_OFF_FORCE,
 };
 pub use overlay::{plot_overlay, plot_overlay_lateral};
 pub use replay::{write_replay, ReplayGround, ReplayRun, REPLAY_RATE_HZ};
