@@ -57,6 +57,24 @@ impl LegReach {
         (self.g0 + self.gc.hypot(self.gs)).max(0.0).sqrt()
     }
 
+    /// The shortest hip–foot distance with the knee inside `range` (`[lower,
+    /// upper]`, rad; `None`: any angle), m: how close to its hip the leg can
+    /// bring its foot, folded as far as the range allows.
+    pub fn min_distance(&self, range: Option<[f64; 2]>) -> f64 {
+        let folded = self.straight_knee() + std::f64::consts::PI;
+        let Some([lower, upper]) = range else {
+            return self.distance(folded);
+        };
+        let turns = ((lower - folded) / std::f64::consts::TAU).ceil();
+        let inside = folded + turns * std::f64::consts::TAU;
+        let ends = self.distance(lower).min(self.distance(upper));
+        if inside <= upper {
+            ends.min(self.distance(inside))
+        } else {
+            ends
+        }
+    }
+
     /// How far the knee at `knee` is bent from straight, rad, in `(−π, π]`:
     /// `θ − θ*` wrapped. Its sign says which way the knee is bent.
     pub fn bend(&self, knee: f64) -> f64 {

@@ -70,3 +70,20 @@ fn the_margin_bend_puts_the_foot_the_margin_short_of_full_extension() {
         );
     }
 }
+
+/// The shortest hip–foot distance within a knee range against a fine scan of it.
+#[test]
+fn the_folded_distance_is_the_least_over_the_knee_range() {
+    let robot = robot();
+    for leg in 0..4 {
+        let reach = LegReach::of(&robot.model, leg);
+        for range in [Some([-2.5, -0.2]), Some([0.3, 2.9]), Some([-1.0, 1.0]), Some([-6.0, 6.0]), None] {
+            let [lo, hi] = range.unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
+            let scan = (0..=200_000)
+                .map(|k| reach.distance(lo + (hi - lo) * k as f64 / 200_000.0))
+                .fold(f64::INFINITY, f64::min);
+            let closed = reach.min_distance(range);
+            assert!((closed - scan).abs() < 1e-9, "leg {leg} {range:?}: {closed} vs scan {scan}");
+        }
+    }
+}

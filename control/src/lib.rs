@@ -114,6 +114,12 @@ pub enum TickError {
     /// NaN or ±∞ in `q` or `q̇`.
     #[error("the state contains NaN or infinity")]
     NonFiniteState,
+    /// NaN or ±∞ in a swing foot's target.
+    #[error("leg {leg}'s swing target contains NaN or infinity")]
+    NonFiniteSwingTarget {
+        /// The swing leg, conventions' order (0 = LF, 1 = LH, 2 = RH, 3 = RF).
+        leg: usize,
+    },
     /// A coordinate of the state lies outside [`ControllerSettings::state_bounds`].
     #[error(
         "state refused: {} = {value:e} {} is outside [{lower:e}, {upper:e}]",
@@ -364,6 +370,12 @@ impl<K: Kernels> Controller<K> {
         check_bounds(&self.settings.state_bounds, input)?;
         if input.stance.count() < 3 {
             return Err(TickError::TwoFootStance { feet: input.stance.feet() });
+        }
+        for leg in (0..4).filter(|&l| !input.stance.in_stance(l)) {
+            let t = &input.swing_targets[leg];
+            if !t.position.iter().chain(&t.velocity).chain(&t.acceleration).all(|v| v.is_finite()) {
+                return Err(TickError::NonFiniteSwingTarget { leg });
+            }
         }
         self.kernels.all(&input.q, &input.qd, &input.ground_normals(), &mut self.outputs);
         check_legs(&self.outputs)?;

@@ -132,18 +132,26 @@ fn lifter(
     let [x, y] = lifter.shifted_base();
     let q = robot.stance_q([x, y, base[2], base[3], base[4], base[5]]);
     let hip = pushrec_codegen::reach::hip_position(&robot.model, plan.leg, &q);
-    let reach = LegReach::of(&robot.model, plan.leg).max_distance() - scenario.control.reach_margin;
+    let leg = LegReach::of(&robot.model, plan.leg);
+    let reach = leg.max_distance() - scenario.control.reach_margin;
+    let folded = leg.min_distance(robot.joint_ranges[3 * plan.leg + 2]);
     let (radius, normal) = (robot.foot_radius()[plan.leg], Ground::new(&scenario.terrain).normal());
     for target in lifter.swing_extremes() {
         let centre: [f64; 3] = std::array::from_fn(|k| target[k] + radius * normal[k]);
         let distance = (0..3).map(|k| (centre[k] - hip[k]).powi(2)).sum::<f64>().sqrt();
-        if distance > reach {
-            return Err(RunError::Lift(format!(
-                "{}'s target ({:.3}, {:.3}, {:.3}) m is {distance:.3} m from its hip, beyond the leg's reach \
-                 {reach:.3} m (full extension less control.reach_margin) from the shifted base",
-                lift.leg, target[0], target[1], target[2]
-            )));
-        }
+        let why = match distance {
+            d if d > reach => {
+                format!("beyond the leg's reach {reach:.3} m (full extension less control.reach_margin)")
+            }
+            d if d < folded => {
+                format!("closer than the leg folds ({folded:.3} m, the knee at its URDF limit)")
+            }
+            _ => continue,
+        };
+        return Err(RunError::Lift(format!(
+            "{}'s target ({:.3}, {:.3}, {:.3}) m is {distance:.3} m from its hip at the shifted base, {why}",
+            lift.leg, target[0], target[1], target[2]
+        )));
     }
     Ok(lifter)
 }

@@ -1,0 +1,152 @@
+//! Three feet on the ground: `scenarios/lift_leg.toml` in the simulator with
+//! every torque law (the acceptance: the robot lifts RF, is pushed,
+//! puts RF down and settles; no cone violation on a stance foot; the swing
+//! foot within 1 cm of its target while held up), the three-foot tick's
+//! allocations, and the errors of stance sets the controller cannot use.
+
+use nalgebra::Matrix3;
+use pushrec::run::{simulate, RunError, RunOutput};
+use pushrec::scenario::Scenario;
+use pushrec_codegen::{Kernels, FLAT_GROUND};
+use pushrec_control::{Controller, Fallback, StanceSet, SwingTarget, TickError, TickInput, TorqueLaw};
+use pushrec_generated::Generated;
+
+const LIFT_LEG: &str = include_str!("../../scenarios/lift_leg.toml");
+
+fn scenario(law: TorqueLaw) -> Scenario {
+    let mut s = Scenario::parse(LIFT_LEG).expect("lift_leg parses");
+    s.control.torque_law = law;
+    s
+}
+
+fn run(s: &Scenario) -> RunOutput {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    simulate(s, &robot, &mut |_| {}).expect("run")
+}
+
+#[test]
+fn lift_leg_lifts_holds_is_pushed_puts_down_and_settles_with_every_law() {
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let s = scenario(law);
+        let out = run(&s);
+        assert!(out.ended_early.is_none(), "{law:?}: {:?}", out.ended_early);
+        let lift = s.lift.as_ref().unwrap().plan().unwrap();
+        let samples = &out.samples;
+        // RF was in the air from the lift to a touch-down after the lowering began, and only then.
+        let swing: Vec<&_> = samples.iter().filter(|x| !x.stance[3]).collect();
+        let (first, last) = (swing.first().unwrap().t, swing.last().unwrap().t);
+        assert!((first - lift.lift_start).abs() < 1e-9, "{law:?}: lifted at {first}");
+        assert_eq!(out.impacts.len(), 1, "{law:?}: one touch-down: {:?}", out.impacts);
+        let impact = &out.impacts[0];
+        assert!(
+            impact.foot == 3 && impact.time > lift.lower_start && impact.time < last + 0.002,
+            "{impact:?}"
+        );
+        assert!(samples.iter().all(|x| x.stance[..3] == [true; 3]), "{law:?}: the other feet stayed down");
+        // Held up: within 1 cm of the target height (and it was really up there).
+        for x in
+            samples.iter().filter(|x| x.t > lift.lift_start + lift.lift_duration && x.t < lift.lower_start)
+        {
+            let (z, target) = (x.feet[3][2], x.swing_target[3][2]);
+            assert!((z - target).abs() < 0.01, "{law:?} t {}: RF at {z} m, target {target} m", x.t);
+            assert!(z > 0.07, "{law:?} t {}: RF only {z} m up", x.t);
+        }
+        // No true-force cone violation on a stance foot, ever (the lift and the push included).
+        assert!(out.violations.is_empty(), "{law:?}: {:?}", out.violations);
+        // The stance feet did not move: held where they stood.
+        let (first_feet, moved) = (samples[0].feet, samples.iter().map(|x| x.feet));
+        for feet in moved {
+            for leg in 0..3 {
+                let d = (0..3).map(|k| (feet[leg][k] - first_feet[leg][k]).powi(2)).sum::<f64>().sqrt();
+                assert!(d < 1e-3, "{law:?}: stance foot {leg} moved {d} m");
+            }
+        }
+        // Every tick balanced: positive edge moments about the support edges, knees bent.
+        for x in samples {
+            assert!(x.min_edge_moment() > 0.0, "{law:?} t {}: edge moment {}", x.t, x.min_edge_moment());
+            assert!(x.knee_bend.iter().all(|&b| b > 0.1), "{law:?} t {}: knees {:?}", x.t, x.knee_bend);
+        }
+        // Settled: within 1 cm and 0.01 rad of the target from 2 s after the push to the end.
+        let push_end = s.push.as_ref().map(|p| p.start + p.duration).unwrap();
+        for x in samples.iter().filter(|x| x.t >= push_end + 2.0) {
+            for i in 0..6 {
+                let band = if i < 3 { 0.01 } else { 0.01 };
+                let e = x.q[i] - x.base_desired[i];
+                assert!(e.abs() <= band, "{law:?} t {}: base coordinate {i} off by {e}", x.t);
+            }
+        }
+        assert!(samples.last().unwrap().stance == [true; 4], "{law:?}: four feet down at the end");
+    }
+}
+
+/// A state standing on the paper robot's feet, for the refusals below.
+fn standing_input() -> TickInput {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let mut q = robot.stance_q([0.0; 6]);
+    let mut feet = [[0.0; 3]; 4];
+    Generated.feet(&q, &FLAT_GROUND, &mut feet);
+    q[2] = -feet.iter().map(|f| f[2]).sum::<f64>() / 4.0;
+    TickInput {
+        q,
+        qd: [0.0; 18],
+        base_desired: std::array::from_fn(|i| q[i]),
+        contact_frames: [Matrix3::identity(); 4],
+        ..TickInput::default()
+    }
+}
+
+fn controller(law: TorqueLaw) -> Controller<Generated> {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let settings = scenario(law).controller_settings(&robot).expect("settings");
+    Controller::new(settings, Generated, [0.5; 12])
+}
+
+#[test]
+fn two_feet_and_bad_swing_targets_are_refused_with_finite_torques() {
+    let limits = pushrec_control::torque_limits(&pushrec_generated::built_robot().unwrap()).unwrap();
+    for law in [TorqueLaw::Paper, TorqueLaw::Optimal] {
+        let mut c = controller(law);
+        let mut diagonal = standing_input();
+        diagonal.stance = "13".parse().unwrap();
+        let out = c.tick(&diagonal);
+        assert_eq!(
+            out.diagnostics.error,
+            Some(TickError::TwoFootStance { feet: [true, false, true, false] })
+        );
+        assert_eq!(out.diagnostics.fallback, Fallback::SafeTorques);
+        let message = out.diagnostics.error.unwrap().to_string();
+        assert!(message.contains("stance set 13") && message.contains("three or four"), "{message}");
+        let mut nan = standing_input();
+        nan.stance = "123".parse().unwrap();
+        nan.swing_targets[3] = SwingTarget { position: [0.3, -0.2, f64::NAN], ..SwingTarget::default() };
+        let out = c.tick(&nan);
+        assert_eq!(out.diagnostics.error, Some(TickError::NonFiniteSwingTarget { leg: 3 }));
+        // A target far out of reach is not refused tick by tick: the reach rows keep the knee bent.
+        let mut far = standing_input();
+        far.stance = "123".parse().unwrap();
+        far.swing_targets[3] = SwingTarget { position: [5.0, -5.0, -3.0], ..SwingTarget::default() };
+        let out = c.tick(&far);
+        assert!(out.diagnostics.error.is_none(), "{:?}", out.diagnostics.error);
+        for (t, l) in out.tau.iter().zip(&limits) {
+            assert!(t.is_finite() && t.abs() <= *l);
+        }
+    }
+    assert!(StanceSet::new([true, false, false, false]).is_err(), "fewer than two feet is not a stance set");
+}
+
+#[test]
+fn scenario_lifts_that_cannot_be_done_are_refused_by_name() {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let too_high = LIFT_LEG.replace("height = 0.08", "height = 0.45");
+    let s = Scenario::parse(&too_high).expect("parses: the reach is the robot's");
+    match simulate(&s, &robot, &mut |_| {}) {
+        Err(RunError::Lift(m)) => assert!(m.contains("RF") && m.contains("closer than the leg folds"), "{m}"),
+        other => panic!("expected a reach error, got {:?}", other.map(|o| o.ended_early)),
+    }
+    let bad_leg = LIFT_LEG.replace("leg = \"RF\"", "leg = \"XF\"");
+    let e = Scenario::parse(&bad_leg).unwrap_err();
+    assert!(e.message.contains("lift.leg") && e.message.contains("XF"), "{}", e.message);
+    let out_of_order = LIFT_LEG.replace("lower_start = 3.0", "lower_start = 1.4");
+    let e = Scenario::parse(&out_of_order).unwrap_err();
+    assert!(e.message.contains("lower_start"), "{}", e.message);
+}
