@@ -25,7 +25,7 @@ import xml.etree.ElementTree as ET
 import casadi as ca
 import numpy as np
 
-from robot_toml import EDGES, GRAVITY, KERNEL_SHAPES, Robot
+from robot_toml import EDGES, GRAVITY, KERNEL_SHAPES, Robot, beta_columns, stance_edges, stance_mask
 
 KERNELS = tuple(KERNEL_SHAPES)
 
@@ -227,19 +227,39 @@ def stance_terms(J: ca.SX, Jdot_qd: ca.SX):
     return ca.vertcat(*S_rows), ca.vertcat(*c_rows)
 
 
-def edge_moments(feet, segs, q, qd, qdd):
-    """M_e for edges 41, 34, 23, 12 (paper Eq. 26, rotational terms left out)."""
+def edge_moments(feet, segs, q, qd, qdd, edges=EDGES):
+    """M_e for ``edges`` (default 41, 34, 23, 12; paper Eq. 26, rotational terms
+    left out), summed over every segment."""
     g = ca.SX(np.array(GRAVITY))
     terms = []
     for m, pc in segs:
         a = ca.jacobian(pc, q) @ qdd + ca.jtimes(ca.jtimes(pc, q, qd), q, qd)
         terms.append((pc, m * (g - a)))
     out = []
-    for i, j in EDGES:
+    for i, j in edges:
         P_i, P_j = feet[3 * i - 3:3 * i], feet[3 * j - 3:3 * j]
         e = (P_i - P_j) / ca.norm_2(P_i - P_j)
         out.append(ca.dot(e, sum(ca.cross(pc - P_j, f) for pc, f in terms)))
     return ca.vertcat(*out)
+
+
+def contact_kinematics(robot: Robot, poses, q, qd, normals):
+    """Symbolic contact points (12), J (12 x 18) and Jdot_qd (12) of the four
+    feet; a ball foot's contact point is ``p - r n`` and ``J qd`` the velocity
+    of the shank's material point there."""
+    feet, contact_vel = [], []
+    for i, (name, r) in enumerate(zip(robot.foot_names, robot.foot_radii)):
+        p, R = poses[name]
+        n = normals[3 * i:3 * i + 3]
+        v = ca.jtimes(p, q, qd)
+        if r:
+            w = vee(ca.reshape(ca.jtimes(ca.reshape(R, 9, 1), q, qd), 3, 3) @ R.T)
+            p, v = p - r * n, v + ca.cross(w, -r * n)
+        feet.append(p)
+        contact_vel.append(v)
+    feet, contact_vel = ca.vertcat(*feet), ca.vertcat(*contact_vel)
+    J = ca.jacobian(contact_vel, qd)
+    return feet, J, ca.jtimes(J @ qd, q, qd)
 
 
 def build_function(robot: Robot) -> ca.Function:
@@ -256,19 +276,7 @@ def build_function(robot: Robot) -> ca.Function:
     V = ca.jtimes(M @ qd, q, qd) - ca.gradient(T, q)
     G = ca.gradient(U, q)
     normals = ca.SX.sym("normals", 12)
-    feet, contact_vel = [], []
-    for i, (name, r) in enumerate(zip(robot.foot_names, robot.foot_radii)):
-        p, R = poses[name]
-        n = normals[3 * i:3 * i + 3]
-        v = ca.jtimes(p, q, qd)
-        if r:
-            w = vee(ca.reshape(ca.jtimes(ca.reshape(R, 9, 1), q, qd), 3, 3) @ R.T)
-            p, v = p - r * n, v + ca.cross(w, -r * n)
-        feet.append(p)
-        contact_vel.append(v)
-    feet, contact_vel = ca.vertcat(*feet), ca.vertcat(*contact_vel)
-    J = ca.jacobian(contact_vel, qd)
-    Jdot_qd = ca.jtimes(J @ qd, q, qd)
+    feet, J, Jdot_qd = contact_kinematics(robot, poses, q, qd, normals)
     S, c = stance_terms(J, Jdot_qd)
     Me = edge_moments(feet, segments(urdf, poses, body_of), q, qd, S @ beta_dd + c)
     L1 = ca.jacobian(Me, beta_dd)
@@ -276,6 +284,63 @@ def build_function(robot: Robot) -> ca.Function:
     outputs = [M, V, G, J, Jdot_qd, feet, S, L1, L2]
     return ca.Function(f"kernels_{robot.name}", [q, qd, normals], outputs, ["q", "qd", "normals"],
                        list(KERNELS))
+
+
+def stance_set_terms(J: ca.SX, Jdot_qd: ca.SX, stance: str):
+    """Symbolic S_P (18 x dim beta) and c_P of a stance set (conventions, *Stance
+    sets*), solved from the stance feet's constraint ``J_i qdd + Jdot_qd_i = 0``
+    for each stance leg's joints with every other coordinate in beta (the swing
+    legs' columns of J_i enter as derived, not assumed zero); a swing leg's rows
+    are the identity on its entries of beta."""
+    cols = beta_columns(stance)
+    S, c = ca.SX.zeros(18, len(cols)), ca.SX.zeros(18, 1)
+    for b, v in enumerate(cols):
+        S[v, b] = 1
+    for i, down in enumerate(stance_mask(stance)):
+        if down:
+            rows, own = slice(3 * i, 3 * i + 3), slice(6 + 3 * i, 9 + 3 * i)
+            J_L_inv = inv3(J[rows, own])
+            S[own, :] = -J_L_inv @ J[rows, cols]
+            c[own] = -J_L_inv @ Jdot_qd[rows]
+    return S, c
+
+
+def build_stance_functions(robot: Robot, stances) -> dict[str, ca.Function]:
+    """For each stance set (e.g. ``"123"``): a CasADi Function (q, qd, normals)
+    -> S, c, L1, L2, with ``L1 = dM_e/d beta_dd`` and ``L2 = M_e(beta_dd = 0)``
+    of the set's support edges, the moments summed over every segment (swing
+    legs included, their accelerations from qdd = S beta_dd + c)."""
+    urdf = Urdf(robot.urdf_path)
+    dof = {name: 6 + k for k, name in enumerate(robot.joint_names)}
+    q, qd, normals = ca.SX.sym("q", 18), ca.SX.sym("qd", 18), ca.SX.sym("normals", 12)
+    poses, body_of = link_poses(urdf, q, dof)
+    feet, J, Jdot_qd = contact_kinematics(robot, poses, q, qd, normals)
+    segs = segments(urdf, poses, body_of)
+    out = {}
+    for stance in stances:
+        S, c = stance_set_terms(J, Jdot_qd, stance)
+        beta_dd = ca.SX.sym("beta_dd", S.shape[1])
+        Me = edge_moments(feet, segs, q, qd, S @ beta_dd + c, stance_edges(stance))
+        L1 = ca.jacobian(Me, beta_dd)
+        L2 = ca.substitute(Me, beta_dd, ca.SX.zeros(S.shape[1]))
+        out[stance] = ca.Function(f"stance_{robot.name}_{stance}", [q, qd, normals],
+                                  [S, c, L1, L2], ["q", "qd", "normals"], ["S", "c", "L1", "L2"])
+    return out
+
+
+def evaluate_batch(function: ca.Function, Q: np.ndarray, QD: np.ndarray,
+                   normals: np.ndarray) -> dict[str, np.ndarray]:
+    """``function`` (q, qd, normals) -> matrices, over N states: each output as
+    an (N, rows, cols) array, vectors (one column) as (N, rows)."""
+    n = len(Q)
+    results = function.map(n)(Q.T, QD.T, np.asarray(normals).reshape(n, 12).T)
+    results = results if isinstance(results, (list, tuple)) else [results]
+    out = {}
+    for k, value in enumerate(results):
+        rows, cols = function.size_out(k)
+        value = np.array(value).reshape(rows, n, cols).transpose(1, 0, 2)
+        out[function.name_out(k)] = value[:, :, 0] if cols == 1 else value
+    return out
 
 
 class CasadiModel:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from robot_toml import EDGES, GRAVITY, Robot
+from robot_toml import EDGES, GRAVITY, Robot, beta_columns, stance_mask
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -137,15 +137,32 @@ def stance_map(J_feet: np.ndarray, Jdot_qd_feet: np.ndarray) -> tuple[np.ndarray
     return S, c
 
 
-def stability_rows(feet, J_feet, Jdot_qd_feet, masses, p_com, J_com, Jdot_qd_com):
-    """S, L1 (4x6) and L2 (4) from foot and segment-CoM kinematics (numpy)."""
-    S, c = stance_map(J_feet, Jdot_qd_feet)
+def stance_set_map(J_feet: np.ndarray, Jdot_qd_feet: np.ndarray,
+                   stance: str) -> tuple[np.ndarray, np.ndarray]:
+    """S_P (18 x dim beta) and c_P of a stance set (e.g. ``"123"``): each stance
+    leg's joints solved from ``J_i qdd + Jdot_qd_i = 0`` with the rest of qdd in
+    beta, a swing leg's rows the identity on its entries of beta."""
+    cols = beta_columns(stance)
+    S, c = np.zeros((18, len(cols))), np.zeros(18)
+    S[cols, np.arange(len(cols))] = 1.0
+    for i, down in enumerate(stance_mask(stance)):
+        if down:
+            own = slice(6 + 3 * i, 9 + 3 * i)
+            J_L = J_feet[i][:, own]
+            S[own] = -np.linalg.solve(J_L, J_feet[i][:, cols])
+            c[own] = -np.linalg.solve(J_L, Jdot_qd_feet[i])
+    return S, c
+
+
+def edge_rows(feet, S, c, masses, p_com, J_com, Jdot_qd_com, edges=EDGES):
+    """L1 (edges x dim beta) and L2 of the edge moments for qdd = S beta_dd + c,
+    summed over the segments (numpy)."""
     g = np.array(GRAVITY)
     # CoM acceleration a_k = A_k beta_dd + b_k.
-    A = J_com @ S                                    # (K, 3, 6)
+    A = J_com @ S                                    # (K, 3, dim beta)
     b = J_com @ c + Jdot_qd_com                      # (K, 3)
-    L1, L2 = np.zeros((4, 6)), np.zeros(4)
-    for row, (i, j) in enumerate(EDGES):
+    L1, L2 = np.zeros((len(edges), S.shape[1])), np.zeros(len(edges))
+    for row, (i, j) in enumerate(edges):
         P_i, P_j = feet[i - 1], feet[j - 1]
         e = (P_i - P_j) / np.linalg.norm(P_i - P_j)
         r = p_com - P_j                              # (K, 3)
@@ -153,4 +170,11 @@ def stability_rows(feet, J_feet, Jdot_qd_feet, masses, p_com, J_com, Jdot_qd_com
         w = np.cross(e, r) * masses[:, None]         # (K, 3)
         L1[row] = -np.einsum("ka,kab->b", w, A)
         L2[row] = np.einsum("ka,ka->", w, g - b)
+    return L1, L2
+
+
+def stability_rows(feet, J_feet, Jdot_qd_feet, masses, p_com, J_com, Jdot_qd_com):
+    """S, L1 (4x6) and L2 (4) from foot and segment-CoM kinematics (numpy)."""
+    S, c = stance_map(J_feet, Jdot_qd_feet)
+    L1, L2 = edge_rows(feet, S, c, masses, p_com, J_com, Jdot_qd_com)
     return {"S": S, "L1": L1, "L2": L2}

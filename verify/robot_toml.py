@@ -26,11 +26,33 @@ LEG_NAMES = ("LF", "LH", "RH", "RF")
 # Support edges (i, j) in output order 41, 34, 23, 12; legs numbered 1..4.
 EDGES = ((4, 1), (3, 4), (2, 3), (1, 2))
 GRAVITY = (0.0, 0.0, -9.81)
+# Stance sets (conventions, "Stance sets"): legs on the ground in cycle order.
+STANCE_SETS = ("1234", "123", "124", "134", "234", "13", "24", "12", "14", "23", "34")
 # Kernel name -> shape for an 18-DoF robot (4 legs x 3 joints).
 KERNEL_SHAPES = {
     "M": (18, 18), "V": (18,), "G": (18,), "J": (12, 18), "Jdot_qd": (12,),
     "feet": (12,), "S": (18, 6), "L1": (4, 6), "L2": (4,),
 }
+
+
+def stance_mask(stance: str) -> tuple[bool, bool, bool, bool]:
+    """``"123"`` -> ``(True, True, True, False)`` (leg order LF, LH, RH, RF)."""
+    return tuple(str(leg) in stance for leg in range(1, 5))
+
+
+def stance_edges(stance: str) -> tuple[tuple[int, int], ...]:
+    """Support edges (i, j) of a stance set, legs 1..4, in the conventions'
+    output order (s_m s_1), (s_{m-1} s_m), ..., (s_1 s_2); two feet give the
+    segment both ways, (s_2 s_1), (s_1 s_2)."""
+    s = sorted(int(c) for c in stance)
+    m = len(s)
+    return tuple((s[(m - 1 - e) % m], s[(m - e) % m]) for e in range(m))
+
+
+def beta_columns(stance: str) -> list[int]:
+    """Coordinates making up beta: the base (0..5), then each swing leg's joints."""
+    mask = stance_mask(stance)
+    return list(range(6)) + [6 + 3 * l + a for l in range(4) if not mask[l] for a in range(3)]
 
 
 @dataclasses.dataclass(frozen=True)
