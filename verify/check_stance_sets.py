@@ -4,8 +4,9 @@ Pinocchio, CasADi and the whole-body Newton-Euler equations.
 
 For every robot and stance set (conventions, *Stance sets*: 1234, 123, 124, 134,
 234, the diagonals 13 and 24, and the adjacent pairs 12, 14, 23, 34) on random
-states (``check_kernels.draw_states``, seeded, near-singular legs redrawn; ball
-feet get random ground normals), the binary's answer to a line with
+states (``check_kernels.draw_states``, seeded, keeping only states whose legs'
+Jacobians have condition numbers <= 100; ball feet get random ground normals),
+the binary's answer to a line with
 ``"stance": [4 booleans]`` (``pushrec kernels`` and ``--generic``) is compared
 with:
 
@@ -33,6 +34,7 @@ with:
   inertias at that q̈. Also ``S_P β̈ + c_P = q̈`` (the stance feet stay put).
   Two feet down: both forces lie on the segment, so the two opposite "edges"
   carry the rotational term about the segment line alone and ``M_21 = −M_12``.
+* Four feet: the answer with ``"stance"`` equals the one without, bit for bit.
 
 Acceptance: max abs error <= tol * max |entry| of the reference over the sample
 (``check_kernels.Row``), tol 1e-9 for the kernel comparisons, 1e-8 for the
@@ -324,6 +326,14 @@ def check_robot(robot: Robot, n_states: int = DEFAULT_STATES, seed: int = STANCE
             rows += moment_rows(subject, got)
             qdd_rust = np.einsum("nvb,nb->nv", got["S"], beta_kkt) + got["c"]
             rows.append(row(name, subject, "S b + c (KKT)", "KKT qdd", qdd_rust, qdd_kkt, IDENTITY_TOL))
+            if stance == "1234":
+                # Without "stance" the binary answers with the four-foot kernel: the same numbers.
+                try:
+                    plain = ck.run_binary(binary, Q, QD, generic, normals)
+                    rows += [row(name, subject, k, "no stance (bit for bit)", got[k], plain[k], 0.0)
+                             for k in ("S", "L1", "L2")]
+                except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as exc:
+                    rows.append(failed(name, subject, str(exc).splitlines()[0][:160]))
             if len(stance) == 2:
                 m = affine(got, beta_dd)
                 r = row(name, subject, "M_e + M_opposite", "0", m[:, 0] + m[:, 1], np.zeros(1))
@@ -342,7 +352,7 @@ def affine(rows: dict, beta_dd: np.ndarray) -> np.ndarray:
 # Output
 # --------------------------------------------------------------------------
 
-IDENTITIES = ("Newton-Euler", "KKT qdd", "0")
+IDENTITIES = ("Newton-Euler", "KKT qdd", "0", "no stance (bit for bit)")
 
 
 def category(r: StanceRow) -> str:
