@@ -131,6 +131,9 @@ pub struct Lifter {
     phase: LiftPhase,
     /// Time of the touch-down, s.
     touch_down: Option<f64>,
+    /// Whether the contact sensor has reported the foot off the ground since the
+    /// lift (a foot still reported down just after the lift has not landed).
+    left_ground: bool,
 }
 
 impl Lifter {
@@ -160,7 +163,18 @@ impl Lifter {
             from: up,
             to: foot[2] - PRESS_DEPTH,
         };
-        Ok(Lifter { plan, base, shift, back, foot, rise, lower, phase: LiftPhase::Before, touch_down: None })
+        Ok(Lifter {
+            plan,
+            base,
+            shift,
+            back,
+            foot,
+            rise,
+            lower,
+            phase: LiftPhase::Before,
+            touch_down: None,
+            left_ground: false,
+        })
     }
 
     /// The plan.
@@ -195,12 +209,13 @@ impl Lifter {
         let leg = self.plan.leg;
         self.phase = match self.phase {
             LiftPhase::Before if t >= self.plan.lift_start => LiftPhase::Swing,
-            LiftPhase::Swing if in_contact[leg] && t > self.plan.lift_start => {
+            LiftPhase::Swing if in_contact[leg] && self.left_ground => {
                 self.touch_down = Some(t);
                 LiftPhase::After
             }
             phase => phase,
         };
+        self.left_ground |= self.phase == LiftPhase::Swing && !in_contact[leg];
         let mut feet = [true; 4];
         feet[leg] = self.phase != LiftPhase::Swing;
         let stance = StanceSet::new(feet).expect("three or four feet");
@@ -253,6 +268,7 @@ mod tests {
         assert!((shifted[0] - 0.5 * (-0.25 / 3.0)).abs() < 1e-12 && (shifted[1] - 0.5 * 0.06).abs() < 1e-12);
         let lifted = lifter.tick(1.3, &down);
         assert_eq!(lifted.stance.to_string(), "123");
+        assert_eq!(lifter.tick(1.301, &down).stance.to_string(), "123", "still reported down: not landed");
         let held = lifter.tick(2.0, &up);
         assert!((held.swing_targets[3].position[2] - 0.08).abs() < 1e-12);
         assert_eq!(lifter.tick(3.2, &up).stance.to_string(), "123");

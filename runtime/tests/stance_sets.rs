@@ -150,3 +150,62 @@ fn scenario_lifts_that_cannot_be_done_are_refused_by_name() {
     let e = Scenario::parse(&out_of_order).unwrap_err();
     assert!(e.message.contains("lower_start"), "{}", e.message);
 }
+
+/// `serve` with stance sets: a line's own stance set and swing target, a two-foot line
+/// refused by name, and a `[lift]` scenario whose lift decides from `t` and `contact`.
+#[test]
+fn serve_takes_stance_sets_and_runs_a_scenarios_lift() {
+    use serde_json::Value;
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let s = scenario(TorqueLaw::Paper);
+    let (mut controller, frames) = pushrec::serve::scenario_controller(&s, &robot).expect("controller");
+    let start = standing_input();
+    let state = |extra: &str, t: f64| {
+        format!(r#"{{"t": {t}, "q": {:?}, "qd": {:?}{extra}}}"#, start.q.to_vec(), start.qd.to_vec())
+    };
+    let mut feet = [[0.0; 3]; 4];
+    Generated.feet(&start.q, &FLAT_GROUND, &mut feet);
+    let mut target = [0.0; 12];
+    target[9..].copy_from_slice(&[feet[3][0], feet[3][1], feet[3][2] + 0.05]);
+    let lines = [
+        state(
+            &format!(r#", "stance": [true, true, true, false], "swing_target": {:?}"#, target.to_vec()),
+            0.0,
+        ),
+        state(r#", "stance": [true, false, true, false]"#, 0.0),
+    ]
+    .join("\n");
+    let mut out = Vec::new();
+    pushrec::serve::serve(&mut controller, frames, lines.as_bytes(), &mut out).expect("serve");
+    let answers: Vec<Value> = out
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .map(|l| serde_json::from_slice(l).unwrap())
+        .collect();
+    assert_eq!(answers[0]["ok"], true, "{}", answers[0]);
+    assert_eq!(answers[0]["stance"], "123");
+    assert_eq!(answers[0]["support_edges"], serde_json::json!(["31", "23", "12"]));
+    assert_eq!(answers[1]["ok"], false);
+    assert!(answers[1]["error"].as_str().unwrap().contains("stance set 13"), "{}", answers[1]);
+    // The scenario's lift: four feet before the lift, RF up after it, four again once RF is in contact.
+    let plan = s.lift.as_ref().unwrap().plan().unwrap();
+    let (mut controller, frames) = pushrec::serve::scenario_controller(&s, &robot).expect("controller");
+    let down = r#", "contact": [true, true, true, true]"#;
+    let up = r#", "contact": [true, true, true, false]"#;
+    let lines = [
+        state(down, 0.0),
+        state(down, plan.lift_start + 0.1),
+        state(up, 2.0),
+        state(down, plan.lower_start + 0.3),
+    ]
+    .join("\n");
+    let mut out = Vec::new();
+    pushrec::serve::serve_with_lift(&mut controller, frames, Some(plan), lines.as_bytes(), &mut out)
+        .expect("serve");
+    let stances: Vec<String> = out
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .map(|l| serde_json::from_slice::<Value>(l).unwrap()["stance"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(stances, ["1234", "123", "123", "1234"]);
+}
