@@ -69,10 +69,10 @@ fn lift_leg_lifts_holds_is_pushed_puts_down_and_settles_with_every_law() {
         // Settled: within 1 cm and 0.01 rad of the target from 2 s after the push to the end.
         let push_end = s.push.as_ref().map(|p| p.start + p.duration).unwrap();
         for x in samples.iter().filter(|x| x.t >= push_end + 2.0) {
+            // 1 cm on x, y, z and 0.01 rad on roll, pitch, yaw.
             for i in 0..6 {
-                let band = if i < 3 { 0.01 } else { 0.01 };
                 let e = x.q[i] - x.base_desired[i];
-                assert!(e.abs() <= band, "{law:?} t {}: base coordinate {i} off by {e}", x.t);
+                assert!(e.abs() <= 0.01, "{law:?} t {}: base coordinate {i} off by {e}", x.t);
             }
         }
         assert!(samples.last().unwrap().stance == [true; 4], "{law:?}: four feet down at the end");
