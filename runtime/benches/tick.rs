@@ -3,7 +3,8 @@
 //! heap allocations per tick, and the split into kernels, assembly and QP
 //! (the QP's p99 too: its iterations depend on the state, so it sets the tail).
 //! The dense backend also runs without the reach rows (`control.reach_rows =
-//! false`) on the same states, so the rows' cost is read side by side.
+//! false`) on the same states, so the rows' cost is read side by side; and
+//! the states of a `lift_leg` run give three feet down beside four.
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
@@ -96,6 +97,34 @@ fn kernels_median(inputs: &[TickInput]) -> f64 {
     percentile(&t, 0.5)
 }
 
+/// Three feet down beside four: the states of one `lift_leg` run split by
+/// stance set, each part cycled through its own controller (dense backend,
+/// reach rows on), every law.
+fn stance_sets(robot: &pushrec_codegen::Robot, md: &mut String) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/lift_leg.toml");
+    let base = Scenario::load(std::path::Path::new(path)).expect("lift_leg");
+    let _ = writeln!(md, "\n## Three feet down beside four\n");
+    let _ = writeln!(md, "The states of one `lift_leg` run (RF up from 1.3 s to its touch-down; pushed on three feet), split by stance set, dense backend, reach rows on, {TICKS} ticks each.\n");
+    let _ = writeln!(md, "| law | feet down | states | p50 | p99 | p99 of fastest | max | allocations / tick | QP (median) | QP (p99) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let mut s = base.clone();
+        s.control.torque_law = law;
+        let inputs = recorded(&s);
+        for feet in [4, 3] {
+            let part: Vec<TickInput> = inputs.iter().filter(|i| i.stance.count() == feet).cloned().collect();
+            let mut c = Controller::new(s.controller_settings(robot).expect("limits"), Generated, [0.0; 12]);
+            let ([p50, p99, max, fastest99], allocations, [qp, qp99]) = measure(&mut c, &part);
+            let line = format!(
+                "| {law:?} | {feet} | {} | {p50:.2} | {p99:.2} | {fastest99:.2} | {max:.1} | {allocations:.2} | {qp:.2} | {qp99:.2} |",
+                part.len()
+            );
+            println!("{line}");
+            let _ = writeln!(md, "{line}");
+        }
+    }
+}
+
 fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
     let base = Scenario::load(std::path::Path::new(path)).expect("case A");
@@ -123,6 +152,7 @@ fn main() {
             let _ = writeln!(md, "{line}");
         }
     }
+    stance_sets(&robot, &mut md);
     let out = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/tick.md");
     if let Err(e) = std::fs::write(out, md) {
         eprintln!("cannot write {out}: {e}");

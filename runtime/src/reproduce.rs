@@ -64,6 +64,7 @@ pub fn reproduce(scenarios: &Path, out: &Path, robot: &Robot) -> Result<PathBuf,
         }
     }
     studies(&mut md, scenarios, robot, out, &case_a)?;
+    lift_leg(&mut md, scenarios, robot, out)?;
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| ReproduceError::Io(path.display().to_string(), e))?;
     Ok(path)
@@ -614,4 +615,59 @@ fn fig8_findings(md: &mut String, robot: &Robot, limits: &[Limit; 3]) {
         "\nWith this margin the stability rows bind (without them the robot survives {:.1} N); {verdict}. The legs carry {leg_share:.0}% of the mass, which the full model's edge moments include and the point mass at the base origin does not.",
         none.max_force
     );
+}
+
+/// The stance-set scenario: `lift_leg` with the three laws (dense), side by side.
+fn lift_leg(md: &mut String, scenarios: &Path, robot: &Robot, out: &Path) -> Result<(), ReproduceError> {
+    let base = Scenario::load(&scenarios.join("lift_leg.toml"))?;
+    let mut entries = Vec::new();
+    for law in LAWS {
+        let mut s = base.clone();
+        s.control.torque_law = law;
+        let dir = out.join(&s.name).join(format!("{}_dense", name(law)));
+        entries.push(Entry { law, backend: Backend::Dense, run: run_one(&s, robot, &dir)?, dir });
+    }
+    let _ = writeln!(md, "## Three feet on the ground: {}\n", base.description);
+    let _ = writeln!(
+        md,
+        "The paper's constraint elimination for P stance legs (Sec. 2): with RF in the air β is the base and RF's three joints (9 entries), the QP keeps the triangle's three edges, the stance feet's friction rows and all twelve torque rows, and RF tracks its target in the cost. The simulator frees RF at the lift and stops it in a plastic impact when it meets the ground.\n"
+    );
+    let _ = writeln!(md, "| law | RF in the air (s) | touch-down impulse (N·s) | RF height error held up (mm) | least edge moment (N·m, support) | cone violations, stance feet | peak friction use \\|f_t\\|/f_n (μ {:.2}) | base error from 2 s after the push (mm, rad) | QP time p99 (µs) |", base.terrain.mu);
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let push_end = base.push.as_ref().map_or(0.0, |p| p.start + p.duration);
+    for e in &entries {
+        let (m, samples) = (&e.run.metrics, &e.run.output.samples);
+        let swing: Vec<f64> = samples.iter().filter(|x| !x.stance_set().is_all()).map(|x| x.t).collect();
+        let feet = m.feet.as_ref();
+        let impulse = feet.and_then(|f| f.impacts.first()).map_or("none".into(), |i| {
+            format!("{:.3} at {:.3} s", i.impulse.iter().map(|v| v * v).sum::<f64>().sqrt(), i.t)
+        });
+        let held = feet.and_then(|f| f.held_height_error).map_or("—".into(), |h| format!("{:.2}", 1e3 * h));
+        let settled = samples.iter().filter(|x| x.t >= push_end + 2.0);
+        let (position, angle) = settled.fold((0.0f64, 0.0f64), |(p, a), x| {
+            let e = |i: usize| (x.q[i] - x.base_desired[i]).abs();
+            (p.max(e(0)).max(e(1)).max(e(2)), a.max(e(3)).max(e(4)).max(e(5)))
+        });
+        let violations: usize = m.cone_true.iter().map(|c| c.violations).sum();
+        let friction = samples.iter().map(report::friction_use).fold(0.0, f64::max);
+        let _ = writeln!(
+            md,
+            "| {} | {:.3}–{:.3} | {impulse} | {held} | {:.1} ({}, edge {}) | {violations} | {friction:.3} | {:.2}, {:.4} | {:.1} |",
+            name(e.law),
+            swing.first().copied().unwrap_or(f64::NAN),
+            swing.last().copied().unwrap_or(f64::NAN),
+            m.stability.min,
+            feet.map_or("1234", |f| f.least_margin_stance.as_str()),
+            m.stability.edge,
+            1e3 * position,
+            angle,
+            m.qp.time_p99_us,
+        );
+    }
+    let runs: Vec<(&str, &[Sample])> =
+        entries.iter().map(|e| (name(e.law), e.run.output.samples.as_slice())).collect();
+    let stem = out.join(&base.name).join("fig_lift");
+    report::plot_lift(&runs, &stem).map_err(OutputError::from)?;
+    let _ = writeln!(md, "\n![lift]({}.png)\n", relative(out, &stem));
+    replays(md, &base, robot, &entries, out)
 }

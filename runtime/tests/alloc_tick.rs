@@ -94,6 +94,37 @@ fn dense_tick_allocates_nothing_for_every_law() {
     }
 }
 
+/// Ticks recorded from `scenarios/lift_leg.toml`: four feet, then three (RF up,
+/// pushed), the touch-down and four again; each stance set's solvers are set up
+/// by `Controller::new`, so switching sets allocates nothing either.
+#[test]
+fn three_foot_ticks_allocate_nothing_for_every_law() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/lift_leg.toml");
+    for law in [TorqueLaw::Paper, TorqueLaw::Consistent, TorqueLaw::Optimal] {
+        let mut s = Scenario::load(std::path::Path::new(path)).expect("lift_leg loads");
+        s.control.torque_law = law;
+        let inputs = recorded_inputs(&s);
+        let three = inputs.iter().filter(|i| i.stance.count() == 3).count();
+        assert!(three > 1000, "{law:?}: only {three} three-foot ticks");
+        let n = allocations_over(&mut controller(&s), &inputs);
+        assert_eq!(n, 0, "{law:?}: {n} allocations over {} ticks, {three} on three feet", inputs.len());
+        // Pushed far harder on three feet: the elastic QP of the triangle, still no allocation.
+        if let Some(p) = &mut s.push {
+            p.force = 800.0;
+        }
+        let inputs = recorded_inputs(&s);
+        let mut c = controller(&s);
+        let elastic = inputs
+            .iter()
+            .filter(|i| i.stance.count() == 3 && c.tick(i).diagnostics.fallback == Fallback::Elastic)
+            .count();
+        assert!(elastic > 0, "{law:?}: the hard push never took the triangle's elastic QP");
+        let n = allocations_over(&mut controller(&s), &inputs);
+        assert_eq!(n, 0, "{law:?}: {n} allocations with {elastic} elastic three-foot ticks");
+    }
+}
+
 #[test]
 fn generated_kernels_allocate_nothing() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());

@@ -10,6 +10,7 @@
 mod csv;
 mod draw;
 mod figures;
+mod lift;
 mod metrics;
 mod overlay;
 mod replay;
@@ -17,6 +18,7 @@ mod snapshots;
 
 pub use csv::{csv_header, feet_header, write_csv, FEET_COLUMNS};
 pub use figures::{write_figures, FIGURE_STEMS};
+pub use lift::{friction_use, lifted_leg, plot_lift};
 pub use metrics::{
     compute_metrics, write_summary, ConeStats, ErrorStats, FeetStats, Interval, KneeStats, Metrics,
     MetricsError, QpStats, RunInfo, StabilityMargin, Summary, Tolerance, TorquePeak, TouchDown,
