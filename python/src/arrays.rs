@@ -105,6 +105,19 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f6
     Ok(out)
 }
 
+/// Reads a float64 array of exactly `shape` (at most 4 axes, `N` numbers in
+/// all) of finite numbers, in place, as [`vector`] does.
+pub fn block<const N: usize>(obj: &Bound<'_, PyAny>, key: &str, shape: &[usize]) -> PyResult<[f64; N]> {
+    let array = float_array(obj, key)?;
+    check_exact_layout(array, key, shape)?;
+    // SAFETY: as in `vector`.
+    let slice = unsafe { array.as_slice() }.map_err(|e| PyValueError::new_err(format!("\"{key}\": {e}")))?;
+    check_finite(slice, key, (shape.len() > 1).then(|| shape[shape.len() - 1]))?;
+    let mut out = [0.0; N];
+    out.copy_from_slice(slice);
+    Ok(out)
+}
+
 /// The caller's float64 array `obj` of exactly `shape`, checked to be
 /// writeable, for [`fill`]. No NumPy borrow is taken: [`fill`] writes it at
 /// once with the GIL held, after every input has been copied out.

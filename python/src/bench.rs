@@ -46,7 +46,7 @@ pub fn _rust_ns_per_call(
             }
         }
         "kernels_batch" => {
-            let mut buffers: [Vec<f64>; 9] =
+            let mut buffers: [Vec<f64>; crate::kernels::OUTPUTS] =
                 std::array::from_fn(|k| vec![0.0; n * KEYS[k].1.iter().product::<usize>()]);
             let (q, qd) = (&q[..n * 18], &qd[..n * 18]);
             // One pass untimed, so the buffers' pages are mapped: the loop alone is timed.

@@ -1,14 +1,17 @@
 //! `Controller`: the controller `serve` runs, one tick per call.
 
-use crate::arrays::{fill, new_array, vector, writable_unborrowed};
+use crate::arrays::{block, fill, new_array, vector, writable_unborrowed};
 use crate::convert::json_to_py;
+use crate::kernels::stance_arg;
 use crate::simulate::load_scenario;
 use nalgebra::Matrix3;
 use numpy::PyArrayDyn;
-use pushrec_control::{Controller, TickInput, TickOutput};
+use pushrec_codegen::stance::StanceSet;
+use pushrec_control::{Controller, SwingTarget, TickInput, TickOutput};
 use pushrec_generated::Generated;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyDictMethods};
 use std::sync::Mutex;
 
 /// Controller(scenario, law=None, backend=None)
@@ -43,18 +46,30 @@ impl PyController {
         Ok(PyController { controller: Mutex::new(controller), frames, target: None })
     }
 
-    /// tick(q, qd, base_desired=None, base_rate_desired=None, out=None) -> (tau, Diagnostics)
+    /// tick(q, qd, base_desired=None, base_rate_desired=None, out=None, stance=None,
+    ///      swing_targets=None, swing_velocities=None, swing_accelerations=None) -> (tau, Diagnostics)
     ///
     /// One control tick. ``q``, ``qd``: float64 arrays (18,), finite, read in
     /// place. ``base_desired``: the target base pose (x, y, z, roll, pitch,
     /// yaw), m and rad; without it the base pose of the first tick is held, as
     /// in ``serve``. ``base_rate_desired``: target base rates (6), default 0.
     /// ``out``: a writeable float64 array (12,) to write the torques into (it
-    /// is returned as ``tau``; no array is created). Returns the joint torques
-    /// (12, N·m, leg order) and the diagnostics, whose fields are converted
-    /// when read. Raises TypeError or ValueError for bad arrays (see the
-    /// module doc), before the controller is touched.
-    #[pyo3(signature = (q, qd, base_desired=None, base_rate_desired=None, out=None))]
+    /// is returned as ``tau``; no array is created). ``stance``: the feet on
+    /// the ground, 4 bools in leg order (LF, LH, RH, RF) or the written set
+    /// (``"123"``), all four by default; a two-foot set is refused by the
+    /// controller (safe torques, ``Diagnostics.error`` says why).
+    /// ``swing_targets``: float64 (4, 3), each swing foot's target contact
+    /// point (world, m; a stance foot's row is ignored), needed when one foot
+    /// is in the air; ``swing_velocities`` (m/s) and ``swing_accelerations``
+    /// (m/s², feed-forward), (4, 3), default 0. Returns the joint torques (12,
+    /// N·m, leg order) and the diagnostics, whose fields are converted when
+    /// read. Raises TypeError or ValueError for bad arrays or a bad
+    /// ``stance`` (see the module doc), before the controller is touched.
+    #[pyo3(signature = (
+        q, qd, base_desired=None, base_rate_desired=None, out=None, stance=None,
+        swing_targets=None, swing_velocities=None, swing_accelerations=None
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -63,6 +78,10 @@ impl PyController {
         base_desired: Option<&Bound<'py, PyAny>>,
         base_rate_desired: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
+        stance: Option<&Bound<'py, PyAny>>,
+        swing_targets: Option<&Bound<'py, PyAny>>,
+        swing_velocities: Option<&Bound<'py, PyAny>>,
+        swing_accelerations: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, PyDiagnostics)> {
         let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
         let desired = match base_desired {
@@ -73,6 +92,8 @@ impl PyController {
             Some(b) => vector::<6>(b, "base_rate_desired")?,
             None => [0.0; 6],
         };
+        let stance = stance.map(stance_arg).transpose()?.unwrap_or_default();
+        let swing = swing_arg(stance, swing_targets, swing_velocities, swing_accelerations)?;
         let out_array = out.map(|o| writable_unborrowed(o, "out", &[12])).transpose()?;
         self.target.get_or_insert(desired);
         let input = TickInput {
@@ -81,7 +102,8 @@ impl PyController {
             base_desired: desired,
             base_rate_desired: rate,
             contact_frames: self.frames,
-            ..TickInput::default()
+            stance,
+            swing_targets: swing,
         };
         let result = self
             .controller
@@ -126,6 +148,48 @@ impl PyController {
     }
 }
 
+/// The swing targets of `tick`: positions needed when one foot is in the air
+/// (a two-foot set is left to the controller, which refuses it), velocities
+/// and accelerations 0 by default; each (4, 3), leg order.
+fn swing_arg(
+    stance: StanceSet,
+    positions: Option<&Bound<'_, PyAny>>,
+    velocities: Option<&Bound<'_, PyAny>>,
+    accelerations: Option<&Bound<'_, PyAny>>,
+) -> PyResult<[SwingTarget; 4]> {
+    let read = |obj: Option<&Bound<'_, PyAny>>, key: &str| -> PyResult<[f64; 12]> {
+        obj.map_or(Ok([0.0; 12]), |o| block::<12>(o, key, &[4, 3]))
+    };
+    if positions.is_none() && stance.count() == 3 {
+        return Err(PyValueError::new_err(format!(
+            "\"swing_targets\" (4, 3) is needed when a foot is in the air (stance {stance})"
+        )));
+    }
+    let (p, v, a) = (
+        read(positions, "swing_targets")?,
+        read(velocities, "swing_velocities")?,
+        read(accelerations, "swing_accelerations")?,
+    );
+    let row = |flat: &[f64; 12], leg: usize| [flat[3 * leg], flat[3 * leg + 1], flat[3 * leg + 2]];
+    Ok(std::array::from_fn(|leg| SwingTarget {
+        position: row(&p, leg),
+        velocity: row(&v, leg),
+        acceleration: row(&a, leg),
+    }))
+}
+
+/// The support edges of the tick's stance set as written (`"31"`: from foot 1 to foot 3).
+fn support_edges(set: StanceSet) -> Vec<String> {
+    let (edges, count) = set.edges();
+    edges[..count].iter().map(|(i, j)| format!("{}{}", i + 1, j + 1)).collect()
+}
+
+/// The smallest moment about a support edge of the tick, N·m.
+fn min_support_moment(out: &TickOutput) -> f64 {
+    let d = &out.diagnostics;
+    d.edge_moments[..d.stance.edges().1].iter().copied().fold(f64::INFINITY, f64::min)
+}
+
 /// What one tick did. Attributes are read from the tick's output;
 /// ``to_dict()`` gives every field as ``serve`` answers it.
 #[pyclass(name = "Diagnostics", module = "pushrec", frozen)]
@@ -153,16 +217,29 @@ impl PyDiagnostics {
         new_array(py, &[4, 3], self.out.diagnostics.forces_predicted.as_flattened())
     }
 
-    /// Edge moments L¹β̈ + L² (4, N·m, edges 41, 34, 23, 12).
+    /// Edge moments L¹β̈ + L² (4, N·m): the stance set's support edges in the
+    /// order of ``support_edges`` (41, 34, 23, 12 with four feet), unused entries 0.
     #[getter]
     fn edge_moments<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         new_array(py, &[4], &self.out.diagnostics.edge_moments)
     }
 
-    /// The smallest edge moment, N·m.
+    /// The smallest moment about a support edge, N·m.
     #[getter]
     fn min_edge_moment(&self) -> f64 {
-        self.out.diagnostics.edge_moments.iter().copied().fold(f64::INFINITY, f64::min)
+        min_support_moment(&self.out)
+    }
+
+    /// The tick's stance set, the legs on the ground in cycle order ("1234", "123", ...).
+    #[getter]
+    fn stance(&self) -> String {
+        self.out.diagnostics.stance.to_string()
+    }
+
+    /// The stance set's support edges, the order of ``edge_moments`` ("31": from foot 1 to foot 3).
+    #[getter]
+    fn support_edges(&self) -> Vec<String> {
+        support_edges(self.out.diagnostics.stance)
     }
 
     /// Least singular value of each leg's 3×3 foot Jacobian (4, m/rad, leg
@@ -202,15 +279,24 @@ impl PyDiagnostics {
         self.out.diagnostics.qp_time_ns
     }
 
-    /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau`` and every diagnostic).
+    /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau`` and every
+    /// diagnostic), with ``stance`` and ``support_edges``; ``min_edge_moment`` is over
+    /// the support edges (with four feet, all of ``edge_moments``, as ``serve``).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &pushrec::serve::response(&self.out))
+        let dict = json_to_py(py, &pushrec::serve::response(&self.out))?;
+        if let Ok(d) = dict.cast::<PyDict>() {
+            d.set_item("stance", self.stance())?;
+            d.set_item("support_edges", self.support_edges())?;
+            d.set_item("min_edge_moment", self.min_edge_moment())?;
+        }
+        Ok(dict)
     }
 
     fn __repr__(&self) -> String {
         let d = &self.out.diagnostics;
         format!(
-            "Diagnostics(qp_status={:?}, qp_iterations={}, fallback={:?}, min_edge_moment={:.3})",
+            "Diagnostics(stance={:?}, qp_status={:?}, qp_iterations={}, fallback={:?}, min_edge_moment={:.3})",
+            d.stance.to_string(),
             format!("{:?}", d.qp.status),
             d.qp.iterations,
             format!("{:?}", d.fallback),
