@@ -36,12 +36,18 @@ def random_states(robot: dict, n: int, seed: int = 12) -> tuple[np.ndarray, np.n
     return q, qd
 
 
-def cli_kernels(q: np.ndarray, qd: np.ndarray) -> list[dict]:
-    """`pushrec kernels` on the rows of q, qd: one dict of arrays per state."""
-    text = "".join(json.dumps({"q": a.tolist(), "qd": b.tolist()}) + "\n" for a, b in zip(q, qd))
+def cli_kernels(q: np.ndarray, qd: np.ndarray, stance: list[bool] | None = None) -> list[dict]:
+    """`pushrec kernels` on the rows of q, qd (with `"stance"` on every line when given): one dict
+    per state, the numbers as arrays; `"stance"` (e.g. "123") and `"edges"` (e.g. ["31", ...]) as written."""
+    extra = {} if stance is None else {"stance": [bool(s) for s in stance]}
+    text = "".join(json.dumps({"q": a.tolist(), "qd": b.tolist(), **extra}) + "\n" for a, b in zip(q, qd))
     out = subprocess.run([pushrec_bin(), "kernels"], input=text, capture_output=True, text=True, check=True)
-    return [{k: np.asarray(v, dtype=float) for k, v in json.loads(line).items()}
+    return [{k: v if k in WRITTEN_KEYS else np.asarray(v, dtype=float) for k, v in json.loads(line).items()}
             for line in out.stdout.splitlines() if line.strip()]
+
+
+#: The keys of `pushrec kernels` that are not arrays: the stance set and its support edges, as written.
+WRITTEN_KEYS = ("stance", "edges")
 
 
 def cli_error(args: list[str], stdin: str = "") -> str:

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, cli_error, cli_kernels, pushrec_bin, random_states
+from helpers import SCENARIOS, WRITTEN_KEYS, cli_error, cli_kernels, pushrec_bin, random_states
 
 ROBOT = pushrec.robot()
 
@@ -34,12 +34,14 @@ def test_robot_facts():
 def test_kernels_equal_cli():
     q, qd = random_states(ROBOT, 200)
     reference = cli_kernels(q, qd)
-    assert sorted(pushrec.KERNEL_KEYS) == sorted(reference[0])
+    assert sorted(pushrec.KERNEL_KEYS) == sorted(set(reference[0]) - set(WRITTEN_KEYS))
+    assert reference[0]["stance"] == "1234" and reference[0]["edges"] == ["41", "34", "23", "12"]
     worst = 0.0
     for i, ref in enumerate(reference):
         ours = pushrec.kernels(q[i], qd[i])
-        assert sorted(ours) == sorted(ref)
-        for key, want in ref.items():
+        assert sorted(ours) == sorted(pushrec.KERNEL_KEYS)
+        for key in pushrec.KERNEL_KEYS:
+            want = ref[key]
             got = ours[key].reshape(want.shape)
             worst = max(worst, float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want)))))
     print(f"worst relative difference to `pushrec kernels`: {worst:.1e}")
@@ -48,7 +50,8 @@ def test_kernels_equal_cli():
     out = {key: np.full(value.shape, np.nan) for key, value in pushrec.kernels(q[0], qd[0]).items()}
     for i in (0, 1, 2):
         assert pushrec.kernels(q[i], qd[i], out=out) is out
-        for key, want in reference[i].items():
+        for key in pushrec.KERNEL_KEYS:
+            want = reference[i][key]
             np.testing.assert_array_equal(out[key].reshape(want.shape), want)
 
 
@@ -128,7 +131,10 @@ def test_controller_equals_serve(recorded_run, law):
         tau_into, _ = into.tick(q[k], qd[k], out=buffer)
         assert tau_into is buffer
         np.testing.assert_array_equal(buffer, np.asarray(reply["tau"]))
-        assert diagnostics.to_dict() == reply
+        # The package adds the stance set and its support edges to the line `serve` answers.
+        added = {"stance": "1234", "support_edges": ["41", "34", "23", "12"]}
+        assert diagnostics.to_dict() == {**reply, **added}
+        assert diagnostics.stance == "1234" and diagnostics.support_edges == added["support_edges"]
         assert diagnostics.qp_iterations == reply["qp_iterations"]
         assert diagnostics.fallback == reply["fallback"]
     assert controller.held_target == pytest.approx(q[0][:6].tolist(), abs=0)
