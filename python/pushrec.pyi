@@ -9,7 +9,7 @@ scenario, law or backend), with the messages of the `pushrec` command line.
 """
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -20,6 +20,10 @@ KERNEL_KEYS: List[str]
 
 FloatArray = npt.NDArray[np.float64]
 ScenarioSource = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+#: The feet on the ground: 4 bools in leg order (LF, LH, RH, RF; a sequence or a
+#: bool array), or the written set, the legs' numbers in cycle order ("1234", "123", "24").
+#: At least two feet; ValueError otherwise.
+Stance = Union[Sequence[bool], npt.NDArray[np.bool_], str]
 
 def robot() -> Dict[str, Any]:
     """The built robot: name, coordinates (18 names), legs (name, joints, foot),
@@ -31,25 +35,35 @@ def kernels(
     qd: FloatArray,
     normals: Optional[FloatArray] = None,
     out: Optional[Dict[str, FloatArray]] = None,
+    stance: Optional[Stance] = None,
 ) -> Dict[str, FloatArray]:
     """The kernels at one state, q and qd of shape (18,) (read in place): M
-    (18×18), V (18), G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6),
-    L1 (4×6), L2 (4). normals (12,): the unit ground normal under each foot
-    (world, leg order), which places ball feet's contact points; world z when
-    omitted. out: a dict holding every key with a writeable C-contiguous
-    float64 array of that shape, written into and returned (no array is
-    created); ValueError if one is missing, of the wrong shape, read-only or
-    sharing memory with another."""
+    (18×18), V (18), G (18), J (12×18), Jdot_qd (12), feet (12), S (18×6) and
+    c (18) (qdd = S β̈ + c), L1 (4×6), L2 (4). normals (12,): the unit ground
+    normal under each foot (world, leg order), which places ball feet's
+    contact points; world z when omitted. stance: S, c, L1, L2 are then that
+    stance set's, (18, dim β), (18,), (m, dim β), (m,) with dim β = 6 + 3 per
+    swing leg and m support edges in the conventions' order (123: 31, 23, 12;
+    a diagonal 13: 31, 13); all four feet give the arrays of no stance, bit for
+    bit. out: a dict holding every key with a writeable C-contiguous float64
+    array of that shape (the stance set's shapes with stance; c may be left
+    out), written into and returned (no array is created); ValueError if one
+    is missing, of the wrong shape (the message gives the shape expected),
+    read-only or sharing memory with another."""
 
 def kernels_batch(
-    q: FloatArray, qd: FloatArray, out: Optional[Dict[str, FloatArray]] = None
+    q: FloatArray,
+    qd: FloatArray,
+    out: Optional[Dict[str, FloatArray]] = None,
+    stance: Optional[Stance] = None,
 ) -> Dict[str, FloatArray]:
     """The kernels at N states, q and qd of shape (N, 18) (read in place), on
     all cores with the GIL released, on level ground (normals world z); each
-    key of `kernels` with a leading axis N. out: a dict holding every key with
-    a writeable C-contiguous float64 array of that shape, written into and
-    returned (no array is created); ValueError if one has the wrong shape, is
-    read-only or overlaps another array of the call."""
+    key of `kernels` with a leading axis N. stance: one stance set for the
+    whole batch, as in `kernels`. out: a dict holding every key with a
+    writeable C-contiguous float64 array of that shape (c may be left out),
+    written into and returned (no array is created); ValueError if one has the
+    wrong shape, is read-only or overlaps another array of the call."""
 
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
@@ -88,10 +102,17 @@ class Diagnostics:
         """Contact forces the torques are meant to produce (4×3, world, N)."""
     @property
     def edge_moments(self) -> FloatArray:
-        """L¹β̈ + L² (4, N·m)."""
+        """L¹β̈ + L² (4, N·m) about the stance set's support edges, in the order
+        of support_edges (41, 34, 23, 12 with four feet); unused entries 0."""
     @property
     def min_edge_moment(self) -> float:
-        """The smallest edge moment, N·m."""
+        """The smallest moment about a support edge, N·m."""
+    @property
+    def stance(self) -> str:
+        """The tick's stance set, the legs on the ground in cycle order ("1234", "123", ...)."""
+    @property
+    def support_edges(self) -> List[str]:
+        """Its support edges, the order of edge_moments ("31": from foot 1 to foot 3)."""
     @property
     def leg_sigma_min(self) -> FloatArray:
         """Least singular value of each leg's 3×3 foot Jacobian (4, m/rad)."""
@@ -111,7 +132,8 @@ class Diagnostics:
     def qp_time_ns(self) -> int:
         """Wall time of the QP solve(s), ns."""
     def to_dict(self) -> Dict[str, Any]:
-        """The tick as `pushrec serve` answers it (ok, tau and every diagnostic)."""
+        """The tick as `pushrec serve` answers it (ok, tau and every diagnostic),
+        with stance and support_edges; min_edge_moment over the support edges."""
 
 class Controller:
     """The controller of a scenario, set up as `pushrec serve` sets it up."""
@@ -128,13 +150,22 @@ class Controller:
         base_desired: Optional[FloatArray] = None,
         base_rate_desired: Optional[FloatArray] = None,
         out: Optional[FloatArray] = None,
+        stance: Optional[Stance] = None,
+        swing_targets: Optional[FloatArray] = None,
+        swing_velocities: Optional[FloatArray] = None,
+        swing_accelerations: Optional[FloatArray] = None,
     ) -> Tuple[FloatArray, Diagnostics]:
         """One tick: joint torques (12, N·m) and the diagnostics (fields
         converted when read). q and qd are read in place. Without
         base_desired, the base pose of the first tick is held. out: a
         writeable float64 array (12,) the torques are written into; it is
-        returned as the torques (no array is created). Bad input raises
-        before the controller is touched."""
+        returned as the torques (no array is created). stance: the feet on
+        the ground, all four by default; two feet are refused by the
+        controller (safe torques, Diagnostics.error says why). swing_targets:
+        (4, 3), each swing foot's target contact point (world, m; stance feet's
+        rows ignored), needed when a foot is in the air; swing_velocities (m/s)
+        and swing_accelerations (m/s², feed-forward), (4, 3), default 0. Bad
+        input raises before the controller is touched."""
     @property
     def held_target(self) -> Optional[List[float]]:
         """The base pose held when tick gets no base_desired."""
