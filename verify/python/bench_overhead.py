@@ -188,7 +188,7 @@ between (`pushrec._rust_ns_each`, `pushrec._rust_ns_per_call`):
 ticks on a fresh controller, and the same rayon loop into buffers written
 once before the timing (so their pages are mapped; new arrays pay for that
 on their first write).
-The single-state `kernels` call returns a dict of 9 new arrays; most of its
+The single-state `kernels` call returns a dict of {len(pushrec.KERNEL_KEYS)} new arrays; most of its
 overhead is creating them, which `out=` avoids. `tick` reads q and qd in place (checked, not
 copied into a new array) and returns the torques and a `Diagnostics` object whose
 fields are converted only when read; with `out=` the torques go into the
