@@ -147,13 +147,13 @@ pub fn stance_arg(obj: &Bound<'_, PyAny>) -> PyResult<StanceSet> {
     if let Ok(text) = obj.cast::<PyString>() {
         return text.to_cow()?.parse().map_err(refused);
     }
-    let found = || obj.get_type().name().map(|s| s.to_string()).unwrap_or_default();
-    let len = obj.len().map_err(|_| {
+    let not_a_set = |_| {
+        let found = obj.get_type().name().map(|s| s.to_string()).unwrap_or_default();
         PyValueError::new_err(format!(
-            "\"stance\" must be 4 booleans (leg order LF, LH, RH, RF) or a set like \"123\", found {}",
-            found()
+            "\"stance\" must be 4 booleans (leg order LF, LH, RH, RF) or a set like \"123\", found {found}"
         ))
-    })?;
+    };
+    let len = obj.len().map_err(not_a_set)?;
     if len != 4 {
         return Err(PyValueError::new_err(format!(
             "\"stance\" must have 4 booleans (leg order LF, LH, RH, RF), found {len}"
@@ -161,7 +161,7 @@ pub fn stance_arg(obj: &Bound<'_, PyAny>) -> PyResult<StanceSet> {
     }
     let mut feet = [false; 4];
     for (leg, foot) in feet.iter_mut().enumerate() {
-        let item = obj.get_item(leg)?;
+        let item = obj.get_item(leg).map_err(not_a_set)?;
         *foot = item.extract::<bool>().map_err(|_| {
             let kind = item.get_type().name().map(|s| s.to_string()).unwrap_or_default();
             PyValueError::new_err(format!("\"stance\"[{leg}] must be a bool, found {kind}"))

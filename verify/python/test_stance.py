@@ -105,6 +105,8 @@ BAD_STANCE = {
                 '"stance": a stance set needs at least two feet on the ground, this one has 0'),
     "written badly": (lambda: pushrec.kernels(Q0, ZERO, stance="125"), '"stance": `5` is not a stance set'),
     "a number": (lambda: pushrec.kernels(Q0, ZERO, stance=3), '"stance" must be 4 booleans'),
+    "a set": (lambda: pushrec.kernels(Q0, ZERO, stance=set("LFRH")),
+              '"stance" must be 4 booleans (leg order LF, LH, RH, RF) or a set like "123", found set'),
     "batch one foot": (lambda: pushrec.kernels_batch(np.tile(Q0, (2, 1)), np.zeros((2, 18)), stance="1"),
                        "at least two feet on the ground, this one has 1"),
     "out of four feet": (lambda: pushrec.kernels(Q0, ZERO, out=four_foot_out(), stance="123"),
