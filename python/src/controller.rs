@@ -11,7 +11,6 @@ use pushrec_control::{Controller, SwingTarget, TickInput, TickOutput};
 use pushrec_generated::Generated;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyDictMethods};
 use std::sync::Mutex;
 
 /// Controller(scenario, law=None, backend=None)
@@ -184,7 +183,7 @@ fn support_edges(set: StanceSet) -> Vec<String> {
     edges[..count].iter().map(|(i, j)| format!("{}{}", i + 1, j + 1)).collect()
 }
 
-/// The smallest moment about a support edge of the tick, N·m.
+/// The smallest moment about a support edge of the tick, N·m (as `serve` answers it).
 fn min_support_moment(out: &TickOutput) -> f64 {
     let d = &out.diagnostics;
     d.edge_moments[..d.stance.edges().1].iter().copied().fold(f64::INFINITY, f64::min)
@@ -279,17 +278,10 @@ impl PyDiagnostics {
         self.out.diagnostics.qp_time_ns
     }
 
-    /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau`` and every
-    /// diagnostic), with ``stance`` and ``support_edges``; ``min_edge_moment`` is over
-    /// the support edges (with four feet, all of ``edge_moments``, as ``serve``).
+    /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau``, every
+    /// diagnostic, ``stance`` and ``support_edges``).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let dict = json_to_py(py, &pushrec::serve::response(&self.out))?;
-        if let Ok(d) = dict.cast::<PyDict>() {
-            d.set_item("stance", self.stance())?;
-            d.set_item("support_edges", self.support_edges())?;
-            d.set_item("min_edge_moment", self.min_edge_moment())?;
-        }
-        Ok(dict)
+        json_to_py(py, &pushrec::serve::response(&self.out))
     }
 
     fn __repr__(&self) -> String {

@@ -131,10 +131,9 @@ def test_controller_equals_serve(recorded_run, law):
         tau_into, _ = into.tick(q[k], qd[k], out=buffer)
         assert tau_into is buffer
         np.testing.assert_array_equal(buffer, np.asarray(reply["tau"]))
-        # The package adds the stance set and its support edges to the line `serve` answers.
-        added = {"stance": "1234", "support_edges": ["41", "34", "23", "12"]}
-        assert diagnostics.to_dict() == {**reply, **added}
-        assert diagnostics.stance == "1234" and diagnostics.support_edges == added["support_edges"]
+        assert diagnostics.to_dict() == reply
+        assert diagnostics.stance == reply["stance"] == "1234"
+        assert diagnostics.support_edges == reply["support_edges"] == ["41", "34", "23", "12"]
         assert diagnostics.qp_iterations == reply["qp_iterations"]
         assert diagnostics.fallback == reply["fallback"]
     assert controller.held_target == pytest.approx(q[0][:6].tolist(), abs=0)

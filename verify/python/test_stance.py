@@ -6,11 +6,14 @@ refuses two feet with the controller's message."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+
 import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, cli_kernels, random_states
+from helpers import SCENARIOS, cli_error, cli_kernels, pushrec_bin, random_states
 
 ROBOT = pushrec.robot()
 Q0 = np.concatenate([[0, 0, 0.4, 0, 0, 0], ROBOT["stance"]])
@@ -129,8 +132,6 @@ def test_bad_stance_raises(case):
 
 def test_stance_message_is_the_cli_s():
     """The refusal of too few feet is the one of `StanceSet::new`, as `pushrec kernels` words it."""
-    from helpers import cli_error
-    import json
     line = json.dumps({"q": Q0.tolist(), "qd": ZERO.tolist(), "stance": [True, False, False, False]}) + "\n"
     with pytest.raises(ValueError) as info:
         pushrec.kernels(Q0, ZERO, stance=[True, False, False, False])
@@ -170,12 +171,32 @@ def test_three_feet_tick(written):
     assert d.edge_moments[3] == 0.0 and d.min_edge_moment == d.edge_moments[:3].min()
     line = d.to_dict()
     assert line["ok"] and line["stance"] == written and line["support_edges"] == EDGES[written]
-    assert line["min_edge_moment"] == d.min_edge_moment
+    assert line["min_edge_moment"] == d.min_edge_moment and line["edge_moments"] == d.edge_moments.tolist()
     # Into the caller's array: the same torques (a fresh controller, the same tick).
     again, _ = pushrec.Controller(CASE_A).tick(Q0, ZERO, out=buffer, stance=written,
                                                swing_targets=lift_targets(written))
     assert again is buffer
     np.testing.assert_array_equal(buffer, tau)
+
+
+@pytest.mark.parametrize("written", ["123", "124", "134", "234", "24"])
+def test_stance_ticks_equal_serve(written):
+    """`tick(stance=, swing_targets=)` equals `serve` given the same `"stance"` and `"swing_target"`, line for line."""
+    rng = np.random.default_rng(9)
+    q, qd = Q0 + rng.normal(0.0, 0.003, (40, 18)), rng.normal(0.0, 0.05, (40, 18))
+    targets = lift_targets(written)
+    lines = "".join(json.dumps({"t": 0.001 * k, "q": a.tolist(), "qd": b.tolist(), "stance": feet_of(written),
+                                "swing_target": targets.ravel().tolist()}) + "\n" for k, (a, b) in enumerate(zip(q, qd)))
+    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(CASE_A)],
+                         input=lines, capture_output=True, text=True, check=True)
+    served = [json.loads(line) for line in out.stdout.splitlines()]
+    assert len(served) == len(q) and served[0]["stance"] == written
+    controller = pushrec.Controller(CASE_A)
+    for k, reply in enumerate(served):
+        tau, d = controller.tick(q[k], qd[k], stance=written, swing_targets=targets)
+        np.testing.assert_array_equal(tau, np.asarray(reply["tau"]))
+        assert d.to_dict() == reply
+        assert d.support_edges == reply["support_edges"] == EDGES[written]
 
 
 def test_four_feet_default_and_explicit_agree():
