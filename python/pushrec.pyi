@@ -132,8 +132,8 @@ class Diagnostics:
     def qp_time_ns(self) -> int:
         """Wall time of the QP solve(s), ns."""
     def to_dict(self) -> Dict[str, Any]:
-        """The tick as `pushrec serve` answers it (ok, tau and every diagnostic),
-        with stance and support_edges; min_edge_moment over the support edges."""
+        """The tick as `pushrec serve` answers it (ok, tau, every diagnostic,
+        stance and support_edges)."""
 
 class Controller:
     """The controller of a scenario, set up as `pushrec serve` sets it up."""
