@@ -190,14 +190,16 @@ function buildRun(run, index) {
     return r;
   });
   const push = arrow(0x1f5fbf, 1, 0.012);
+  const targets = D.legs.map(() => new THREE.Mesh(new THREE.SphereGeometry(0.012, 12, 8),
+    new THREE.MeshBasicMaterial({ color: 0x9467bd, transparent: true, opacity: 0.7 })));
   const edges = D.edges.map(() => new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
     new THREE.LineBasicMaterial({ color: 0x2ca02c })));
   const fill = new THREE.Mesh(new THREE.BufferGeometry(), new THREE.MeshBasicMaterial({ color: colours.body,
     transparent: true, opacity: 0.18, side: THREE.DoubleSide, depthWrite: false }));
   fill.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(18), 3));
-  root.add(...trueForce, ...predForce, ...cones, ...rings, push, ...edges, fill);
+  root.add(...trueForce, ...predForce, ...cones, ...rings, push, ...edges, fill, ...targets);
   const labels = { edges: D.edges.map(() => label('')), feet: D.legs.map(() => label('')) };
-  return { run, index, colours, root, links, desired, trueForce, predForce, cones, rings, push, edges, fill, labels,
+  return { run, index, colours, root, links, desired, trueForce, predForce, cones, rings, push, edges, fill, labels, targets,
     world: [], frame: 0 };
 }
 
@@ -257,10 +259,18 @@ function drawRun(v, t) {
     v.cones[i].material.color.copy(marginColour(local, mu));
     v.cones[i].matrix.copy(coneRotation).setPosition(feet[i]);
     const flag = r.flags[k][i];
+    const swing = (flag & 16) !== 0;
+    v.cones[i].visible = !swing;
+    v.trueForce[i].visible &&= !swing;
+    v.predForce[i].visible &&= !swing;
+    v.targets[i].visible = swing && !!r.swing_target;
+    if (v.targets[i].visible) v.targets[i].position.copy(vec(r.swing_target[k], i));
     v.rings[i].visible = (flag & 1) !== 0;
     v.rings[i].matrix.copy(coneRotation).setPosition(onGround(feet[i]));
     const knee = (flag & 8) ? 'knee through straight' : (flag & 4) ? 'near full extension' : '';
-    const text = [(flag & 1) ? 'slip' : '', (flag & 2) ? 'lift-off' : '', knee].filter(Boolean).join(' + ');
+    const impulse = r.impulse ? Math.hypot(...r.impulse[k].slice(3 * i, 3 * i + 3)) : 0;
+    const phase = (flag & 32) ? `touch-down ${impulse.toFixed(2)} N·s` : swing ? 'in the air' : '';
+    const text = [(flag & 1) ? 'slip' : '', (flag & 2) ? 'lift-off' : '', phase, knee].filter(Boolean).join(' + ');
     const l = v.labels.feet[i];
     l.className = (flag & 2) ? 'lift' : (flag & 1) ? 'slip' : 'reach';
     l.textContent = text ? `${leg} ${text}` : '';
@@ -272,21 +282,32 @@ function drawRun(v, t) {
   const shown = p.clone().multiplyScalar(0.002);
   setArrow(v.push, point.clone().sub(shown), shown);
   const ground = feet.map(onGround);
-  D.edges.forEach(([a, b], e) => {
-    const line = v.edges[e];
+  const support = supportOf(r, k), names = r.support_names ? r.support_names[k] : D.edge_names;
+  v.edges.forEach((line, e) => {
+    const l = v.labels.edges[e];
+    line.visible = e < support.length;
+    if (!line.visible) { l.style.display = 'none'; return; }
+    const [a, b] = support[e];
     line.geometry.setFromPoints([ground[a], ground[b]]);
     const m = r.edge_moments[k][e];
     line.material.color.setHex(edgeColour(m));
-    const l = v.labels.edges[e];
-    l.textContent = `${D.edge_names[e]}: ${m === null ? '–' : m.toFixed(1)}`;
+    l.textContent = `${names[e]}: ${m === null ? '–' : m.toFixed(1)}`;
     l.style.color = '#' + new THREE.Color(edgeColour(m)).getHexString();
     l.style.display = v.index === 0 || layout.value === 'side' ? '' : 'none';
     placeLabel(l, ground[a].clone().add(ground[b]).multiplyScalar(0.5).add(new THREE.Vector3(side, 0, 0)));
   });
+  // The support polygon: the support edges' start feet in order, fanned from the first.
+  const corners = support.map(([a]) => ground[a]);
   const pos = v.fill.geometry.attributes.position;
-  [0, 1, 2, 0, 2, 3].forEach((f, j) => pos.setXYZ(j, ground[f].x, ground[f].y, ground[f].z));
+  [0, 1, 2, 0, 2, 3].forEach((c, j) => {
+    const p = corners[Math.min(c, corners.length - 1)] ?? ground[0];
+    pos.setXYZ(j, p.x, p.y, p.z);
+  });
   pos.needsUpdate = true;
 }
+
+/** The support edges `[from, to]` of frame k: the run's own (a foot lifted) or the four. */
+const supportOf = (r, k) => (r.support ? r.support[k] : D.edges);
 
 function placeLabel(div, world) {
   const p = world.clone().project(camera);
@@ -301,8 +322,9 @@ function infoText() {
   for (const v of views) {
     const r = v.run, k = v.frame, q = r.q[k], d = r.base_desired[k];
     const e = q.slice(0, 6).map((x, i) => x - d[i]);
-    const least = Math.min(...r.edge_moments[k].map((m) => m ?? Infinity));
-    lines.push(`${r.label}${views.length > 1 ? ` (${v.index === 0 ? 'grey' : 'orange'})` : ''}`,
+    const least = Math.min(...r.edge_moments[k].slice(0, supportOf(r, k).length).map((m) => m ?? Infinity));
+    const stance = r.support ? `  on feet ${D.legs.filter((_, i) => !(r.flags[k][i] & 16)).join(' ')}` : '';
+    lines.push(`${r.label}${views.length > 1 ? ` (${v.index === 0 ? 'grey' : 'orange'})` : ''}${stance}`,
       `  base error  x ${mm(e[0])}  y ${mm(e[1])}  z ${mm(e[2])} mm`,
       `              roll ${mrad(e[3])}  pitch ${mrad(e[4])}  yaw ${mrad(e[5])} mrad`,
       `  least edge moment ${least.toFixed(1)} N·m   push ${Math.hypot(...r.push[k]).toFixed(0)} N`);

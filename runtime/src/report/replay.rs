@@ -166,7 +166,11 @@ fn shape_json(s: &Shape) -> Value {
 /// A run's frames at [`REPLAY_RATE_HZ`], column by column, rounded to what
 /// the eye (and the browser test's tolerance) needs. Each foot's flags: 1
 /// slip, 2 lift-off (as the report judges the true force), 4 its leg within
-/// the reach margin of full extension, 8 its knee straight or bent the wrong way.
+/// the reach margin of full extension, 8 its knee straight or bent the wrong
+/// way, 16 in the air (swing), 32 it touched down since the last frame. A run
+/// in which a foot leaves the ground also gives each frame's support edges
+/// (`support`, `[from, to]` legs, in [`Sample::edge_names`] order), their
+/// names, the swing targets and the touch-down impulses (N·s, world).
 fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
     let reach = pushrec_codegen::reach::LegReach::of_legs(&robot.model);
     let near: [f64; 4] = std::array::from_fn(|l| 1.0 - run.reach_margin / reach[l].max_distance());
@@ -181,24 +185,29 @@ fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
         frames.iter().map(|s| f(s).into_iter().map(|v| round(v, decimals)).collect::<Vec<_>>()).collect()
     };
     let flat = |a: &[[f64; 3]; 4]| a.iter().flatten().copied().collect::<Vec<_>>();
+    let impulses = frame_impulses(samples, &frames);
     let flags: Vec<Vec<u8>> = frames
         .iter()
-        .map(|s| {
+        .zip(&impulses)
+        .map(|(s, impulse)| {
             s.force_true_local
                 .iter()
                 .enumerate()
                 .map(|(l, f)| {
+                    let swing = !s.stance_set().in_stance(l);
                     let v = pushrec_sim::judge_with_slack(f, s.mu, slack);
                     let (near, flipped) = (s.leg_reach[l] >= near[l], s.knee_bend[l] <= 0.0);
-                    u8::from(v.slip)
-                        | (u8::from(v.lift_off) << 1)
+                    u8::from(v.slip && !swing)
+                        | (u8::from(v.lift_off && !swing) << 1)
                         | (u8::from(near) << 2)
                         | (u8::from(flipped) << 3)
+                        | (u8::from(swing) << 4)
+                        | (u8::from(impulse[l] != [0.0; 3]) << 5)
                 })
                 .collect()
         })
         .collect();
-    json!({
+    let mut data = json!({
         "label": run.label,
         "push_point": run.push_point,
         "t": frames.iter().map(|s| round(s.t, 6)).collect::<Vec<_>>(),
@@ -212,7 +221,33 @@ fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
         "edge_moments": col(&|s| s.edge_moments.to_vec(), 2),
         "mu": col(&|s| vec![s.mu], 4),
         "flags": flags,
-    })
+    });
+    if samples.iter().any(|s| !s.stance_set().is_all()) {
+        let support = |s: &&Sample| {
+            let (edges, count) = s.stance_set().edges();
+            edges[..count].iter().map(|&(i, j)| [j, i]).collect::<Vec<_>>()
+        };
+        data["support"] = json!(frames.iter().map(support).collect::<Vec<_>>());
+        data["support_names"] = json!(frames.iter().map(|s| s.edge_names()).collect::<Vec<_>>());
+        data["swing_target"] = col(&|s| flat(&s.swing_target), 4);
+        let impulse_rows: Vec<Vec<f64>> =
+            impulses.iter().map(|i| i.iter().flatten().map(|&v| round(v, 4)).collect()).collect();
+        data["impulse"] = json!(impulse_rows);
+    }
+    data
+}
+
+/// Each frame's touch-down impulses: a tick's impulse goes to the first frame at or after it.
+fn frame_impulses(samples: &[Sample], frames: &[&Sample]) -> Vec<[[f64; 3]; 4]> {
+    let mut out = vec![[[0.0; 3]; 4]; frames.len()];
+    for s in samples.iter().filter(|s| s.impulse.iter().any(|i| *i != [0.0; 3])) {
+        if let Some(f) = frames.iter().position(|f| f.t >= s.t).or(frames.len().checked_sub(1)) {
+            for (o, i) in out[f].iter_mut().zip(&s.impulse) {
+                *o = std::array::from_fn(|k| o[k] + i[k]);
+            }
+        }
+    }
+    out
 }
 
 /// `v` rounded to `decimals` places (printed as such in the JSON); non-finite
