@@ -2,6 +2,7 @@
 
     .venv/bin/python verify/mujoco/lift_leg.py [--laws paper,consistent,optimal]
         [--scenario scenarios/lift_leg.toml] [--duration s] [--out target/mujoco] [--jobs 1]
+        [--section FILE [--report-dir DIR]]
 
 The controller is `pushrec serve --stdio --scenario FILE --law L` (the lift of
 the scenario's `[lift]` runs inside serve).  Each tick the loop sends `"t"`,
@@ -492,11 +493,24 @@ def main() -> int:
     ap.add_argument("--duration", type=float)
     ap.add_argument("--jobs", type=int, default=1, help="laws in parallel processes")
     ap.add_argument("--out", type=Path, default=common.REPO / "target" / "mujoco")
+    ap.add_argument("--section", type=Path,
+                    help="also write the table as a `##` section to this file (scripts/reproduce "
+                         "appends it to out/reproduce/report.md)")
+    ap.add_argument("--report-dir", type=Path,
+                    help="the section's links are relative to this folder (default: the section's own)")
     args = ap.parse_args()
     laws = [x for x in args.laws.split(",") if x]
     started = time.time()
     results = run_all(args.scenario, laws, args.duration, args.jobs)
     md = write_report(results, args.out)
+    if args.section:
+        import os
+        report_dir = (args.report_dir or args.section.parent).resolve()
+        png = os.path.relpath((args.out / "lift_leg.png").resolve(), report_dir)
+        text = markdown(results, png, heading="##")
+        text += (f"\nWall {time.time() - started:.0f} s for the {len(laws)} laws; per law CSV "
+                 f"`{os.path.relpath(args.out.resolve(), report_dir)}/lift_leg_<law>.csv`.\n")
+        args.section.write_text(text)
     for law, r in results.items():
         print(law, "fell" if r.fell else "", {k: v for k, v in r.figures.items()}, f"{r.wall:.1f} s")
     print(f"{md} ({time.time() - started:.0f} s)")
