@@ -76,9 +76,7 @@ class Server:
     def ask(self, t: float, q: np.ndarray, qd: np.ndarray, **extra) -> dict:
         msg = {"t": float(t), "q": [float(x) for x in q], "qd": [float(x) for x in qd]}
         for k, v in extra.items():   # booleans ("stance", "contact") stay booleans
-            msg[k] = [x if isinstance(x, (bool, np.bool_)) and not isinstance(x, float) else float(x)
-                      for x in v]
-            msg[k] = [bool(x) if isinstance(x, np.bool_) else x for x in msg[k]]
+            msg[k] = [bool(x) if isinstance(x, (bool, np.bool_)) else float(x) for x in v]
         self.proc.stdin.write(json.dumps(msg) + "\n")
         self.proc.stdin.flush()
         line = self.proc.stdout.readline()
