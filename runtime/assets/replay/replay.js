@@ -386,7 +386,7 @@ const series = [
   { name: 'x (m)', get: (r, k) => r.q[k][0] },
   { name: 'z (m)', get: (r, k) => r.q[k][2] },
   { name: 'pitch (rad)', get: (r, k) => r.q[k][4] },
-  { name: 'least edge moment (N·m)', get: (r, k) => Math.min(...r.edge_moments[k].map((m) => m ?? Infinity)) },
+  { name: 'least edge moment (N·m)', get: (r, k) => Math.min(...r.edge_moments[k].slice(0, supportOf(r, k).length).map((m) => m ?? Infinity)) },
 ];
 const timeline = $('timeline');
 /** [start, end] times of the frames where the push acts. */
@@ -515,6 +515,8 @@ window.replay = {
     return [p.x, p.y, p.z];
   }),
   frame: (run = 0) => { const v = views[run]; return { t: v.run.t[v.frame], q: v.run.q[v.frame] }; },
+  support: (run = 0) => { const v = views[run]; return v.run.support_names ? v.run.support_names[v.frame] : D.edge_names; },
+  footLabels: (run = 0) => views[run].labels.feet.map((l) => (l.style.display === 'none' ? '' : l.textContent)),
   duration: [t0, t1],
   runs: D.runs.map((r) => r.label),
   ready: false,

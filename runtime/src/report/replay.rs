@@ -6,7 +6,8 @@
 //!
 //! The page exposes `window.replay` for tests: `seek(t)`, `basePose()`
 //! (x, y, z, roll, pitch, yaw of the drawn base, from its own kinematics),
-//! `footPositions()`, `time()` and `ready`.
+//! `footPositions()`, `support()` (the frame's support edges), `footLabels()`,
+//! `time()` and `ready`.
 
 use super::{ReportError, Tolerance, LEGS};
 use crate::record::Sample;
