@@ -164,6 +164,34 @@ proptest! {
         prop_assert_eq!(out.tau, SAFE);
     }
 
+    /// Any stance set of two to four feet, near-standing states and swing
+    /// targets anywhere from 0 to kilometres away (and with huge rates): finite
+    /// torques within the limits, every law and backend; two feet refused.
+    #[test]
+    fn any_stance_set_and_any_swing_target_stay_within_the_limits(
+        law in law(),
+        clarabel in any::<bool>(),
+        feet in proptest::array::uniform4(any::<bool>()),
+        offsets in proptest::array::uniform18(-0.2..0.2f64),
+        rates in proptest::array::uniform18(-2.0..2.0f64),
+        target in proptest::array::uniform3(-1.0..1.0f64),
+        scale in prop_oneof![Just(0.1), Just(1.0), Just(1e3), Just(1e9)],
+    ) {
+        let Ok(stance) = pushrec_control::StanceSet::new(feet) else { return Ok(()) };
+        let backend = if clarabel { Backend::Clarabel } else { Backend::Dense };
+        let q: [f64; 18] = std::array::from_fn(|i| standing()[i] + offsets[i]);
+        let mut tick = input(q, rates);
+        tick.stance = stance;
+        let swing = pushrec_control::SwingTarget { position: target.map(|x| scale * x), velocity: target.map(|x| scale * x), acceleration: target.map(|x| scale * x) };
+        tick.swing_targets = [swing; 4];
+        let out = controller_on(law, backend, |_| {}).tick(&tick);
+        assert_torques_within_limits(&out, &format!("stance {stance}"));
+        if stance.count() == 2 {
+            let refused = matches!(out.diagnostics.error, Some(TickError::TwoFootStance { .. }));
+            prop_assert!(refused, "two feet: {:?}", out.diagnostics.error);
+        }
+    }
+
     #[test]
     fn far_out_states_never_give_non_finite_torques(law in law(), q in proptest::array::uniform18(-1e3..1e3f64), qd in proptest::array::uniform18(-1e4..1e4f64)) {
         let out = controller(law, |_| {}).tick(&input(q, qd));
