@@ -117,3 +117,48 @@ fn a_rank_deficient_support_has_no_basis_and_no_forces() {
     assert!(r.min_norm_forces().is_none());
     assert!(r.internal_force_basis::<6>().is_none());
 }
+
+/// Three feet down (RF in the air): the basis has 3P − 6 = 3 orthonormal
+/// columns with no net wrench on the base and nothing on RF, the minimum-norm
+/// forces put nothing on RF and balance the base rows; with RH moved onto LF
+/// the two remaining points cannot resist a moment about their line.
+#[test]
+fn a_triangle_has_three_internal_forces_and_a_degenerate_one_none() {
+    use pushrec_codegen::stance::{StanceRows, StanceSet};
+    let set: StanceSet = "123".parse().unwrap();
+    let mut k = Box::<KernelOutputs>::default();
+    for (q, qd) in states().into_iter().take(10) {
+        Generated.all(&q, &qd, &FLAT_GROUND, &mut k);
+        let rows = StanceRows::new(&k, set);
+        let mut r = Reduced::<9>::zeros();
+        r.update(&k, &rows);
+        let n = r.internal_force_basis::<3>().expect("a triangle spans the base wrench");
+        assert!(
+            relative((n.transpose() * n).as_slice(), SMatrix::<f64, 3, 3>::identity().as_slice()) < 1e-12
+        );
+        assert!(relative((r.j_base.transpose() * n).as_slice(), &[0.0; 18]) < 1e-12);
+        assert!(n.fixed_rows::<3>(9).iter().all(|&x| x == 0.0), "nothing on RF");
+        let forces = r.min_norm_forces().expect("forces");
+        assert!(forces
+            .gain
+            .fixed_rows::<3>(9)
+            .iter()
+            .chain(forces.offset.fixed_rows::<3>(9).iter())
+            .all(|&x| x == 0.0));
+        // Base rows of the dynamics: M_u S β̈ + h_u = J_uᵀ F for any β̈.
+        let acc = SVector::<f64, 9>::from_fn(|i, _| 0.3 * (i as f64 - 4.0));
+        let lhs = r.ms.fixed_rows::<6>(0) * acc + r.h.fixed_rows::<6>(0);
+        let rhs = r.j_base.transpose() * forces.at(&acc);
+        assert!(relative(rhs.as_slice(), lhs.as_slice()) < 1e-10, "{lhs} vs {rhs}");
+    }
+    let robot = pushrec_generated::built_robot().expect("the built robot loads");
+    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
+    for row in 0..3 {
+        let lf = k.foot_jacobian[row];
+        k.foot_jacobian[6 + row][..6].copy_from_slice(&lf[..6]);
+    }
+    let mut r = Reduced::<9>::zeros();
+    r.update(&k, &StanceRows::new(&k, set));
+    assert!(r.min_norm_forces().is_none());
+    assert!(r.internal_force_basis::<3>().is_none());
+}
