@@ -112,7 +112,12 @@ fn add_springs(c: &Contacts, t: &mut Terms, qd: &[f64; 18]) -> [[f64; 3]; 4] {
     for (foot, force) in forces.iter_mut().enumerate() {
         let normal = row(t, &Held { foot, dir: n });
         let depth = -c.ground.height(&Vector3::from(t.feet[foot]));
-        let f_n = (c.ground.stiffness * depth - c.ground.damping * dot(&normal, qd)).max(0.0);
+        // Only a foot in the ground feels the spring and its damper (a damper reaching out
+        // above the surface would push a foot that comes down before it arrives).
+        let f_n = match depth > 0.0 {
+            true => (c.ground.stiffness * depth - c.ground.damping * dot(&normal, qd)).max(0.0),
+            false => 0.0,
+        };
         for (r, n_i) in t.rhs.iter_mut().zip(&normal) {
             *r += f_n * n_i;
         }

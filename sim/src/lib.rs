@@ -187,7 +187,8 @@ impl Simulator {
             return Err(SimError::Invalid(format!("lift: foot {foot} (0..4) with ground contact")));
         }
         self.contacts.phase[foot] = FootPhase::Swing;
-        self.cleared[foot] = false;
+        let height = self.contacts.ground.height(&Vector3::from(self.feet()[foot]));
+        self.cleared[foot] = height > TOUCH_DOWN_CLEARANCE;
         Ok(())
     }
 
@@ -314,7 +315,8 @@ impl Simulator {
 
     /// Puts down every swing foot whose contact point has reached the ground
     /// (height ≤ 0 once it has been [`TOUCH_DOWN_CLEARANCE`] above it since it
-    /// lifted, or that far below it if it never was) moving towards it: the plastic impact projects `q̇` onto
+    /// lifted, or that far below it if it never was) moving towards it (on
+    /// soft ground, whichever way it moves): the plastic impact projects `q̇` onto
     /// the new set of held directions, and the foot is held from then on where
     /// it met the ground. On soft ground the spring acts by itself; the impact
     /// stops the foot along the held tangents only.
@@ -335,7 +337,10 @@ impl Simulator {
             let height = self.contacts.ground.height(&p);
             self.cleared[foot] |= height > TOUCH_DOWN_CLEARANCE;
             let reached = if self.cleared[foot] { height <= 0.0 } else { height <= -TOUCH_DOWN_CLEARANCE };
-            if !reached || n.dot(&Vector3::from(velocity)) >= 0.0 {
+            // On soft ground the spring acts from the first contact, and its damper can turn the foot
+            // within an integration step: reaching the ground is the touch-down there.
+            let into = n.dot(&Vector3::from(velocity)) < 0.0 || self.contacts.model == ContactModel::Soft;
+            if !reached || !into {
                 continue;
             }
             let anchor: [f64; 3] = (p - n * height).into();
