@@ -2,9 +2,9 @@
 """Check the generated Rust kernels against Pinocchio and an independent CasADi model.
 
 For every robot: build ``pushrec`` for it (``PUSHREC_ROBOT=... cargo build
---release -p pushrec``, copied to ``target/verify-bin/pushrec-<name>``; the
-paper's robot starleth18 is built last so ``target/release/pushrec`` is left
-for it), draw random states with a fixed seed, pipe them through
+--release -p pushrec`` in the robot's own target dir ``target/verify-robots/<name>``,
+copied to ``target/verify-bin/pushrec-<name>``; ``target/release`` is left
+alone), draw random states with a fixed seed, pipe them through
 ``pushrec kernels`` and ``pushrec kernels --generic`` and compare every kernel.
 CasADi is also compared with Pinocchio, which validates the references
 themselves even when no binary exists.
@@ -21,6 +21,13 @@ Acceptance per kernel: max abs error <= tol * max |entry| of the reference
 over the sample (tol = 1e-9).  Exit status 1 on any FAIL.
 
     .venv/bin/python verify/check_kernels.py [--quick] [--robots anymal_b solo12]
+    .venv/bin/python verify/check_kernels.py --build-only   # the binaries only (scripts/test)
+
+A robot's target dir starts as a copy of the paper robot's (the same sources,
+profile and features, so the same artefacts): cargo then rebuilds only what the
+robot changes (``pushrec-generated``, ``pushrec-sim``, ``pushrec``), not every
+dependency, and the next run finds each robot's build current instead of
+rebuilding the robots in turn over one another.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +53,7 @@ from robot_toml import KERNEL_SHAPES, REPO_DIR, Robot, default_robot_tomls, load
 TOL = 1e-9
 MAX_LEG_COND = 1e4          # states with a near-singular leg Jacobian are redrawn
 BIN_DIR = REPO_DIR / "target" / "verify-bin"
+ROBOT_TARGETS = REPO_DIR / "target" / "verify-robots"   # one cargo target dir per robot
 PAPER_ROBOT = "starleth18"
 DEFAULT_SEED = 20240611
 BALL_RADIUS = 0.02          # m, the radius of the --foot-radius and ball-variant checks
@@ -121,21 +130,77 @@ def binary_path(robot: Robot) -> Path:
     return BIN_DIR / f"pushrec-{robot.name}"
 
 
+def robot_target(robot: Robot) -> Path:
+    """The robot's own cargo target dir."""
+    return ROBOT_TARGETS / robot.name
+
+
+def _seed_target(target: Path) -> None:
+    """Start a new robot target dir as a copy of the paper robot's (everything
+    but its executables); nothing to do if it exists or there is no seed yet."""
+    seed = ROBOT_TARGETS / PAPER_ROBOT / "release"
+    if target.exists() or not (seed / ".fingerprint").is_dir():
+        return
+    tmp = target.with_name(target.name + ".seeding")
+    shutil.rmtree(tmp, ignore_errors=True)
+    (tmp / "release" / "deps").mkdir(parents=True)
+    subprocess.run(["cp", "-a", "--reflink=auto", str(seed / ".fingerprint"), str(seed / "build"),
+                    str(tmp / "release")], check=True)
+    files = [str(f) for f in (seed / "deps").iterdir()
+             if f.is_file() and (f.suffix in (".rlib", ".rmeta", ".so", ".d") or not os.access(f, os.X_OK))]
+    for at in range(0, len(files), 500):
+        subprocess.run(["cp", "-a", "--reflink=auto", *files[at:at + 500], str(tmp / "release" / "deps")],
+                       check=True)
+    tmp.rename(target)
+
+
+def _stable_toml(robot: Robot, target: Path) -> Path:
+    """robot.toml as cargo sees it: the file itself for a robot of the repository;
+    for one elsewhere (a temporary folder, as ``pushrec robot init`` writes in the
+    tests) a copy in the robot's target dir, rewritten only when it changes, so
+    PUSHREC_ROBOT (which the build script watches) stays the same from run to run.
+    The URDF must then be given by an absolute path, as init writes it."""
+    if REPO_DIR in robot.toml_path.parents:
+        return robot.toml_path
+    text = robot.toml_path.read_text()
+    copy = target / "robot" / robot.name / "robot.toml"
+    if not copy.exists() or copy.read_text() != text:
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_text(text)
+    return copy
+
+
+def cargo_env(robot: Robot) -> tuple[dict[str, str], Path]:
+    """The environment of a cargo command for robot (its target dir and robot.toml), and the dir."""
+    target = robot_target(robot)
+    if robot.name != PAPER_ROBOT and not (ROBOT_TARGETS / PAPER_ROBOT / "release").is_dir():
+        build_binary(select_robots([PAPER_ROBOT])[0])   # the seed
+    _seed_target(target)
+    toml = _stable_toml(robot, target)
+    return dict(os.environ, PUSHREC_ROBOT=str(toml), CARGO_TARGET_DIR=str(target)), target
+
+
 def build_binary(robot: Robot) -> str:
-    """Build pushrec for robot; return '' on success or an error message."""
-    env = dict(os.environ, PUSHREC_ROBOT=str(robot.toml_path))
-    print(f"[build] PUSHREC_ROBOT={robot.toml_path} cargo build --release -p pushrec", flush=True)
+    """Build pushrec for robot in its target dir; return '' on success or an error message."""
+    try:
+        env, target = cargo_env(robot)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        return f"cannot prepare {robot_target(robot)}: {exc}"
+    print(f"[build] PUSHREC_ROBOT={env['PUSHREC_ROBOT']} CARGO_TARGET_DIR={target} "
+          "cargo build --release -p pushrec", flush=True)
+    t0 = time.monotonic()
     try:
         proc = subprocess.run(["cargo", "build", "--release", "-p", "pushrec"], cwd=REPO_DIR,
                               env=env, capture_output=True, text=True, timeout=3600)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"cargo build failed: {exc}"
+    print(f"[build] {robot.name}: {time.monotonic() - t0:.0f} s", flush=True)
     if proc.returncode != 0:
         lines = proc.stderr.strip().splitlines()
         print(f"[build] FAILED for {robot.name}:\n" + "\n".join(lines[-15:]), flush=True)
         first = next((line for line in lines if line.startswith("error")), "")
         return f"cargo build failed: {first[:120]}"
-    built = REPO_DIR / "target" / "release" / "pushrec"
+    built = target / "release" / "pushrec"
     if not built.exists():
         return f"cargo build succeeded but {built} is missing"
     BIN_DIR.mkdir(parents=True, exist_ok=True)
@@ -143,14 +208,21 @@ def build_binary(robot: Robot) -> str:
     return ""
 
 
+# `-p pushrec` too (it has no test of that name): its features, unified with the
+# simulator's, make the dependencies those of the robot's `cargo build -p pushrec`,
+# so the test reuses that build instead of compiling the kernels once more.
+ROLLING_TEST = ["cargo", "test", "--release", "-p", "pushrec-sim", "-p", "pushrec", "--test", "rolling"]
+
+
 def run_rolling_sim_test(robot: Robot) -> str:
     """``cargo test -p pushrec-sim --test rolling`` for robot (ball feet held at
     their contact points in our simulator); '' on success, else the failure.
     Run it right after :func:`build_binary` of the same robot: it then compiles
-    only the test."""
-    env = dict(os.environ, PUSHREC_ROBOT=str(robot.toml_path))
-    cmd = ["cargo", "test", "--release", "-p", "pushrec-sim", "--test", "rolling", "--", "--nocapture"]
-    print(f"[test] PUSHREC_ROBOT={robot.toml_path} {' '.join(cmd)}", flush=True)
+    only the test (in the robot's target dir)."""
+    env, target = cargo_env(robot)
+    cmd = ROLLING_TEST + ["--", "--nocapture"]
+    print(f"[test] PUSHREC_ROBOT={env['PUSHREC_ROBOT']} CARGO_TARGET_DIR={target} {' '.join(cmd)}",
+          flush=True)
     proc = subprocess.run(cmd, cwd=REPO_DIR, env=env, capture_output=True, text=True, timeout=3600)
     print("\n".join(l for l in proc.stdout.splitlines() if l.startswith(("rigid", "soft", "test "))),
           flush=True)
@@ -365,6 +437,35 @@ def run(names=None, n_states=1000, seed=DEFAULT_SEED, build=True, out_md=None,
     return rows
 
 
+def build_all() -> int:
+    """``--build-only``: what the verification suite builds, so that its tests
+    find it current (scripts/test runs this beside the Rust steps): pushrec
+    for every verified robot (the paper's first, the seed of the others), the
+    rolling-contact test for a robot with ball feet, and pushrec for each
+    robot ``pushrec robot init`` makes in ``test_init_robots.py``."""
+    import tempfile
+    import init_robots
+    robots = sorted(select_robots(None), key=lambda r: r.name != PAPER_ROBOT)
+    for robot in robots:
+        error = build_binary(robot)
+        if error:
+            print(f"[build] {robot.name}: {error}", flush=True)
+            return 1
+        if any(robot.foot_radii):
+            env, _ = cargo_env(robot)
+            print(f"[build] {robot.name}: {' '.join(ROLLING_TEST)} --no-run", flush=True)
+            subprocess.run(ROLLING_TEST + ["--no-run"], cwd=REPO_DIR, env=env, check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in init_robots.UNSHIPPED:
+            made, _ = init_robots.run_init(binary_path(robots[0]), init_robots.unshipped_urdf(name),
+                                           Path(tmp) / f"init_{name}")
+            error = build_binary(made)
+            if error:
+                print(f"[build] {made.name}: {error}", flush=True)
+                return 1
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--states", type=int, default=1000, help="random states per robot")
@@ -375,7 +476,11 @@ def main(argv=None) -> int:
     parser.add_argument("--ball-variants", action="store_true",
                         help=f"also build each robot with {BALL_RADIUS} m ball feet and check it")
     parser.add_argument("--out-md", default=str(REPO_DIR / "target" / "verify" / "kernels.md"))
+    parser.add_argument("--build-only", action="store_true",
+                        help="build what the verification suite builds, check nothing")
     args = parser.parse_args(argv)
+    if args.build_only:
+        return build_all()
     rows = run(args.robots, 100 if args.quick else args.states, args.seed,
                not args.skip_build, args.out_md, args.ball_variants)
     failed = [r for r in rows if not r.passed]

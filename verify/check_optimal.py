@@ -53,13 +53,16 @@ ABA_STEP = 1e-4      # of aba along q (its higher derivatives are large; 1e-3 le
 
 
 def build(robot) -> Path:
-    """Builds ``optimal_io`` for the robot; the paper's robot with PUSHREC_ROBOT unset (the default build)."""
+    """Builds ``optimal_io`` for the robot; the paper's robot with PUSHREC_ROBOT unset (the default build),
+    as ``cargo test --workspace --release`` builds the examples (the same features, so after scripts/test's
+    ``cargo test`` nothing is rebuilt; ``-p pushrec-generated`` alone would rebuild it with other features)."""
     env = dict(os.environ)
     env.pop("PUSHREC_ROBOT", None)
+    cmd = ["cargo", "test", "--workspace", "--release", "-q", "--no-run"]
     if robot.name != PAPER_ROBOT:
         env["PUSHREC_ROBOT"] = str(robot.toml_path)
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "pushrec-generated", "--example", "optimal_io"],
-                   cwd=REPO_DIR, env=env, check=True)
+        cmd = ["cargo", "build", "--release", "-q", "-p", "pushrec-generated", "--example", "optimal_io"]
+    subprocess.run(cmd, cwd=REPO_DIR, env=env, check=True)
     BIN_DIR.mkdir(parents=True, exist_ok=True)
     path = BIN_DIR / f"optimal_io-{robot.name}"
     shutil.copy2(REPO_DIR / "target" / "release" / "examples" / "optimal_io", path)

@@ -11,8 +11,9 @@ example-robot-data quadruped the project does not ship (Go1).
 * ``test_unshipped_robot_in_the_loop`` - Go1 built from init's robot.toml: its
   kernels against Pinocchio, standing 2 s within 1 mm, the flat push recovered.
 
-Runs before ``test_kernels.py`` (which rebuilds every verified robot, the
-paper's last); ``VERIFY_SKIP_BUILD=1`` reuses ``target/verify-bin/pushrec-init_go1``.
+Go1 builds in its own target dir (``target/verify-robots/init_go1``, from a
+copy of init's robot.toml there, so the build is current from run to run);
+``VERIFY_SKIP_BUILD=1`` reuses ``target/verify-bin/pushrec-init_go1``.
 """
 
 from __future__ import annotations

@@ -10,7 +10,9 @@
   (``sim/tests/rolling.rs``) for that robot while its build is current.
 
 Environment: ``VERIFY_STATES`` (default 1000), ``VERIFY_SKIP_BUILD=1`` to use
-the binaries already in target/verify-bin/.  The paper's robot is built last.
+the binaries already in target/verify-bin/.  Each robot builds in its own
+target dir (``target/verify-robots/<name>``, see ``check_kernels.py``), which
+``scripts/test`` has built beforehand, so here cargo finds it current.
 """
 
 from __future__ import annotations
