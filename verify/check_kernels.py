@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import fcntl
 import json
 import math
 import os
@@ -141,6 +142,15 @@ def _seed_target(target: Path) -> None:
     seed = ROBOT_TARGETS / PAPER_ROBOT / "release"
     if target.exists() or not (seed / ".fingerprint").is_dir():
         return
+    # scripts/test's --build-only may be seeding it while the tests start.
+    ROBOT_TARGETS.mkdir(parents=True, exist_ok=True)
+    with open(ROBOT_TARGETS / ".seed.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not target.exists():
+            _copy_seed(seed, target)
+
+
+def _copy_seed(seed: Path, target: Path) -> None:
     tmp = target.with_name(target.name + ".seeding")
     shutil.rmtree(tmp, ignore_errors=True)
     (tmp / "release" / "deps").mkdir(parents=True)
@@ -173,8 +183,8 @@ def _stable_toml(robot: Robot, target: Path) -> Path:
 def cargo_env(robot: Robot) -> tuple[dict[str, str], Path]:
     """The environment of a cargo command for robot (its target dir and robot.toml), and the dir."""
     target = robot_target(robot)
-    if robot.name != PAPER_ROBOT and not (ROBOT_TARGETS / PAPER_ROBOT / "release").is_dir():
-        build_binary(select_robots([PAPER_ROBOT])[0])   # the seed
+    if robot.name != PAPER_ROBOT and not target.exists():
+        build_binary(select_robots([PAPER_ROBOT])[0])   # the seed, complete (or waited for)
     _seed_target(target)
     toml = _stable_toml(robot, target)
     return dict(os.environ, PUSHREC_ROBOT=str(toml), CARGO_TARGET_DIR=str(target)), target
@@ -204,7 +214,10 @@ def build_binary(robot: Robot) -> str:
     if not built.exists():
         return f"cargo build succeeded but {built} is missing"
     BIN_DIR.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(built, binary_path(robot))
+    # Copied and renamed into place: the binary there may be running (a test beside --build-only).
+    tmp = binary_path(robot).with_name(f".{binary_path(robot).name}.{os.getpid()}")
+    shutil.copy2(built, tmp)
+    os.replace(tmp, binary_path(robot))
     return ""
 
 
@@ -445,25 +458,24 @@ def build_all() -> int:
     robot ``pushrec robot init`` makes in ``test_init_robots.py``."""
     import tempfile
     import init_robots
-    robots = sorted(select_robots(None), key=lambda r: r.name != PAPER_ROBOT)
-    for robot in robots:
-        error = build_binary(robot)
-        if error:
-            print(f"[build] {robot.name}: {error}", flush=True)
-            return 1
-        if any(robot.foot_radii):
+    # In the order the tests need them: test_init_robots.py comes before test_kernels.py.
+    paper, *others = sorted(select_robots(None), key=lambda r: r.name != PAPER_ROBOT)
+    error = build_binary(paper)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in [] if error else init_robots.UNSHIPPED:
+            made, _ = init_robots.run_init(binary_path(paper), init_robots.unshipped_urdf(name),
+                                           Path(tmp) / f"init_{name}")
+            error = error or build_binary(made)
+    for robot in others:
+        error = error or build_binary(robot)
+        if not error and any(robot.foot_radii):
             env, _ = cargo_env(robot)
             print(f"[build] {robot.name}: {' '.join(ROLLING_TEST)} --no-run", flush=True)
-            subprocess.run(ROLLING_TEST + ["--no-run"], cwd=REPO_DIR, env=env, check=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        for name in init_robots.UNSHIPPED:
-            made, _ = init_robots.run_init(binary_path(robots[0]), init_robots.unshipped_urdf(name),
-                                           Path(tmp) / f"init_{name}")
-            error = build_binary(made)
-            if error:
-                print(f"[build] {made.name}: {error}", flush=True)
-                return 1
-    return 0
+            if subprocess.run(ROLLING_TEST + ["--no-run"], cwd=REPO_DIR, env=env).returncode != 0:
+                error = f"{robot.name}: the rolling test did not build"
+    if error:
+        print(f"[build] {error}", flush=True)
+    return 1 if error else 0
 
 
 def main(argv=None) -> int:
