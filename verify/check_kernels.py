@@ -167,12 +167,14 @@ def _copy_seed(seed: Path, target: Path) -> None:
 def _stable_toml(robot: Robot, target: Path) -> Path:
     """robot.toml as cargo sees it: the file itself for a robot of the repository;
     for one elsewhere (a temporary folder, as ``pushrec robot init`` writes in the
-    tests) a copy in the robot's target dir, rewritten only when it changes, so
-    PUSHREC_ROBOT (which the build script watches) stays the same from run to run.
-    The URDF must then be given by an absolute path, as init writes it."""
+    tests) a copy in the robot's target dir, with the URDF's absolute path (init
+    writes a relative one when the URDF is near) and no comments, rewritten only when it changes,
+    so PUSHREC_ROBOT (which the build script watches) stays the same from run to run."""
     if REPO_DIR in robot.toml_path.parents:
         return robot.toml_path
-    text = robot.toml_path.read_text()
+    # Comments too: init's first line names the URDF by the same relative path.
+    kept = [line for line in robot.toml_path.read_text().splitlines() if not line.startswith(("urdf", "#"))]
+    text = f"urdf = {json.dumps(str(robot.urdf_path))}\n" + "\n".join(kept) + "\n"
     copy = target / "robot" / robot.name / "robot.toml"
     if not copy.exists() or copy.read_text() != text:
         copy.parent.mkdir(parents=True, exist_ok=True)
