@@ -119,6 +119,12 @@ def build_pinocchio(force: bool = False) -> Path:
                     force)
 
 
+def build_optimal_native(force: bool = False) -> Path:
+    """Compile pinocchio_optimal_bench (native computeMinverse, aba, the derivatives)."""
+    return _pin_cxx(BENCH_DIR / "pinocchio_optimal_bench.cpp", OUT_DIR / "pinocchio_optimal_bench",
+                    "-O3", [], force)
+
+
 def build_cpu_clock() -> Path:
     """Compile cpu_clock.c (the calibrated clock loop)."""
     src, binary = BENCH_DIR / "cpu_clock.c", OUT_DIR / "cpu_clock"
@@ -185,6 +191,78 @@ def build_codegen(robot, force: bool = False) -> tuple[Path, Path]:
         print(f"[build] gcc -O3 of {len(sources)} generated files + harness: "
               f"{time.monotonic() - t0:.1f} s", flush=True)
     return binary, layout
+
+
+OPTIMAL_CG_KERNELS = ["minv", "aba", "rnea_derivatives", "aba_derivatives"]
+
+
+def build_optimal_codegen_generator(force: bool = False) -> Path:
+    """Compile pinocchio_optimal_codegen (CodeGenMinv, CodeGenABA, CodeGen*Derivatives)."""
+    return _pin_cxx(BENCH_DIR / "pinocchio_optimal_codegen.cpp",
+                    OUT_DIR / "pinocchio_optimal_codegen", "-O1", ["cppad_lib", "dl"], force)
+
+
+def build_optimal_codegen(robot, kernels: list[str] | None = None,
+                          force: bool = False) -> tuple[Path, Path, dict]:
+    """Generate Pinocchio's C of the optimal-control kernels for robot, compile it with
+    gcc -O3 and link pinocchio_optimal_codegen_bench.c against it.
+
+    Returns (binary, layout file, seconds per step: generation per model/kernel from
+    kernels.txt, and gcc per generated file)."""
+    kernels = kernels or OPTIMAL_CG_KERNELS
+    generator = build_optimal_codegen_generator(force)
+    gcc = compiler("gcc")
+    out_dir = OUT_DIR / f"cg_optimal_{robot.name}"
+    layout = out_dir / "layout.txt"
+    stamp = out_dir / "kernels.arg"
+    binary = out_dir / "pinocchio_optimal_codegen_bench"
+    seconds: dict = {}
+    if (force or _stale(layout, [generator, robot.urdf_path, robot.toml_path])
+            or not stamp.exists() or stamp.read_text() != ",".join(kernels)):
+        shutil.rmtree(out_dir, ignore_errors=True)
+        cmd = [str(generator), str(robot.urdf_path), ",".join(robot.joint_names), str(out_dir),
+               ",".join(kernels)]
+        print("[build] " + " ".join(cmd), flush=True)
+        t0 = time.monotonic()
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("pinocchio_optimal_codegen failed:\n" + proc.stderr[-4000:])
+        print(proc.stderr, end="", flush=True)
+        print(f"[build] Pinocchio optimal codegen for {robot.name}: "
+              f"{time.monotonic() - t0:.1f} s", flush=True)
+        stamp.write_text(",".join(kernels))
+    for line in (out_dir / "kernels.txt").read_text().splitlines():
+        m, k, _, _, s = line.split()
+        seconds[f"generate {m} {k}"] = float(s)
+    sources = [out_dir / f"{m}_{k}" / f"{m}_{k}_forward_zero.c"
+               for m in CODEGEN_MODELS for k in kernels]
+    harness = BENCH_DIR / "pinocchio_optimal_codegen_bench.c"
+    times_file = out_dir / "gcc_seconds.txt"
+    defines = [f"-DHAVE_{k.upper()}" for k in kernels]
+    if force or _stale(binary, sources + [harness]):
+        objects, lines = [], []
+        for src in sources:
+            obj = src.with_suffix(".o")
+            t0 = time.monotonic()
+            proc = subprocess.run([gcc, "-O3", "-c", str(src), "-o", str(obj)],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"gcc failed on {src}:\n" + proc.stderr[-4000:])
+            dt = time.monotonic() - t0
+            lines.append(f"{src.parent.name} {dt:.1f} {src.stat().st_size}")
+            print(f"[build] gcc -O3 {src.name} ({src.stat().st_size / 1e6:.1f} MB): {dt:.1f} s",
+                  flush=True)
+            objects.append(str(obj))
+        cmd = [gcc, "-O3", *defines, str(harness), *objects, "-o", str(binary), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError("gcc failed:\n" + proc.stderr[-4000:])
+        times_file.write_text("\n".join(lines) + "\n")
+    if times_file.exists():
+        for line in times_file.read_text().splitlines():
+            name, dt, size = line.split()
+            seconds[f"gcc {name} ({int(size) / 1e6:.1f} MB of C)"] = float(dt)
+    return binary, layout, seconds
 
 
 def _has_lib(lib: Path, name: str) -> bool:

@@ -42,8 +42,11 @@ of building the kernels: a clean ``cargo build --release -p pushrec-generated``
 in a separate target dir, an incremental rebuild after touching the URDF, and
 the generated line count.
 
-    .venv/bin/python verify/bench/compare.py [--robot starleth18|anymal_b|solo12|hyq]
+    .venv/bin/python verify/bench/compare.py [--optimal] [--robot starleth18|anymal_b|solo12|hyq]
         [--quick] [--rounds 3] [--no-build-cost] [--no-casadi] [--out bench/results.md]
+
+With ``--optimal`` it runs ``compare_optimal.py`` instead (M⁻¹, forward dynamics and the
+derivatives against native Pinocchio and CodeGenMinv, CodeGenABA, CodeGen*Derivatives).
 
 For a robot other than starleth18 the crate is built with PUSHREC_ROBOT (as
 verify/check_kernels.py does) and rebuilt for starleth18 afterwards.
@@ -490,6 +493,10 @@ def spread_md(rounds: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "--optimal" in argv:   # the kernels for optimal control: compare_optimal.py
+        import compare_optimal
+        return compare_optimal.main([a for a in argv if a != "--optimal"])
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robot", default=PAPER_ROBOT, help="robot name or robot.toml path")
     parser.add_argument("--quick", action="store_true", help="shorter timings (development)")

@@ -3,6 +3,15 @@
 // pushrec-generated --bench kernels`:
 //
 //   pinocchio_optimal_bench URDF [N_STATES]
+//   pinocchio_optimal_bench URDF STATES JOINTS
+//
+// The second form (compare_optimal.py) reads the benchmark states (N, then N
+// lines q[18] qd[18] in pushrec's coordinates) and converts them as
+// pinocchio_codegen_bench.c does (composite: [x y z yaw pitch roll legs];
+// free-flyer: quaternion of Rz(yaw) Ry(pitch) Rx(roll), v = qd as given), with
+// a = v and tau = [0; 3 qd[0..12]] on the leg joints in coordinate order, the
+// inputs generated/benches/kernels.rs gives ours and
+// pinocchio_optimal_codegen_bench.c gives Pinocchio's generated code.
 //
 // Models: the composite root PX,PY,PZ,RZ,RY,RX (pushrec's coordinates) and
 // the free-flyer root. States: N (default 256) random configurations within
@@ -22,6 +31,8 @@
 #include <pinocchio/parsers/urdf.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -57,7 +68,46 @@ static double median_ns(const std::function<void(const Input &)> &f, const std::
   return per_call[per_call.size() / 2];
 }
 
-static void run(const std::string &label, const std::string &urdf, const pin::Model::JointModel &root, int n) {
+// Pushrec states (q, qd: 18 each) in the model's layout, as pinocchio_codegen_bench.c.
+static std::vector<Input> convert_states(const pin::Model &model, bool composite,
+                                         const std::vector<std::array<double, 36>> &raw,
+                                         const std::vector<std::string> &joints) {
+  std::vector<Input> xs;
+  for (const auto &r : raw) {
+    const double *q = r.data(), *qd = r.data() + 18;
+    Input x;
+    x.q = VectorXd::Zero(model.nq);
+    x.v = VectorXd::Zero(model.nv);
+    x.tau = VectorXd::Zero(model.nv);
+    for (int j = 0; j < 12; ++j) {
+      const auto &jm = model.joints[model.getJointId(joints[j])];
+      x.q[jm.idx_q()] = q[6 + j];
+      x.v[jm.idx_v()] = qd[6 + j];
+      x.tau[jm.idx_v()] = 3.0 * qd[j];
+    }
+    const double roll = q[3], pitch = q[4], yaw = q[5];
+    for (int k = 0; k < 3; ++k) x.q[k] = q[k], x.v[k] = qd[k];
+    if (composite) {
+      x.q[3] = yaw, x.q[4] = pitch, x.q[5] = roll;
+      x.v[3] = qd[5], x.v[4] = qd[4], x.v[5] = qd[3];
+    } else {
+      const double cr = std::cos(roll / 2), sr = std::sin(roll / 2), cp = std::cos(pitch / 2),
+                   sp = std::sin(pitch / 2), cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
+      x.q[3] = sr * cp * cy - cr * sp * sy;
+      x.q[4] = cr * sp * cy + sr * cp * sy;
+      x.q[5] = cr * cp * sy - sr * sp * cy;
+      x.q[6] = cr * cp * cy + sr * sp * sy;
+      for (int k = 3; k < 6; ++k) x.v[k] = qd[k];
+    }
+    x.a = x.v;
+    xs.push_back(x);
+  }
+  return xs;
+}
+
+static void run(const std::string &label, const std::string &urdf, const pin::Model::JointModel &root, int n,
+                const std::vector<std::array<double, 36>> *raw = nullptr,
+                const std::vector<std::string> *joints = nullptr) {
   pin::Model model;
   pin::urdf::buildModel(urdf, root, model);
   model.gravity.linear(Eigen::Vector3d(0, 0, -9.81));
@@ -85,6 +135,7 @@ static void run(const std::string &label, const std::string &urdf, const pin::Mo
     }
     xs.push_back(x);
   }
+  if (raw) xs = convert_states(model, label == "composite", *raw, *joints);
   double sink = 0;
   auto report = [&](const char *name, const std::function<void(const Input &)> &f) {
     std::printf("RESULT %s %s %.1f\n", label.c_str(), name, median_ns(f, xs));
@@ -109,7 +160,34 @@ int main(int argc, char **argv) {
     std::fprintf(stderr, "usage: %s URDF [N_STATES]\n", argv[0]);
     return 2;
   }
-  int n = argc > 2 ? std::atoi(argv[2]) : 256;
+  std::vector<std::array<double, 36>> raw;
+  std::vector<std::string> joints;
+  int n = 256;
+  if (argc > 3) {
+    std::FILE *f = std::fopen(argv[2], "r");
+    size_t count = 0;
+    if (!f || std::fscanf(f, "%zu", &count) != 1) {
+      std::fprintf(stderr, "cannot read %s\n", argv[2]);
+      return 1;
+    }
+    raw.resize(count);
+    for (auto &r : raw)
+      for (double &v : r)
+        if (std::fscanf(f, "%lf", &v) != 1) {
+          std::fprintf(stderr, "truncated %s\n", argv[2]);
+          return 1;
+        }
+    std::fclose(f);
+    std::string s = argv[3], item;
+    for (size_t a = 0, b; a <= s.size(); a = b + 1) {
+      b = s.find(',', a);
+      if (b == std::string::npos) b = s.size();
+      joints.push_back(s.substr(a, b - a));
+    }
+    n = (int)count;
+  } else if (argc > 2) {
+    n = std::atoi(argv[2]);
+  }
   pin::JointModelComposite composite;
   composite.addJoint(pin::JointModelPX());
   composite.addJoint(pin::JointModelPY());
@@ -117,7 +195,9 @@ int main(int argc, char **argv) {
   composite.addJoint(pin::JointModelRZ());
   composite.addJoint(pin::JointModelRY());
   composite.addJoint(pin::JointModelRX());
-  run("composite", argv[1], composite, n);
-  run("free-flyer", argv[1], pin::JointModelFreeFlyer(), n);
+  const auto *r = raw.empty() ? nullptr : &raw;
+  const auto *j = raw.empty() ? nullptr : &joints;
+  run("composite", argv[1], composite, n, r, j);
+  run("free-flyer", argv[1], pin::JointModelFreeFlyer(), n, r, j);
   return 0;
 }
