@@ -51,11 +51,14 @@ def reference(model, data, kernel: str, x: np.ndarray) -> dict:
         return {"ddq": pin.aba(model, data, q, v, third, pin.Convention.WORLD).copy()}
     if kernel == "rnea_derivatives":
         d = pin.computeRNEADerivatives(model, data, q, v, third)
-        return {"dtau_dq": d[0].ravel(), "dtau_dv": d[1].ravel(), "dtau_da": d[2].ravel()}
+        # dtau_da is M: upper triangle only, as for ddq_dtau below.
+        return {"dtau_dq": d[0].ravel(), "dtau_dv": d[1].ravel(), "dtau_da": d[2].copy()}
     if kernel == "aba_derivatives":
         d = pin.computeABADerivatives(model, data, q, v, third)
         # ddq_dtau is M^-1; only its upper triangle is compared (Pinocchio's
-        # algorithms fill the upper triangle of Minv, the lower one may be stale).
+        # algorithms fill the upper triangle of M and Minv; the lower one is not
+        # the symmetric half: native dtau_da differed from the generated one by
+        # 3.6e-3 relative there).
         return {"ddq_dq": d[0].ravel(), "ddq_dv": d[1].ravel(), "ddq_dtau": d[2].copy()}
     raise ValueError(kernel)
 
@@ -75,7 +78,7 @@ def check(robot: Robot, dump: Path, tol: float = TOL) -> tuple[dict, list]:
         for name, r in ref.items():
             got = y[i:i + r.size]
             i += r.size
-            if name == "ddq_dtau":
+            if name in ("ddq_dtau", "dtau_da"):
                 upper = np.triu_indices(r.shape[0])
                 got, r = got.reshape(r.shape)[upper], r[upper]
             key = (model_name, kernel, name)

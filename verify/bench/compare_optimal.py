@@ -151,6 +151,7 @@ def main(argv=None) -> int:
     native = build.build_optimal_native()
     build_seconds["g++ -O3 pinocchio_optimal_bench"] = time.monotonic() - t0
     cg = None
+    cg_failed: set = set()
     if cg_kernels:
         try:
             t0 = time.monotonic()
@@ -164,8 +165,8 @@ def main(argv=None) -> int:
                 notes.append(f"check: cg_{m} {k} vs Python Pinocchio native on the same inputs: "
                              f"worst {rel:.1e} relative")
             if failures:
-                notes.append(f"codegen columns left out: {failures}")
-                cg = None
+                notes.append(f"codegen kernels left out (check failed): {failures}")
+                cg_failed = {k for _, k, _, _ in failures}
         except Exception as exc:  # noqa: BLE001 - reported in the table notes
             notes.append(f"codegen columns left out: {str(exc)[-600:]}")
             cg = None
@@ -188,7 +189,8 @@ def main(argv=None) -> int:
         rounds.append(result)
         loads.append(os.getloadavg())
     ended = dt.datetime.now(dt.timezone.utc)
-    keys = set().union(*rounds)
+    keys = {k for k in set().union(*rounds)
+            if not (k[0].startswith("cg_") and k[1] in cg_failed)}
     res = {k: statistics.median([rd[k] for rd in rounds if k in rd]) for k in keys}
 
     fl = our_flops(costs)
