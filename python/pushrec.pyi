@@ -65,6 +65,49 @@ def kernels_batch(
     written into and returned (no array is created); ValueError if one has the
     wrong shape, is read-only or overlaps another array of the call."""
 
+def mass_matrix_inverse(q: FloatArray) -> FloatArray:
+    """M(q)⁻¹, (18, 18), by the generated sparse LᵀDL of M."""
+
+def forward_dynamics(
+    q: FloatArray,
+    qd: FloatArray,
+    tau: FloatArray,
+    forces: FloatArray,
+    normals: Optional[FloatArray] = None,
+) -> FloatArray:
+    """q̈ (18,) from M q̈ + V + G = [0₆; τ] + Jᵀ F. tau: (12,) joint torques,
+    N·m; forces: (12,) the contact force on each foot, world, N, leg order;
+    normals: (12,) as for `kernels` (world z when omitted)."""
+
+def rnea_derivatives(q: FloatArray, qd: FloatArray, qdd: FloatArray) -> Dict[str, FloatArray]:
+    """Inverse dynamics with its derivatives: {"tau": (18,) (base rows
+    included), "dtau_dq": (18, 18), "dtau_dqd": (18, 18)}; ∂τ/∂q̈ is
+    kernels(q, qd)["M"]."""
+
+def forward_dynamics_derivatives(
+    q: FloatArray,
+    qd: FloatArray,
+    tau: FloatArray,
+    forces: FloatArray,
+    normals: Optional[FloatArray] = None,
+) -> Dict[str, FloatArray]:
+    """{"qdd": (18,), "dqdd_dq": (18, 18), "dqdd_dqd": (18, 18), "dqdd_dtau":
+    (18, 12) (the joint columns of M⁻¹), "dqdd_dforces": (18, 12) (M⁻¹ Jᵀ)},
+    with tau and the world-frame forces held; arguments as `forward_dynamics`."""
+
+def forward_dynamics_batch(
+    q: FloatArray, qd: FloatArray, tau: FloatArray, forces: FloatArray
+) -> FloatArray:
+    """`forward_dynamics` at N states: q, qd (N, 18), tau, forces (N, 12),
+    read in place; level ground; all cores, GIL released. Returns (N, 18)."""
+
+def forward_dynamics_derivatives_batch(
+    q: FloatArray, qd: FloatArray, tau: FloatArray, forces: FloatArray
+) -> Dict[str, FloatArray]:
+    """`forward_dynamics_derivatives` at N states (inputs as
+    `forward_dynamics_batch`), each key with a leading axis N; all cores, GIL
+    released."""
+
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
 ) -> Dict[str, Dict[str, Any]]:

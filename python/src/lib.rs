@@ -14,6 +14,7 @@ mod bench;
 mod controller;
 mod convert;
 mod kernels;
+mod optimal;
 mod replay;
 mod simulate;
 
@@ -87,6 +88,12 @@ fn pushrec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robot, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::kernels, m)?)?;
     m.add_function(wrap_pyfunction!(kernels::kernels_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::mass_matrix_inverse, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::forward_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::rnea_derivatives, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::forward_dynamics_derivatives, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::forward_dynamics_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::forward_dynamics_derivatives_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(replay::write_replay, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_ns_per_call, m)?)?;

@@ -221,7 +221,8 @@ def main(argv=None) -> int:
                f"in brackets: time relative to ours. Clock {ghz:.2f} GHz ({clock_how}).", "",
                md, "", "Per round (ns):", "", *[f"- {s}" for s in spread], "",
                "Checks and notes:", "", *[f"- {n}" for n in notes], "",
-               "Build seconds:", "", *[f"- {k}: {v:.1f}" for k, v in build_seconds.items()], ""]
+               "Build seconds (this run; a step under 1 s was up to date and not rebuilt, "
+               "the gcc lines are from when the generated C was last compiled):", "", *[f"- {k}: {v:.1f}" for k, v in build_seconds.items()], ""]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     text = out.read_text() if out.exists() else ""

@@ -1,0 +1,245 @@
+//! The kernels for optimal control on NumPy states: `mass_matrix_inverse`,
+//! `forward_dynamics`, `rnea_derivatives`, `forward_dynamics_derivatives`, and
+//! the batched forward dynamics and its derivatives (all cores, GIL released).
+
+use crate::arrays::{new_array, rows_in_place, vector};
+use numpy::ndarray::IxDyn;
+use numpy::{PyArrayDyn, PyArrayMethods};
+use pushrec_codegen::{FdDerivativeOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs, FLAT_GROUND};
+use pushrec_generated::Generated;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+fn normals_arg(normals: Option<&Bound<'_, PyAny>>) -> PyResult<Normals> {
+    Ok(match normals {
+        None => FLAT_GROUND,
+        Some(n) => {
+            let flat = vector::<12>(n, "normals")?;
+            std::array::from_fn(|l| [flat[3 * l], flat[3 * l + 1], flat[3 * l + 2]])
+        }
+    })
+}
+
+/// The keys and per-state shapes of `forward_dynamics_derivatives`' dict.
+const FD_KEYS: [(&str, &[usize]); 5] = [
+    ("qdd", &[18]),
+    ("dqdd_dq", &[18, 18]),
+    ("dqdd_dqd", &[18, 18]),
+    ("dqdd_dtau", &[18, 12]),
+    ("dqdd_dforces", &[18, 12]),
+];
+
+fn fd_fields(o: &FdDerivativeOutputs) -> [&[f64]; 5] {
+    [
+        &o.qdd,
+        o.dqdd_dq.as_flattened(),
+        o.dqdd_dqd.as_flattened(),
+        o.dqdd_dtau.as_flattened(),
+        o.dqdd_dforces.as_flattened(),
+    ]
+}
+
+/// mass_matrix_inverse(q) -> numpy.ndarray
+///
+/// ``M(q)⁻¹`` (18×18) by the generated sparse ``LᵀDL`` of M. ``q``: (18,) float64.
+#[pyfunction]
+pub fn mass_matrix_inverse<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let q = vector::<18>(q, "q")?;
+    let mut out = Box::new([[0.0; 18]; 18]);
+    Generated.mass_matrix_inverse(&q, &mut out);
+    Ok(new_array(py, &[18, 18], out.as_flattened()))
+}
+
+/// forward_dynamics(q, qd, tau, forces, normals=None) -> numpy.ndarray
+///
+/// ``q̈`` (18) from ``M q̈ + V + G = [0₆; τ] + Jᵀ F``: ``tau`` (12, joint
+/// torques, N·m, coordinate order), ``forces`` (12, the contact force on each
+/// foot, world, N, leg order), ``normals`` (12, as for :func:`kernels`).
+#[pyfunction]
+#[pyo3(signature = (q, qd, tau, forces, normals=None))]
+pub fn forward_dynamics<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
+    let (tau, forces) = (vector::<12>(tau, "tau")?, vector::<12>(forces, "forces")?);
+    let normals = normals_arg(normals)?;
+    let mut qdd = [0.0; 18];
+    Generated.forward_dynamics(&q, &qd, &tau, &forces, &normals, &mut qdd);
+    Ok(new_array(py, &[18], &qdd))
+}
+
+/// rnea_derivatives(q, qd, qdd) -> dict[str, numpy.ndarray]
+///
+/// Inverse dynamics with its derivatives: ``tau`` (18, base rows included),
+/// ``dtau_dq`` and ``dtau_dqd`` (18×18; ``∂τ/∂q̈`` is ``kernels(q, qd)["M"]``).
+#[pyfunction]
+pub fn rnea_derivatives<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    qdd: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (q, qd, qdd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?, vector::<18>(qdd, "qdd")?);
+    let mut o = Box::<RneaDerivativeOutputs>::default();
+    Generated.rnea_derivatives(&q, &qd, &qdd, &mut o);
+    let dict = PyDict::new(py);
+    dict.set_item("tau", new_array(py, &[18], &o.tau))?;
+    dict.set_item("dtau_dq", new_array(py, &[18, 18], o.dtau_dq.as_flattened()))?;
+    dict.set_item("dtau_dqd", new_array(py, &[18, 18], o.dtau_dqd.as_flattened()))?;
+    Ok(dict)
+}
+
+/// forward_dynamics_derivatives(q, qd, tau, forces, normals=None) -> dict[str, numpy.ndarray]
+///
+/// ``qdd`` (18) and ``dqdd_dq``, ``dqdd_dqd`` (18×18), ``dqdd_dtau`` (18×12,
+/// the joint columns of M⁻¹), ``dqdd_dforces`` (18×12, M⁻¹ Jᵀ), with ``tau``
+/// and the world-frame ``forces`` held; arguments as :func:`forward_dynamics`.
+#[pyfunction]
+#[pyo3(signature = (q, qd, tau, forces, normals=None))]
+pub fn forward_dynamics_derivatives<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
+    let (tau, forces) = (vector::<12>(tau, "tau")?, vector::<12>(forces, "forces")?);
+    let normals = normals_arg(normals)?;
+    let mut o = Box::<FdDerivativeOutputs>::default();
+    Generated.forward_dynamics_derivatives(&q, &qd, &tau, &forces, &normals, &mut o);
+    let dict = PyDict::new(py);
+    for ((key, shape), data) in FD_KEYS.iter().zip(fd_fields(&o)) {
+        dict.set_item(*key, new_array(py, shape, data))?;
+    }
+    Ok(dict)
+}
+
+/// Raw output pointers handed to the worker threads (the arrays are new and
+/// referenced only by this call).
+struct Outputs<const K: usize>([*mut f64; K]);
+// SAFETY: each state writes only its own rows; the arrays outlive the parallel loop.
+unsafe impl<const K: usize> Sync for Outputs<K> {}
+
+impl<const K: usize> Outputs<K> {
+    /// Output `k`'s pointer (a method, so closures capture the whole `Sync` struct).
+    fn ptr(&self, k: usize) -> *mut f64 {
+        self.0[k]
+    }
+}
+
+/// The four (N, cols) inputs of a batched call, checked and borrowed.
+fn batch_inputs<'py>(
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+) -> PyResult<[numpy::PyReadonlyArrayDyn<'py, f64>; 4]> {
+    let arrays = [
+        rows_in_place(q, "q", 18)?,
+        rows_in_place(qd, "qd", 18)?,
+        rows_in_place(tau, "tau", 12)?,
+        rows_in_place(forces, "forces", 12)?,
+    ];
+    let n = arrays[0].as_array().shape()[0];
+    for (array, key) in arrays.iter().zip(["q", "qd", "tau", "forces"]) {
+        let rows = array.as_array().shape()[0];
+        if rows != n {
+            return Err(PyValueError::new_err(format!("\"q\" has {n} rows but \"{key}\" has {rows}")));
+        }
+    }
+    Ok(arrays)
+}
+
+type Row<'a> = (&'a [f64; 18], &'a [f64; 18], &'a LegVector, &'a LegVector);
+
+/// Runs `f(i, state)` for every row, on all cores.
+fn for_rows(q: &[f64], qd: &[f64], tau: &[f64], forces: &[f64], f: impl Fn(usize, Row<'_>) + Sync + Send) {
+    q.par_chunks_exact(18)
+        .zip(qd.par_chunks_exact(18))
+        .zip(tau.par_chunks_exact(12).zip(forces.par_chunks_exact(12)))
+        .enumerate()
+        .with_min_len(64)
+        .for_each(|(i, ((q, qd), (tau, forces)))| {
+            f(i, (q.try_into().unwrap(), qd.try_into().unwrap(), tau.try_into().unwrap(), forces.try_into().unwrap()))
+        });
+}
+
+/// forward_dynamics_batch(q, qd, tau, forces) -> numpy.ndarray
+///
+/// :func:`forward_dynamics` at N states at once (``q``, ``qd``: (N, 18);
+/// ``tau``, ``forces``: (N, 12)), on level ground, in parallel on all cores with
+/// the GIL released. Returns ``qdd`` (N, 18).
+#[pyfunction]
+pub fn forward_dynamics_batch<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let inputs = batch_inputs(q, qd, tau, forces)?;
+    let n = inputs[0].as_array().shape()[0];
+    let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
+    let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
+    let array = unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&[n, 18]), false) };
+    let out = Outputs([array.data()]);
+    py.detach(|| {
+        for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
+            let mut qdd = [0.0; 18];
+            Generated.forward_dynamics(q, qd, tau, forces, &FLAT_GROUND, &mut qdd);
+            // SAFETY: row i of the (n, 18) array.
+            unsafe { std::ptr::copy_nonoverlapping(qdd.as_ptr(), out.ptr(0).add(18 * i), 18) };
+        })
+    });
+    Ok(array)
+}
+
+/// forward_dynamics_derivatives_batch(q, qd, tau, forces) -> dict[str, numpy.ndarray]
+///
+/// :func:`forward_dynamics_derivatives` at N states (inputs as
+/// :func:`forward_dynamics_batch`), each key with a leading axis N, on level
+/// ground, in parallel on all cores with the GIL released.
+#[pyfunction]
+pub fn forward_dynamics_derivatives_batch<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let inputs = batch_inputs(q, qd, tau, forces)?;
+    let n = inputs[0].as_array().shape()[0];
+    let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
+    let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
+    let arrays: [Bound<'py, PyArrayDyn<f64>>; 5] = std::array::from_fn(|k| {
+        let mut shape = vec![n];
+        shape.extend_from_slice(FD_KEYS[k].1);
+        unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape), false) }
+    });
+    let sizes: [usize; 5] = std::array::from_fn(|k| FD_KEYS[k].1.iter().product());
+    let out: Outputs<5> = Outputs(std::array::from_fn(|k| arrays[k].data()));
+    py.detach(|| {
+        for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
+            let mut o = Box::<FdDerivativeOutputs>::default();
+            Generated.forward_dynamics_derivatives(q, qd, tau, forces, &FLAT_GROUND, &mut o);
+            for (k, data) in fd_fields(&o).into_iter().enumerate() {
+                // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k].
+                unsafe { std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k]) };
+            }
+        })
+    });
+    let dict = PyDict::new(py);
+    for ((key, _), array) in FD_KEYS.iter().zip(arrays) {
+        dict.set_item(*key, array)?;
+    }
+    Ok(dict)
+}
