@@ -45,7 +45,10 @@ fn fd_fields(o: &FdDerivativeOutputs) -> [&[f64]; 5] {
 ///
 /// ``M(q)⁻¹`` (18×18) by the generated sparse ``LᵀDL`` of M. ``q``: (18,) float64.
 #[pyfunction]
-pub fn mass_matrix_inverse<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub fn mass_matrix_inverse<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let q = vector::<18>(q, "q")?;
     let mut out = Box::new([[0.0; 18]; 18]);
     Generated.mass_matrix_inverse(&q, &mut out);
@@ -169,7 +172,15 @@ fn for_rows(q: &[f64], qd: &[f64], tau: &[f64], forces: &[f64], f: impl Fn(usize
         .enumerate()
         .with_min_len(64)
         .for_each(|(i, ((q, qd), (tau, forces)))| {
-            f(i, (q.try_into().unwrap(), qd.try_into().unwrap(), tau.try_into().unwrap(), forces.try_into().unwrap()))
+            f(
+                i,
+                (
+                    q.try_into().unwrap(),
+                    qd.try_into().unwrap(),
+                    tau.try_into().unwrap(),
+                    forces.try_into().unwrap(),
+                ),
+            )
         });
 }
 
@@ -233,7 +244,9 @@ pub fn forward_dynamics_derivatives_batch<'py>(
             Generated.forward_dynamics_derivatives(q, qd, tau, forces, &FLAT_GROUND, &mut o);
             for (k, data) in fd_fields(&o).into_iter().enumerate() {
                 // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k].
-                unsafe { std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k]) };
+                unsafe {
+                    std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k])
+                };
             }
         })
     });
