@@ -8,13 +8,21 @@
 //! - [`swing`]: minimum-jerk (quintic) profiles for the swing feet and the base.
 //! - [`lift`]: a scripted foot lift: shift the base over the other three feet,
 //!   lift the foot, hold it up, put it down on contact, shift back.
+//! - [`step`]: the step supervisor: stand while the controller can hold a
+//!   push, step when it cannot.
+//! - [`plane`]: the support polygon's geometry on the ground.
 
 #![warn(missing_docs)]
 
 pub mod lift;
+pub mod plane;
+pub mod step;
 pub mod swing;
 
 pub use lift::{LiftPhase, LiftPlan, LiftPlanError, Lifter};
+pub use step::{
+    LegGeometry, StepGeometry, StepInput, StepMode, StepSettings, StepSupervisor, Swing, Trigger,
+};
 pub use swing::Quintic;
 
 /// What the feet and the base should do this tick: the parts of the

@@ -7,6 +7,7 @@
 
 #![warn(missing_docs)]
 
+pub mod footwork;
 pub mod kernels_cli;
 pub mod outputs;
 pub mod progress;

@@ -60,6 +60,8 @@ pub struct Sample {
     pub swing_target: [[f64; 3]; 4],
     /// The impulse of each foot that touched down during this tick's period, world, N·s (else zero).
     pub impulse: [[f64; 3]; 4],
+    /// The step supervisor's state after this tick (runs with `[stepping]`).
+    pub stepping: Option<crate::footwork::StepSample>,
 }
 
 impl Sample {

@@ -513,7 +513,7 @@ const FIG8_RANGE: (f64, f64, f64) = (0.0, 1000.0, 2.0);
 
 /// The largest lateral push `scenario` survives (the sweep's criterion over its duration).
 fn lateral_limit(scenario: &Scenario, robot: &Robot) -> Result<Limit, ReproduceError> {
-    let criterion = Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true };
+    let criterion = Criterion::default();
     let (lower, upper, tolerance) = FIG8_RANGE;
     bisect_limit(lower, upper, tolerance, |force| {
         let mut s = scenario.clone();
@@ -571,11 +571,8 @@ fn stability_models(
     for (label, run) in [("full", &full_run), ("zmp", &zmp_run)] {
         let y = run.output.samples.iter().map(|s| (s.q[1] - s.base_desired[1]).abs()).fold(0.0, f64::max);
         let roll = run.output.samples.iter().map(|s| (s.q[3] - s.base_desired[3]).abs()).fold(0.0, f64::max);
-        let outcome = verdict(
-            &run.output,
-            &Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true },
-        )
-        .map_or("survived".to_string(), |f| format!("failed: {}", f.name()));
+        let outcome = verdict(&run.output, &Criterion::default())
+            .map_or("survived".to_string(), |f| format!("failed: {}", f.name()));
         let _ =
             writeln!(md, "| {label} | {y:.4} | {roll:.4} | {:.1} | {outcome} |", run.metrics.stability.min);
     }

@@ -2,13 +2,14 @@
 //! noisy) state, the simulator integrates with the torques held for one
 //! control period. The push is known only to the simulator.
 
+use crate::footwork::{standing, Footwork};
 use crate::record::Sample;
 use crate::scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
 use pushrec_codegen::reach::LegReach;
 use pushrec_codegen::Robot;
-use pushrec_control::{Controller, Fallback, MissingTorqueLimit, StanceSet, SwingTarget, TickInput};
-use pushrec_gait::{FootCommand, Lifter};
+use pushrec_control::{Controller, Fallback, MissingTorqueLimit, SwingTarget, TickInput};
+use pushrec_gait::FootCommand;
 use pushrec_generated::Generated;
 use pushrec_sim::Ground;
 use pushrec_sim::{standing_state, FootPhase, Impact, SimError, Simulator, ViolationInterval};
@@ -30,6 +31,9 @@ pub enum RunError {
     /// The scenario's foot lift cannot be carried out on this robot.
     #[error("lift: {0}")]
     Lift(String),
+    /// The scenario's step settings cannot be used on this robot.
+    #[error("{0}")]
+    Step(String),
 }
 
 /// The result of a run.
@@ -61,10 +65,8 @@ pub fn simulate(
     let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
     let nominal = controller.tick(&tick_input(&q0, &[0.0; 18], &standing(&target), &frames));
     controller.set_safe_torques(nominal.tau);
-    let mut lifter = match &scenario.lift {
-        Some(lift) => Some(lifter(robot, scenario, lift, &target, &sim.feet())?),
-        None => None,
-    };
+    let mut footwork = Footwork::of(scenario, robot, &ground, (&q0, &target), &sim.feet())?;
+    let mut normals = normal_forces(&nominal.diagnostics.forces_predicted, &ground);
     let dt = scenario.control_dt();
     let ticks = (scenario.duration / dt).round() as usize;
     let mut noise = Noise::new(scenario.sim.seed, scenario.sim.noise_q, scenario.sim.noise_qd);
@@ -76,17 +78,20 @@ pub fn simulate(
         let (qm, qdm) = noise.measure(&q, &qd);
         let t = dt * k as f64;
         let in_contact = sim.phases().map(|p| p == FootPhase::Stance);
-        let command = lifter.as_mut().map_or_else(|| standing(&target), |l| l.tick(t, &in_contact));
+        let base = (&first6(&qm), &first6(&qdm));
+        let command = footwork.tick(t, base, &sim.feet(), &in_contact, &normals);
         for leg in (0..4).filter(|&l| in_contact[l] && !command.stance.in_stance(l)) {
             sim.lift(leg)?;
         }
         let out = controller.tick(&tick_input(&qm, &qdm, &command, &frames));
+        normals = normal_forces(&out.diagnostics.forces_predicted, &ground);
         let impacts_before = sim.impacts().len();
         let step = sim.step(&out.tau, dt);
         let mut sample = sample(&sim, &out, (&q, &qd, &knees), &command, &limits, &ground, t);
         for impact in &sim.impacts()[impacts_before..] {
             sample.impulse[impact.foot] = impact.impulse;
         }
+        sample.stepping = footwork.step_sample();
         samples.push(sample);
         match step {
             Err(e) => ended_early = Some(format!("simulator stopped at t = {:.3} s: {e}", sim.time())),
@@ -108,54 +113,6 @@ pub fn simulate(
     Ok(RunOutput { samples, violations: sim.violations(), ended_early, impacts: sim.impacts().to_vec() })
 }
 
-/// Four feet down, the base held at `target`.
-fn standing(target: &[f64; 6]) -> FootCommand {
-    FootCommand {
-        stance: StanceSet::ALL,
-        swing_targets: [SwingTarget::default(); 4],
-        base_desired: *target,
-        base_rate_desired: [0.0; 6],
-    }
-}
-
-/// The scenario's lift for a robot standing at `base` on `feet`, with its swing
-/// targets checked against the leg's reach from the shifted base.
-fn lifter(
-    robot: &Robot,
-    scenario: &Scenario,
-    lift: &crate::scenario::LiftSettings,
-    base: &[f64; 6],
-    feet: &[[f64; 3]; 4],
-) -> Result<Lifter, RunError> {
-    let plan = lift.plan().map_err(RunError::Lift)?;
-    let lifter = Lifter::new(plan, *base, feet).map_err(|e| RunError::Lift(e.0))?;
-    let [x, y] = lifter.shifted_base();
-    let q = robot.stance_q([x, y, base[2], base[3], base[4], base[5]]);
-    let hip = pushrec_codegen::reach::hip_position(&robot.model, plan.leg, &q);
-    let leg = LegReach::of(&robot.model, plan.leg);
-    let reach = leg.max_distance() - scenario.control.reach_margin;
-    let folded = leg.min_distance(robot.joint_ranges[3 * plan.leg + 2]);
-    let (radius, normal) = (robot.foot_radius()[plan.leg], Ground::new(&scenario.terrain).normal());
-    for target in lifter.swing_extremes() {
-        let centre: [f64; 3] = std::array::from_fn(|k| target[k] + radius * normal[k]);
-        let distance = (0..3).map(|k| (centre[k] - hip[k]).powi(2)).sum::<f64>().sqrt();
-        let why = match distance {
-            d if d > reach => {
-                format!("beyond the leg's reach {reach:.3} m (full extension less control.reach_margin)")
-            }
-            d if d < folded => {
-                format!("closer than the leg folds ({folded:.3} m, the knee at its URDF limit)")
-            }
-            _ => continue,
-        };
-        return Err(RunError::Lift(format!(
-            "{}'s target ({:.3}, {:.3}, {:.3}) m is {distance:.3} m from its hip at the shifted base, {why}",
-            lift.leg, target[0], target[1], target[2]
-        )));
-    }
-    Ok(lifter)
-}
-
 /// The controller inputs of every tick of a run (true state, the run's
 /// target, the scenario's pyramid frames), for replaying it in tests and benchmarks.
 pub fn replay_inputs(scenario: &Scenario, run: &RunOutput) -> Vec<TickInput> {
@@ -167,6 +124,17 @@ pub fn replay_inputs(scenario: &Scenario, run: &RunOutput) -> Vec<TickInput> {
         base_rate_desired: x.base_rate_desired,
     };
     run.samples.iter().map(|x| tick_input(&x.q, &x.qd, &command(x), &frames)).collect()
+}
+
+/// Each foot's normal force of `forces` (world), N.
+fn normal_forces(forces: &[[f64; 3]; 4], ground: &Ground) -> [f64; 4] {
+    let n = ground.normal();
+    forces.map(|f| n.dot(&Vector3::from(f)))
+}
+
+/// The base's six entries of a configuration or velocity.
+fn first6(v: &[f64; 18]) -> [f64; 6] {
+    std::array::from_fn(|i| v[i])
 }
 
 fn tick_input(q: &[f64; 18], qd: &[f64; 18], command: &FootCommand, frames: &[Matrix3<f64>; 4]) -> TickInput {
@@ -229,6 +197,7 @@ fn sample(
             false => command.swing_targets[l].position,
         }),
         impulse: [[0.0; 3]; 4],
+        stepping: None,
     }
 }
 

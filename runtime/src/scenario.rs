@@ -42,6 +42,9 @@ pub struct Scenario {
     /// A scripted foot lift (absent: every foot stays down).
     #[serde(default)]
     pub lift: Option<LiftSettings>,
+    /// The step supervisor (absent: the robot stands whatever the push).
+    #[serde(default)]
+    pub stepping: Option<pushrec_gait::StepSettings>,
 }
 
 /// `[lift]`: lift one foot, hold it up, put it down (see [`pushrec_gait::LiftPlan`]). Times in s.
@@ -344,6 +347,12 @@ impl Scenario {
                     plan.shift_back_start + plan.shift_duration,
                     self.duration
                 ));
+            }
+        }
+        if let Some(stepping) = &self.stepping {
+            stepping.validate().map_err(|e| e.0)?;
+            if self.lift.is_some() {
+                return Err("a scenario has either [lift] or [stepping], not both".into());
             }
         }
         check("terrain.mu", t.mu, 0.0, 10.0)?;

@@ -117,7 +117,7 @@ fn the_verdict_uses_the_criterions_position_and_angle_bands() {
     s.push.as_mut().expect("push").force = 60.0;
     let robot = pushrec_generated::built_robot().expect("robot");
     let run = pushrec::run::simulate(&s, &robot, &mut |_| {}).expect("run");
-    let band = |position: f64, angle: f64| Criterion { position, angle, dwell: 0.5, stop_at_violation: true };
+    let band = |position: f64, angle: f64| Criterion { position, angle, ..Criterion::default() };
     assert_eq!(verdict(&run, &band(0.5, 0.5)), None, "a 0.5 m / 0.5 rad band is met");
     assert_eq!(verdict(&run, &band(1e-9, 0.5)), Some(Failure::NotRecovered), "1e-9 m");
     assert_eq!(verdict(&run, &band(0.5, 1e-9)), Some(Failure::NotRecovered), "1e-9 rad");

@@ -318,7 +318,9 @@ impl Simulator {
     /// lifted, or that far below it if it never was) moving towards it (on
     /// soft ground, whichever way it moves): the plastic impact projects `q̇` onto
     /// the new set of held directions, and the foot is held from then on where
-    /// it met the ground. On soft ground the spring acts by itself; the impact
+    /// it met the ground (its point at the end of the integration step, at most
+    /// one step's travel below the surface: anchoring it on the surface instead
+    /// would let the Baumgarte term pull it up, a force no controller predicts). On soft ground the spring acts by itself; the impact
     /// stops the foot along the held tangents only.
     fn touch_down(&mut self, t: f64, report: &mut StepReport) -> Result<(), SimError> {
         if !self.contacts.phase.contains(&FootPhase::Swing) {
@@ -343,7 +345,7 @@ impl Simulator {
             if !reached || !into {
                 continue;
             }
-            let anchor: [f64; 3] = (p - n * height).into();
+            let anchor: [f64; 3] = p.into();
             let (after, impulses) = self.impact_if_down(foot, anchor, t)?;
             (self.contacts.phase[foot], self.contacts.anchors[foot], self.qd) =
                 (FootPhase::Stance, anchor, after);

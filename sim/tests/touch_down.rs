@@ -126,9 +126,11 @@ fn touch_down_is_a_plastic_impact() {
         }
         // The projection's energy loss is checked at the instant in the test below.
         let _ = (&robot, mechanical_energy);
+        // Anchored where it met the ground: at most one integration step's travel below it.
+        let step_travel = impact.velocity_before[2].abs() * 1e-3 / f64::from(SimSettings::default().substeps);
         assert!(
-            impact.anchor[2].abs() < 1e-12,
-            "{kind:?}: anchored on the ground plane: {:?}",
+            impact.anchor[2] <= 0.0 && impact.anchor[2] >= -step_travel - 1e-12,
+            "{kind:?}: anchored within {step_travel:.2e} m below the ground: {:?}",
             impact.anchor
         );
     }

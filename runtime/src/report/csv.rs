@@ -64,6 +64,18 @@ pub fn feet_header() -> Vec<String> {
 /// How many columns [`feet_header`] adds.
 pub const FEET_COLUMNS: usize = 2 + 4 + 24;
 
+/// The columns a run with the step supervisor adds after [`feet_header`]'s
+/// (which it always has): the capture point `capture_point_{x,y}` (m, world),
+/// the steps completed `steps`, the supervisor's `step_mode` (`standing`,
+/// `shifting`, `swinging`) and each leg's planned foothold while it swings
+/// `foothold_<leg>_{x,y,z}` (m, world; else 0).
+pub fn stepping_header() -> Vec<String> {
+    let mut h =
+        vec!["capture_point_x".to_string(), "capture_point_y".into(), "steps".into(), "step_mode".into()];
+    h.extend(LEGS.iter().flat_map(|l| PUSH_AXES.iter().map(move |a| format!("foothold_{l}_{a}"))));
+    h
+}
+
 fn leg_joint_names(prefix: &str) -> Vec<String> {
     LEGS.iter().flat_map(|l| JOINTS.iter().map(move |j| format!("{prefix}_{l}_{j}"))).collect()
 }
@@ -79,15 +91,23 @@ pub fn write_csv(samples: &[Sample], path: &Path) -> Result<(), ReportError> {
     if samples.is_empty() {
         return Err(ReportError::empty(path));
     }
-    let with_feet = samples.iter().any(|s| !s.stance_set().is_all());
+    let with_stepping = samples.iter().any(|s| s.stepping.is_some());
+    let with_feet = with_stepping || samples.iter().any(|s| !s.stance_set().is_all());
     let mut header = csv_header();
     if with_feet {
         header.extend(feet_header());
+    }
+    if with_stepping {
+        header.extend(stepping_header());
     }
     let mut text = header.join(",");
     text.push('\n');
     for s in samples {
         push_row(&mut text, s, with_feet);
+        if with_stepping {
+            push_stepping(&mut text, s);
+        }
+        text.push('\n');
     }
     let mut file = std::fs::File::create(path).map_err(|e| ReportError::io(path, e))?;
     file.write_all(text.as_bytes()).map_err(|e| ReportError::io(path, e))
@@ -124,5 +144,13 @@ fn push_row(out: &mut String, s: &Sample, with_feet: bool) {
             let _ = write!(out, ",{v:e}");
         }
     }
-    out.push('\n');
+}
+
+fn push_stepping(out: &mut String, s: &Sample) {
+    let step = s.stepping.unwrap_or_default();
+    let [x, y] = step.capture_point;
+    let _ = write!(out, ",{x:e},{y:e},{},{}", step.steps, step.mode);
+    for v in step.foothold.iter().flatten() {
+        let _ = write!(out, ",{v:e}");
+    }
 }

@@ -3,6 +3,7 @@
 
 use super::spec::{Criterion, ResolvedTerrain, ResolvedVariant, SweepSpec};
 use super::SweepError;
+use crate::record::Sample;
 use crate::report::{compute_metrics, Tolerance};
 use crate::run::{simulate, RunOutput};
 use crate::scenario::Scenario;
@@ -150,6 +151,7 @@ impl Plan<'_> {
         s.control.stability = v.stability;
         s.control.friction_rows = v.friction_rows;
         (s.control.kp, s.control.kv) = (v.kp, v.kv);
+        s.stepping = v.stepping;
         if let Some(n) = &self.spec.noise {
             (s.sim.noise_q, s.sim.noise_qd, s.sim.seed) = (n.q, n.qd, n.seed);
         }
@@ -195,17 +197,27 @@ pub fn verdict(run: &RunOutput, criterion: &Criterion) -> Option<Failure> {
     if violated || metrics.non_finite_ticks > 0 {
         return Some(Failure::Slip);
     }
+    let settled = criterion.speed.is_none_or(|speed| standing_still(&run.samples, criterion.dwell, speed));
     match metrics.recovery_time {
-        Some(t) if t <= metrics.t_end - criterion.dwell + 1e-9 => None,
+        Some(t) if t <= metrics.t_end - criterion.dwell + 1e-9 && settled => None,
         _ => Some(Failure::NotRecovered),
     }
+}
+
+/// Whether every sample of the last `dwell` s has four feet down and the base slower than `speed` (m/s).
+fn standing_still(samples: &[Sample], dwell: f64, speed: f64) -> bool {
+    let end = samples.last().map_or(0.0, |s| s.t);
+    let tail = samples.iter().filter(|s| s.t >= end - dwell + 1e-9);
+    tail.into_iter()
+        .all(|s| s.stance_set().is_all() && s.qd[..3].iter().map(|v| v * v).sum::<f64>().sqrt() < speed)
 }
 
 /// Time and kind of the first true-force violation: of the recorded samples
 /// (as `compute_metrics` judges them) or of the simulator's monitor.
 fn first_cone_violation(run: &RunOutput) -> Option<(f64, Failure)> {
     let sampled = run.samples.iter().find_map(|s| {
-        s.force_true_local.iter().find_map(|f| {
+        let stance = s.force_true_local.iter().zip(s.stance).filter(|(_, down)| *down);
+        stance.map(|(f, _)| f).find_map(|f| {
             let verdict = judge_force(f, s.mu);
             let finite = f.iter().all(|v| v.is_finite());
             if verdict.lift_off {

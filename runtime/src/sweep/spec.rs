@@ -143,6 +143,10 @@ pub struct VariantSpec {
     /// Explicit `K_v` (with `kp`).
     #[serde(default)]
     pub kv: Option<[f64; 6]>,
+    /// The step supervisor on (with the base scenario's `[stepping]`, or the
+    /// defaults) or off (default: as the base scenario).
+    #[serde(default)]
+    pub stepping: Option<bool>,
 }
 
 /// The product of the listed options, one variant each, named
@@ -200,6 +204,10 @@ pub struct Criterion {
     /// Let the simulator stop at the first true-force violation (it fails the run anyway).
     #[serde(default = "yes")]
     pub stop_at_violation: bool,
+    /// If set, the robot must also stand on four feet with its base slower
+    /// than this for the last `dwell`, m/s (the stepping envelope's rule).
+    #[serde(default)]
+    pub speed: Option<f64>,
 }
 
 fn band_default() -> f64 {
@@ -214,7 +222,7 @@ fn yes() -> bool {
 
 impl Default for Criterion {
     fn default() -> Self {
-        Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true }
+        Criterion { position: 0.01, angle: 0.01, dwell: 0.5, stop_at_violation: true, speed: None }
     }
 }
 
@@ -224,12 +232,13 @@ impl Criterion {
         format!(
             "survived = no fall (base {} m lower or {} rad tilted), no true-force friction-cone \
              violation (slip or lift-off, compute_metrics cone_true), no knee through straight \
-             (full extension), and the base within {} m / {} rad of its target for the last {} s of the horizon",
+             (full extension), and the base within {} m / {} rad of its target for the last {} s of the horizon{}",
             crate::run::FALL_HEIGHT,
             crate::run::FALL_TILT,
             self.position,
             self.angle,
-            self.dwell
+            self.dwell,
+            self.speed.map_or(String::new(), |v| format!(", standing on four feet with the base slower than {v} m/s"))
         )
     }
 }
@@ -275,6 +284,8 @@ pub struct ResolvedVariant {
     pub kp: [f64; 6],
     /// `K_v`.
     pub kv: [f64; 6],
+    /// The step supervisor's settings (`None`: standing only).
+    pub stepping: Option<pushrec_gait::StepSettings>,
 }
 
 fn spec_err(file: &str, message: impl Into<String>) -> SweepError {
@@ -334,6 +345,7 @@ impl SweepSpec {
                     gains: Some(gains),
                     kp: None,
                     kv: None,
+                    stepping: None,
                 });
             }
         }
@@ -594,5 +606,10 @@ fn resolve_variant(v: &VariantSpec, base: &Scenario) -> ResolvedVariant {
         friction_rows: v.friction_rows.unwrap_or(c.friction_rows),
         kp,
         kv,
+        stepping: match v.stepping {
+            Some(true) => Some(base.stepping.unwrap_or_default()),
+            Some(false) => None,
+            None => base.stepping,
+        },
     }
 }

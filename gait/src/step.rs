@@ -1,0 +1,745 @@
+//! The step supervisor: stand while the controller can hold the push, step
+//! when it cannot.
+//!
+//! Called every tick before the controller with what the controller already
+//! knows (the measured base state, the feet, the contact sensors, and the
+//! normal forces its last tick predicted), it answers the tick's stance set,
+//! swing target and base target ([`FootCommand`]). One leg swings at a time.
+//!
+//! - **Trigger** ([`Trigger`]). A capture step starts when, with four feet
+//!   down, a foot is being unloaded (its predicted normal force, extrapolated
+//!   `unload_lookahead` ahead, below `unload_fraction` of its static share
+//!   `m g / 4`: the QP has reached the tumbling bound and that foot is about to
+//!   leave the ground), or when the instantaneous capture point
+//!   `ξ = x + ẋ/ω`, `ω = √(g/h)`, lies outside the support polygon shrunk by
+//!   `capture_margin`.
+//! - **Leg** ([`StepSupervisor::choose_leg`]). The least-loaded foot whose
+//!   lifting leaves a triangle that holds the base's ground projection by
+//!   `support_margin` (the controller can then keep every edge moment of the
+//!   triangle positive); a foot down for less than `min_stance_time` is not lifted.
+//! - **Foothold** ([`StepSupervisor::foothold`]). The foot's nominal place
+//!   around the capture point (`ξ` + its nominal offset from the base, turned by
+//!   the base's yaw), clipped to the disc the leg reaches on the ground from
+//!   its hip at the base's predicted position at touch-down, and kept
+//!   `keep_out` from the other feet.
+//! - **Swing.** A quintic in x–y from lift-off to the foothold over
+//!   `swing_duration`; in z up to `apex_height` above the higher end in the
+//!   first half and down to [`PRESS_DEPTH`] below the foothold in the second,
+//!   so the foot meets the ground moving down. Touch-down is the contact
+//!   sensor's, early or late.
+//! - **Base target.** When a step starts the base target moves (a quintic
+//!   over the swing) to the centre of the support the step will make (the
+//!   base position whose nominal stance has the feet's centroid), and on
+//!   touch-down to the centre of the support it made: the robot does not walk
+//!   back to where it was pushed from.
+//! - **Restoring steps.** Once the base has settled (speed under
+//!   `settle_speed`, four feet down for `settle_time`), each foot more than
+//!   `restore_tolerance` from its nominal place around the (now fixed) base
+//!   target is put back there: the base shifts towards the other three feet,
+//!   the foot steps, the base shifts back.
+
+use crate::lift::PRESS_DEPTH;
+use crate::plane::{self, Point};
+use crate::swing::Quintic;
+use crate::FootCommand;
+use pushrec_control::{StanceSet, SwingTarget};
+
+/// Gravity used for the capture point's `ω = √(g/h)`, m/s².
+pub const GRAVITY: f64 = 9.81;
+
+/// `[stepping]`: how and when the supervisor steps. Lengths in m, times in s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(default, deny_unknown_fields))]
+pub struct StepSettings {
+    /// How long a swing takes, s.
+    pub swing_duration: f64,
+    /// How high a swing foot rises above the higher of its lift-off and touch-down points, m.
+    pub apex_height: f64,
+    /// A stance foot whose predicted normal force falls below this fraction of
+    /// its static share `m g / 4` starts a step.
+    pub unload_fraction: f64,
+    /// How far ahead the normal force is extrapolated from its last two ticks, s.
+    pub unload_lookahead: f64,
+    /// The capture point outside the support polygon shrunk by this starts a step, m.
+    pub capture_margin: f64,
+    /// A foot is lifted only if the base's ground projection lies this far inside the other three, m.
+    pub support_margin: f64,
+    /// The least distance of a foothold from the other feet, m.
+    pub keep_out: f64,
+    /// How far short of the leg's longest reach (hip to foot centre) a foothold stays, m.
+    pub reach_margin: f64,
+    /// A foot that touched down less than this ago is not lifted again, s.
+    pub min_stance_time: f64,
+    /// Most steps of a run (capture and restoring).
+    pub max_steps: u32,
+    /// Base speed under which the robot counts as settled, m/s.
+    pub settle_speed: f64,
+    /// How long four feet must be down before a restoring step, s.
+    pub settle_time: f64,
+    /// A settled foot farther than this from its nominal place is stepped back to it, m.
+    pub restore_tolerance: f64,
+    /// How long the base's shift over three feet (and back) around a restoring step takes, s.
+    pub shift_duration: f64,
+    /// How far the base shifts towards the centroid of the three feet before a restoring step (0–1).
+    pub shift_fraction: f64,
+}
+
+impl Default for StepSettings {
+    fn default() -> StepSettings {
+        StepSettings {
+            swing_duration: 0.25,
+            apex_height: 0.06,
+            unload_fraction: 0.05,
+            unload_lookahead: 0.003,
+            capture_margin: 0.02,
+            support_margin: 0.0,
+            keep_out: 0.12,
+            reach_margin: 0.02,
+            min_stance_time: 0.1,
+            max_steps: 8,
+            settle_speed: 0.05,
+            settle_time: 0.3,
+            restore_tolerance: 0.05,
+            shift_duration: 0.35,
+            shift_fraction: 0.6,
+        }
+    }
+}
+
+/// A setting out of its range: the field and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StepSettingsError(pub String);
+
+impl std::fmt::Display for StepSettingsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for StepSettingsError {}
+
+impl StepSettings {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), StepSettingsError> {
+        for (name, value, lo, hi) in [
+            ("swing_duration", self.swing_duration, 0.1, 1.0),
+            ("apex_height", self.apex_height, 0.005, 0.3),
+            ("unload_fraction", self.unload_fraction, 0.0, 1.0),
+            ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
+            ("capture_margin", self.capture_margin, -0.5, 0.5),
+            ("support_margin", self.support_margin, 0.0, 0.5),
+            ("keep_out", self.keep_out, 0.0, 1.0),
+            ("reach_margin", self.reach_margin, 0.0, 0.5),
+            ("min_stance_time", self.min_stance_time, 0.0, 10.0),
+            ("settle_speed", self.settle_speed, 0.0, 10.0),
+            ("settle_time", self.settle_time, 0.0, 100.0),
+            ("restore_tolerance", self.restore_tolerance, 0.0, 1.0),
+            ("shift_duration", self.shift_duration, 0.01, 10.0),
+            ("shift_fraction", self.shift_fraction, 0.0, 1.0),
+        ] {
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
+                return Err(StepSettingsError(format!(
+                    "stepping.{name} = {value} is out of range [{lo}, {hi}]"
+                )));
+            }
+        }
+        if self.max_steps > 1000 {
+            return Err(StepSettingsError(format!("stepping.max_steps = {} is above 1000", self.max_steps)));
+        }
+        Ok(())
+    }
+}
+
+/// One leg's geometry, from the robot's model at its nominal stance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegGeometry {
+    /// The hip-pitch joint's origin, base frame, m.
+    pub hip: [f64; 3],
+    /// The foot's contact point in the nominal stance, base frame, m.
+    pub nominal_foot: [f64; 3],
+    /// The longest hip-to-foot-centre distance (full extension), m.
+    pub reach: f64,
+    /// The foot's ball radius (0: point foot), m.
+    pub foot_radius: f64,
+}
+
+/// What the supervisor knows of the robot and the ground.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepGeometry {
+    /// Leg order LF, LH, RH, RF.
+    pub legs: [LegGeometry; 4],
+    /// The base origin's nominal height above the ground, m (the capture point's `h`).
+    pub base_height: f64,
+    /// The robot's weight `m g`, N.
+    pub weight: f64,
+    /// The ground's unit normal, world.
+    pub ground_normal: [f64; 3],
+}
+
+/// What the supervisor reads each tick: measured state and the controller's last prediction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInput {
+    /// Time, s.
+    pub t: f64,
+    /// Base pose (x, y, z, roll, pitch, yaw), m and rad.
+    pub base: [f64; 6],
+    /// Base rates, m/s and rad/s.
+    pub base_rate: [f64; 6],
+    /// Each foot's contact point, world, m.
+    pub feet: [[f64; 3]; 4],
+    /// Each foot's contact sensor (true: on the ground).
+    pub in_contact: [bool; 4],
+    /// The normal force the controller's last tick predicted for each foot, N (0 for a swing foot).
+    pub normal_forces: [f64; 4],
+}
+
+/// Why a step started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trigger {
+    /// A foot was being unloaded by the controller (the leg named).
+    Unloaded(usize),
+    /// The capture point left the shrunk support polygon.
+    CapturePoint,
+    /// A foot far from its nominal place after the robot settled (the leg named).
+    Restore(usize),
+}
+
+/// Where the supervisor is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepMode {
+    /// Four feet down; stepping when a trigger fires.
+    Standing,
+    /// The base shifting over three feet before a restoring step of the leg named.
+    Shifting(usize),
+    /// A leg in the air.
+    Swinging(Swing),
+}
+
+/// One swing: from lift-off to the foothold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Swing {
+    /// The leg, 0-based leg order.
+    pub leg: usize,
+    /// Why it steps.
+    pub trigger: Trigger,
+    /// Lift-off time, s.
+    pub start: f64,
+    /// The foothold it aims for, world, m.
+    pub foothold: [f64; 3],
+    xy: [Quintic; 2],
+    rise: Quintic,
+    lower: Quintic,
+    left_ground: bool,
+}
+
+impl Swing {
+    fn target(&self, t: f64) -> SwingTarget {
+        let [x, vx, ax] = self.xy[0].at(t);
+        let [y, vy, ay] = self.xy[1].at(t);
+        let [z, vz, az] = if t < self.lower.start { self.rise.at(t) } else { self.lower.at(t) };
+        SwingTarget { position: [x, y, z], velocity: [vx, vy, vz], acceleration: [ax, ay, az] }
+    }
+}
+
+/// Decides, tick by tick, whether to stand or step, and where (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepSupervisor {
+    settings: StepSettings,
+    geometry: StepGeometry,
+    omega: f64,
+    /// The base target's fixed coordinates (z, roll, pitch, yaw and the x–y rest).
+    target: [f64; 6],
+    /// The base target's x–y profile.
+    base_xy: [Quintic; 2],
+    /// Where a restoring shift returns the base, x–y.
+    home: Point,
+    mode: StepMode,
+    steps: u32,
+    capture_point: Point,
+    /// The previous tick's normal forces and time.
+    last_normals: Option<(f64, [f64; 4])>,
+    /// When each foot last touched down (−∞: down since the start).
+    landed: [f64; 4],
+    last_trigger: Option<Trigger>,
+}
+
+impl StepSupervisor {
+    /// A supervisor for a robot standing with its base target at `target`.
+    pub fn new(
+        settings: StepSettings,
+        geometry: StepGeometry,
+        target: [f64; 6],
+    ) -> Result<StepSupervisor, StepSettingsError> {
+        settings.validate()?;
+        if !(geometry.base_height > 0.0 && geometry.weight > 0.0) {
+            return Err(StepSettingsError(
+                "stepping: the base height and the weight must be positive".into(),
+            ));
+        }
+        let hold = |k: usize| Quintic { start: 0.0, duration: 1.0, from: target[k], to: target[k] };
+        Ok(StepSupervisor {
+            settings,
+            geometry,
+            omega: (GRAVITY / geometry.base_height).sqrt(),
+            target,
+            base_xy: [hold(0), hold(1)],
+            home: [target[0], target[1]],
+            mode: StepMode::Standing,
+            steps: 0,
+            capture_point: [target[0], target[1]],
+            last_normals: None,
+            landed: [f64::NEG_INFINITY; 4],
+            last_trigger: None,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &StepSettings {
+        &self.settings
+    }
+
+    /// Where the supervisor is.
+    pub fn mode(&self) -> StepMode {
+        self.mode
+    }
+
+    /// Steps completed (touched down) so far.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// The instantaneous capture point `x + ẋ/ω` of the last tick, world x–y, m.
+    pub fn capture_point(&self) -> Point {
+        self.capture_point
+    }
+
+    /// `ω = √(g/h)`, 1/s.
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// The foothold of the swinging leg, world, m, if a leg swings.
+    pub fn planned_foothold(&self) -> Option<(usize, [f64; 3])> {
+        match self.mode {
+            StepMode::Swinging(swing) => Some((swing.leg, swing.foothold)),
+            _ => None,
+        }
+    }
+
+    /// Why the last step started.
+    pub fn last_trigger(&self) -> Option<Trigger> {
+        self.last_trigger
+    }
+
+    /// The command of this tick.
+    pub fn tick(&mut self, input: &StepInput) -> FootCommand {
+        let t = input.t;
+        self.capture_point = self.capture_point_of(input);
+        self.mode = match self.mode {
+            StepMode::Standing => self.standing(input),
+            StepMode::Shifting(leg) => self.shifting(leg, input),
+            StepMode::Swinging(swing) => self.swinging(swing, input),
+        };
+        self.last_normals = Some((t, input.normal_forces));
+        self.command(t)
+    }
+
+    fn capture_point_of(&self, input: &StepInput) -> Point {
+        std::array::from_fn(|k| input.base[k] + input.base_rate[k] / self.omega)
+    }
+
+    fn standing(&mut self, input: &StepInput) -> StepMode {
+        if self.steps >= self.settings.max_steps {
+            return StepMode::Standing;
+        }
+        if let Some(trigger) = self.capture_trigger(input) {
+            if let Some(leg) = self.choose_leg(input) {
+                return self.start_swing(leg, trigger, self.capture_foothold(leg, input), input);
+            }
+        }
+        match self.restore_candidate(input) {
+            Some(leg) => self.start_shift(leg, input),
+            None => StepMode::Standing,
+        }
+    }
+
+    /// Whether a capture step is due (see [`Trigger`]).
+    pub fn capture_trigger(&self, input: &StepInput) -> Option<Trigger> {
+        let threshold = self.settings.unload_fraction * self.geometry.weight / 4.0;
+        let trend = |leg: usize| {
+            let now = input.normal_forces[leg];
+            match self.last_normals {
+                Some((t0, before)) if input.t > t0 => {
+                    now + (now - before[leg]) / (input.t - t0) * self.settings.unload_lookahead
+                }
+                _ => now,
+            }
+        };
+        let unloaded = (0..4)
+            .filter(|&l| input.t - self.landed[l] >= self.settings.min_stance_time)
+            .map(|l| (l, trend(l)))
+            .filter(|&(_, f)| f < threshold)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((leg, _)) = unloaded {
+            return Some(Trigger::Unloaded(leg));
+        }
+        let corners = xy_corners(&input.feet, StanceSet::ALL);
+        let outside =
+            plane::margin(self.capture_point, &corners.0[..corners.1]) < self.settings.capture_margin;
+        outside.then_some(Trigger::CapturePoint)
+    }
+
+    /// The leg to lift: the least-loaded foot, down for at least
+    /// `min_stance_time`, whose lifting leaves the base's ground projection
+    /// `support_margin` inside the other three feet.
+    pub fn choose_leg(&self, input: &StepInput) -> Option<usize> {
+        let base = [input.base[0], input.base[1]];
+        let feasible = |&leg: &usize| {
+            let down_long = input.t - self.landed[leg] >= self.settings.min_stance_time;
+            down_long && self.triangle_margin(leg, base, &input.feet) >= self.settings.support_margin
+        };
+        (0..4).filter(feasible).min_by(|&a, &b| input.normal_forces[a].total_cmp(&input.normal_forces[b]))
+    }
+
+    /// How far `p` lies inside the triangle of the three feet other than `leg`, m.
+    fn triangle_margin(&self, leg: usize, p: Point, feet: &[[f64; 3]; 4]) -> f64 {
+        let mut feet_down = [true; 4];
+        feet_down[leg] = false;
+        let set = StanceSet::new(feet_down).expect("three feet");
+        let corners = xy_corners(feet, set);
+        plane::margin(p, &corners.0[..corners.1])
+    }
+
+    /// A capture step's foothold for `leg`: its nominal place around the
+    /// capture point, clipped to the leg's reach from the base predicted at
+    /// touch-down and kept off the other feet.
+    pub fn capture_foothold(&self, leg: usize, input: &StepInput) -> [f64; 3] {
+        let base = [input.base[0], input.base[1]];
+        let travel: Point = std::array::from_fn(|k| input.base_rate[k] * self.settings.swing_duration);
+        let to_capture: Point = std::array::from_fn(|k| self.capture_point[k] - base[k]);
+        let limit = to_capture[0].hypot(to_capture[1]);
+        let travel = plane::into_disc(travel, [0.0, 0.0], limit);
+        let base_at_touch_down: Point = std::array::from_fn(|k| base[k] + travel[k]);
+        let aim = self.around(leg, self.capture_point);
+        self.clip_foothold(leg, aim, base_at_touch_down, input)
+    }
+
+    /// The foot's nominal place (x–y) with the base at `base`.
+    fn around(&self, leg: usize, base: Point) -> Point {
+        let offset = self.turn(&self.geometry.legs[leg].nominal_foot);
+        [base[0] + offset[0], base[1] + offset[1]]
+    }
+
+    /// A base-frame x–y offset turned by the target's yaw.
+    fn turn(&self, v: &[f64; 3]) -> Point {
+        let (s, c) = self.target[5].sin_cos();
+        [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+    }
+
+    /// `aim` clipped to the disc `leg` reaches on the ground from its hip with
+    /// the base at `base`, kept `keep_out` from the other feet; on the ground's
+    /// plane through the foot's current point.
+    pub fn clip_foothold(&self, leg: usize, aim: Point, base: Point, input: &StepInput) -> [f64; 3] {
+        let g = &self.geometry.legs[leg];
+        let hip_offset = self.turn(&g.hip);
+        let hip = [base[0] + hip_offset[0], base[1] + hip_offset[1]];
+        let drop = self.geometry.base_height + g.hip[2] - g.foot_radius;
+        let reach = (g.reach - self.settings.reach_margin).max(0.0);
+        let radius = (reach * reach - drop * drop).max(0.0).sqrt();
+        let mut p = plane::into_disc(aim, hip, radius);
+        for other in (0..4).filter(|&l| l != leg) {
+            let foot = [input.feet[other][0], input.feet[other][1]];
+            p = plane::into_disc(plane::out_of_disc(p, foot, self.settings.keep_out), hip, radius);
+        }
+        [p[0], p[1], self.ground_height(p, &input.feet[leg])]
+    }
+
+    /// The height of the ground's plane through `point` at `p`, m.
+    fn ground_height(&self, p: Point, point: &[f64; 3]) -> f64 {
+        let n = self.geometry.ground_normal;
+        point[2] - (n[0] * (p[0] - point[0]) + n[1] * (p[1] - point[1])) / n[2].max(1e-6)
+    }
+
+    fn start_swing(
+        &mut self,
+        leg: usize,
+        trigger: Trigger,
+        foothold: [f64; 3],
+        input: &StepInput,
+    ) -> StepMode {
+        let (t, from, duration) = (input.t, input.feet[leg], self.settings.swing_duration);
+        let quintic = |k: usize| Quintic { start: t, duration, from: from[k], to: foothold[k] };
+        let apex = from[2].max(foothold[2]) + self.settings.apex_height;
+        let half = 0.5 * duration;
+        let rise = Quintic { start: t, duration: half, from: from[2], to: apex };
+        let lower = Quintic { start: t + half, duration: half, from: apex, to: foothold[2] - PRESS_DEPTH };
+        self.last_trigger = Some(trigger);
+        if !matches!(trigger, Trigger::Restore(_)) {
+            let mut feet = input.feet;
+            feet[leg] = foothold;
+            self.move_base(self.rest_point(&feet), t, duration);
+        }
+        let xy = [quintic(0), quintic(1)];
+        StepMode::Swinging(Swing { leg, trigger, start: t, foothold, xy, rise, lower, left_ground: false })
+    }
+
+    fn swinging(&mut self, mut swing: Swing, input: &StepInput) -> StepMode {
+        let (leg, t) = (swing.leg, input.t);
+        swing.left_ground |= !input.in_contact[leg];
+        if !(swing.left_ground && input.in_contact[leg]) {
+            return StepMode::Swinging(swing);
+        }
+        self.steps += 1;
+        self.landed[leg] = t;
+        match swing.trigger {
+            Trigger::Restore(_) => self.move_base(self.home, t, self.settings.shift_duration),
+            _ => {
+                self.home = self.rest_point(&input.feet);
+                self.move_base(self.home, t, self.settings.swing_duration);
+            }
+        }
+        StepMode::Standing
+    }
+
+    /// A foot to put back at its nominal place, once the robot has settled after a step.
+    fn restore_candidate(&self, input: &StepInput) -> Option<usize> {
+        let s = &self.settings;
+        let settled = self.steps > 0
+            && input.base_rate[0].hypot(input.base_rate[1]) < s.settle_speed
+            && self.landed.iter().all(|&t| input.t - t >= s.settle_time)
+            && input.t >= self.base_xy[0].start + self.base_xy[0].duration;
+        if !settled {
+            return None;
+        }
+        let deviation = |leg: usize| {
+            let nominal = self.around(leg, self.home);
+            (input.feet[leg][0] - nominal[0]).hypot(input.feet[leg][1] - nominal[1])
+        };
+        (0..4)
+            .map(|l| (l, deviation(l)))
+            .filter(|&(_, d)| d > s.restore_tolerance)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(l, _)| l)
+    }
+
+    fn start_shift(&mut self, leg: usize, input: &StepInput) -> StepMode {
+        let others = (0..4).filter(|&l| l != leg);
+        let centroid =
+            others.fold([0.0; 2], |c, l| [c[0] + input.feet[l][0] / 3.0, c[1] + input.feet[l][1] / 3.0]);
+        let f = self.settings.shift_fraction;
+        let shifted = std::array::from_fn(|k| self.home[k] + f * (centroid[k] - self.home[k]));
+        self.move_base(shifted, input.t, self.settings.shift_duration);
+        StepMode::Shifting(leg)
+    }
+
+    fn shifting(&mut self, leg: usize, input: &StepInput) -> StepMode {
+        let done = input.t >= self.base_xy[0].start + self.base_xy[0].duration;
+        let base = [input.base[0], input.base[1]];
+        if !done || self.triangle_margin(leg, base, &input.feet) < self.settings.support_margin {
+            return StepMode::Shifting(leg);
+        }
+        let aim = self.around(leg, self.home);
+        let foothold = self.clip_foothold(leg, aim, self.home, input);
+        self.start_swing(leg, Trigger::Restore(leg), foothold, input)
+    }
+
+    /// Where the base should come to rest on `feet`: the base position whose
+    /// nominal stance has the feet's centroid.
+    fn rest_point(&self, feet: &[[f64; 3]; 4]) -> Point {
+        let mut centre = [0.0; 2];
+        for (leg, foot) in feet.iter().enumerate() {
+            let offset = self.turn(&self.geometry.legs[leg].nominal_foot);
+            for k in 0..2 {
+                centre[k] += 0.25 * (foot[k] - offset[k]);
+            }
+        }
+        centre
+    }
+
+    /// Moves the base target's x–y from where it is at `t` to `to` over `duration`.
+    fn move_base(&mut self, to: Point, t: f64, duration: f64) {
+        for (k, profile) in self.base_xy.iter_mut().enumerate() {
+            let from = profile.at(t)[0];
+            *profile = Quintic { start: t, duration, from, to: to[k] };
+        }
+    }
+
+    fn command(&self, t: f64) -> FootCommand {
+        let mut feet = [true; 4];
+        let mut swing_targets = [SwingTarget::default(); 4];
+        if let StepMode::Swinging(swing) = &self.mode {
+            feet[swing.leg] = false;
+            swing_targets[swing.leg] = swing.target(t);
+        }
+        let (mut base_desired, mut base_rate_desired) = (self.target, [0.0; 6]);
+        for k in 0..2 {
+            [base_desired[k], base_rate_desired[k], _] = self.base_xy[k].at(t);
+        }
+        let stance = StanceSet::new(feet).expect("three or four feet");
+        FootCommand { stance, swing_targets, base_desired, base_rate_desired }
+    }
+}
+
+/// The x–y corners of the stance feet of `set` in cycle order, and their count.
+fn xy_corners(feet: &[[f64; 3]; 4], set: StanceSet) -> ([Point; 4], usize) {
+    let mut corners = [[0.0; 2]; 4];
+    let mut count = 0;
+    for (_, foot) in feet.iter().enumerate().filter(|(leg, _)| set.in_stance(*leg)) {
+        corners[count] = [foot[0], foot[1]];
+        count += 1;
+    }
+    (corners, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FEET: [[f64; 3]; 4] =
+        [[0.25, 0.18, 0.0], [-0.25, 0.18, 0.0], [-0.25, -0.18, 0.0], [0.25, -0.18, 0.0]];
+    const LOADED: [f64; 4] = [122.6; 4];
+
+    fn geometry() -> StepGeometry {
+        let leg = |l: usize| LegGeometry {
+            hip: [FEET[l][0], 0.6 * FEET[l][1], 0.0],
+            nominal_foot: [FEET[l][0], FEET[l][1], -0.37],
+            reach: 0.45,
+            foot_radius: 0.0,
+        };
+        StepGeometry {
+            legs: std::array::from_fn(leg),
+            base_height: 0.37,
+            weight: 490.5,
+            ground_normal: [0.0, 0.0, 1.0],
+        }
+    }
+
+    fn supervisor() -> StepSupervisor {
+        StepSupervisor::new(StepSettings::default(), geometry(), [0.0, 0.0, 0.37, 0.0, 0.0, 0.0]).unwrap()
+    }
+
+    fn input(t: f64, base_xy: [f64; 2], velocity: [f64; 2], normals: [f64; 4]) -> StepInput {
+        StepInput {
+            t,
+            base: [base_xy[0], base_xy[1], 0.37, 0.0, 0.0, 0.0],
+            base_rate: [velocity[0], velocity[1], 0.0, 0.0, 0.0, 0.0],
+            feet: FEET,
+            in_contact: [true; 4],
+            normal_forces: normals,
+        }
+    }
+
+    fn swinging(s: &StepSupervisor) -> Option<Swing> {
+        match s.mode() {
+            StepMode::Swinging(swing) => Some(swing),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn loaded_feet_and_a_capture_point_inside_keep_the_robot_standing() {
+        let mut s = supervisor();
+        for k in 0..100 {
+            let command = s.tick(&input(0.001 * k as f64, [0.02, 0.01], [0.3, 0.2], LOADED));
+            assert!(command.stance.is_all());
+        }
+        assert_eq!(s.mode(), StepMode::Standing);
+        assert_eq!(s.last_trigger(), None);
+    }
+
+    #[test]
+    fn a_foot_being_unloaded_is_lifted_before_its_force_reaches_zero() {
+        let threshold = 0.05 * 490.5 / 4.0;
+        let mut steady = supervisor();
+        let low = [200.0, 200.0, threshold + 1.0, 100.0];
+        steady.tick(&input(0.0, [0.0, 0.02], [0.0, 0.1], low));
+        steady.tick(&input(0.001, [0.0, 0.02], [0.0, 0.1], low));
+        assert_eq!(steady.mode(), StepMode::Standing, "low but steady: no step");
+
+        let mut falling = supervisor();
+        falling.tick(&input(0.0, [0.0, 0.02], [0.0, 0.1], [200.0, 200.0, threshold + 4.0, 100.0]));
+        let command = falling.tick(&input(0.001, [0.0, 0.02], [0.0, 0.1], low));
+        let swing = swinging(&falling).expect("falling by 3 N per ms: step now");
+        assert_eq!((swing.leg, swing.trigger), (2, Trigger::Unloaded(2)));
+        assert_eq!(command.stance.to_string(), "124");
+    }
+
+    #[test]
+    fn a_capture_point_outside_the_shrunk_polygon_starts_a_step() {
+        let mut s = supervisor();
+        // ξ = 0.03 + 1.2 / √(9.81 / 0.37) = 0.263 m, beyond the front edge at 0.25 m.
+        s.tick(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED));
+        assert_eq!(s.last_trigger(), Some(Trigger::CapturePoint));
+        let mut inside = supervisor();
+        // ξ = 0.21 m: inside by 0.04 m, more than the 0.02 m margin.
+        inside.tick(&input(0.03, [0.03, 0.0], [0.93, 0.0], LOADED));
+        assert_eq!(inside.mode(), StepMode::Standing);
+    }
+
+    #[test]
+    fn the_least_loaded_foot_is_lifted_only_if_its_triangle_holds_the_base() {
+        let s = supervisor();
+        // The base leans towards LF: without LF the triangle LH-RH-RF does not hold it.
+        let leaning = input(1.0, [0.05, 0.05], [0.0, 0.0], [5.0, 150.0, 10.0, 150.0]);
+        assert_eq!(s.choose_leg(&leaning), Some(2), "RH, not the even lighter LF");
+        let centred = input(1.0, [0.0, -0.05], [0.0, 0.0], [5.0, 150.0, 10.0, 150.0]);
+        assert_eq!(s.choose_leg(&centred), Some(0));
+    }
+
+    #[test]
+    fn footholds_stay_in_the_legs_reach_and_off_the_other_feet() {
+        let s = supervisor();
+        let base = [0.0, 0.0];
+        let far = s.clip_foothold(3, [3.0, -0.18], base, &input(1.0, base, [0.0, 0.0], LOADED));
+        let hip = [0.25, -0.108];
+        let disc = (0.43f64.powi(2) - 0.37f64.powi(2)).sqrt();
+        let distance = (far[0] - hip[0]).hypot(far[1] - hip[1]);
+        assert!((distance - disc).abs() < 1e-9, "on the edge of the reach disc: {distance} vs {disc}");
+        let onto_lf = s.clip_foothold(3, [0.25, 0.12], base, &input(1.0, base, [0.0, 0.0], LOADED));
+        let gap = (onto_lf[0] - FEET[0][0]).hypot(onto_lf[1] - FEET[0][1]);
+        assert!(gap >= 0.12 - 1e-9, "kept out of LF: {gap}");
+    }
+
+    #[test]
+    fn a_second_step_follows_when_the_first_did_not_capture_the_push() {
+        let mut s = supervisor();
+        s.tick(&input(0.0, [0.03, 0.0], [2.0, 0.0], LOADED));
+        let first = swinging(&s).expect("a first step");
+        let mut lifted = input(0.05, [0.1, 0.0], [2.0, 0.0], LOADED);
+        lifted.in_contact[first.leg] = false;
+        s.tick(&lifted);
+        let mut landed = input(0.2, [0.12, 0.0], [1.5, 0.0], LOADED);
+        landed.feet[first.leg] = first.foothold;
+        s.tick(&landed);
+        assert_eq!((s.steps(), s.mode()), (1, StepMode::Standing), "touched down");
+        landed.t = 0.201;
+        s.tick(&landed);
+        let second = swinging(&s).expect("the capture point is still outside: a second step");
+        assert_ne!(second.leg, first.leg, "the foot that just landed stays down");
+        assert_eq!(second.trigger, Trigger::CapturePoint);
+    }
+
+    #[test]
+    fn a_settled_robot_puts_a_displaced_foot_back() {
+        let mut s = supervisor();
+        s.tick(&input(0.0, [0.0, 0.03], [0.0, 0.5], [150.0, 150.0, 0.0, 150.0]));
+        let first = swinging(&s).expect("RH unloaded: a step");
+        let mut t = 0.001;
+        let mut state = input(t, [0.0, 0.03], [0.0, 0.0], LOADED);
+        state.in_contact[first.leg] = false;
+        s.tick(&state);
+        state.in_contact[first.leg] = true;
+        state.feet[first.leg] = [-0.25, -0.05, 0.0];
+        t += 0.001;
+        state.t = t;
+        s.tick(&state);
+        assert_eq!(s.steps(), 1, "touched down");
+        while t < 3.0 && !matches!(s.mode(), StepMode::Swinging(_)) {
+            t += 0.001;
+            state.t = t;
+            s.tick(&state);
+        }
+        let restore = swinging(&s).expect("a restoring step");
+        assert_eq!((restore.leg, restore.trigger), (2, Trigger::Restore(2)));
+    }
+}
