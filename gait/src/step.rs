@@ -49,7 +49,11 @@ pub const GRAVITY: f64 = 9.81;
 
 /// `[stepping]`: how and when the supervisor steps. Lengths in m, times in s.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct StepSettings {
     /// How long a swing takes, s.
     pub swing_duration: f64,

@@ -51,6 +51,10 @@ pub struct SweepSpec {
     /// Sensor noise of every run (absent: none).
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// The step supervisor's settings for the variants with `stepping = true`
+    /// (absent: the base scenario's `[stepping]`, else the defaults).
+    #[serde(default)]
+    pub stepping: Option<pushrec_gait::StepSettings>,
 }
 
 /// A terrain: a scenario file's terrain and/or overrides of the base's.
@@ -382,6 +386,9 @@ impl SweepSpec {
             check("noise.q", n.q, 0.0, 1.0)?;
             check("noise.qd", n.qd, 0.0, 10.0)?;
         }
+        if let Some(stepping) = &self.stepping {
+            stepping.validate().map_err(|e| e.0)?;
+        }
         if self.job_count() > MAX_JOBS {
             return Err(format!("the spec expands to {} jobs, more than {MAX_JOBS}", self.job_count()));
         }
@@ -477,7 +484,7 @@ impl SweepSpec {
 
     /// Resolves the variants against the base scenario.
     pub fn resolve_variants(&self, base: &Scenario) -> Vec<ResolvedVariant> {
-        self.variant_list().iter().map(|v| resolve_variant(v, base)).collect()
+        self.variant_list().iter().map(|v| resolve_variant(v, base, self.stepping)).collect()
     }
 }
 
@@ -593,7 +600,11 @@ pub fn spec_dir(file: &Path) -> &Path {
     file.parent().unwrap_or(Path::new("."))
 }
 
-fn resolve_variant(v: &VariantSpec, base: &Scenario) -> ResolvedVariant {
+fn resolve_variant(
+    v: &VariantSpec,
+    base: &Scenario,
+    stepping: Option<pushrec_gait::StepSettings>,
+) -> ResolvedVariant {
     let c = &base.control;
     let (kp, kv) = match (v.kp, v.kv) {
         (Some(kp), Some(kv)) => (kp, kv),
@@ -607,7 +618,7 @@ fn resolve_variant(v: &VariantSpec, base: &Scenario) -> ResolvedVariant {
         kp,
         kv,
         stepping: match v.stepping {
-            Some(true) => Some(base.stepping.unwrap_or_default()),
+            Some(true) => Some(stepping.or(base.stepping).unwrap_or_default()),
             Some(false) => None,
             None => base.stepping,
         },
