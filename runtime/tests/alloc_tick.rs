@@ -212,3 +212,39 @@ fn refused_states_allocate_nothing() {
     let n = allocations_over(&mut c, &inputs);
     assert_eq!(n, 0, "{n} allocations over refused and good ticks");
 }
+
+/// A diagonal push at twice the standing limit with `[stepping]`
+/// (`scenarios/step_diagonal.toml`): the step supervisor and the controller,
+/// ticked on the run's states through its standing, swinging and touch-down
+/// ticks, allocate nothing.
+#[test]
+fn stepping_ticks_allocate_nothing() {
+    use pushrec::footwork::Footwork;
+    use pushrec_sim::{standing_state, Ground};
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/step_diagonal.toml");
+    let mut s = Scenario::load(std::path::Path::new(path)).expect("step_diagonal loads");
+    s.duration = 1.5;
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let run = pushrec::run::simulate(&s, &robot, &mut |_| {}).expect("run");
+    let inputs = pushrec::run::replay_inputs(&s, &run);
+    let ground = Ground::new(&s.terrain);
+    let q0 = standing_state(&robot, &ground);
+    let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
+    let first = &run.samples[0];
+    let mut footwork = Footwork::of(&s, &robot, &ground, (&q0, &target), &first.feet).expect("footwork");
+    let mut c = controller(&s);
+    c.tick(&inputs[0]);
+    let mut swinging = 0;
+    let n = count_allocations(|| {
+        for (x, input) in run.samples.iter().zip(&inputs) {
+            let normals = x.force_predicted.map(|f| f[2]);
+            let base = (&std::array::from_fn(|i| x.q[i]), &std::array::from_fn(|i| x.qd[i]));
+            let command = footwork.tick(x.t, base, &x.feet, &x.stance, &normals);
+            swinging += usize::from(!command.stance.is_all());
+            std::hint::black_box(c.tick(&TickInput { stance: command.stance, ..*input }));
+        }
+    });
+    assert!(swinging > 100, "only {swinging} ticks with a foot in the air");
+    assert_eq!(n, 0, "{n} allocations over {} ticks, {swinging} swinging", inputs.len());
+}
