@@ -80,7 +80,10 @@ fn pushes_inside_the_standing_envelope_take_no_step_and_log_as_standing() {
                     let force = 0.8 * limit;
                     let standing = run(&pushed(direction, force, false), robot);
                     let stepping = run(&pushed(direction, force, true), robot);
-                    assert!(stepping.samples.iter().all(|s| s.stance_set().is_all()), "{direction}°: a foot left");
+                    assert!(
+                        stepping.samples.iter().all(|s| s.stance_set().is_all()),
+                        "{direction}°: a foot left"
+                    );
                     let steps = stepping.samples.last().and_then(|s| s.stepping).map(|s| s.steps);
                     assert_eq!(steps, Some(0), "{direction}°: steps");
                     let (a, b) = (csv_text(&standing.samples, "a"), csv_text(&stepping.samples, "b"));
@@ -88,7 +91,11 @@ fn pushes_inside_the_standing_envelope_take_no_step_and_log_as_standing() {
                     assert_eq!(a.lines().count(), b.lines().count(), "{direction}°: ticks");
                     for (x, y) in a.lines().zip(b.lines()) {
                         let y: Vec<&str> = y.split(',').take(columns).collect();
-                        assert_eq!(x, y.join(","), "{direction}° at {force:.1} N: the standing columns differ");
+                        assert_eq!(
+                            x,
+                            y.join(","),
+                            "{direction}° at {force:.1} N: the standing columns differ"
+                        );
                     }
                 }
             });

@@ -197,10 +197,14 @@ function buildRun(run, index) {
   const fill = new THREE.Mesh(new THREE.BufferGeometry(), new THREE.MeshBasicMaterial({ color: colours.body,
     transparent: true, opacity: 0.18, side: THREE.DoubleSide, depthWrite: false }));
   fill.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(18), 3));
-  root.add(...trueForce, ...predForce, ...cones, ...rings, push, ...edges, fill, ...targets);
+  // Stepping runs: the capture point on the ground (orange disc) and each swing's planned foothold (purple ring).
+  const capture = new THREE.Mesh(new THREE.CircleGeometry(0.02, 24), new THREE.MeshBasicMaterial({ color: 0xe67800 }));
+  const footholds = D.legs.map(() => new THREE.Mesh(new THREE.RingGeometry(0.018, 0.026, 24),
+    new THREE.MeshBasicMaterial({ color: 0x9467bd, side: THREE.DoubleSide })));
+  root.add(...trueForce, ...predForce, ...cones, ...rings, push, ...edges, fill, ...targets, capture, ...footholds);
   const labels = { edges: D.edges.map(() => label('')), feet: D.legs.map(() => label('')) };
   return { run, index, colours, root, links, desired, trueForce, predForce, cones, rings, push, edges, fill, labels, targets,
-    world: [], frame: 0 };
+    capture, footholds, world: [], frame: 0 };
 }
 
 const labelBox = document.getElementById('labels');
@@ -265,6 +269,9 @@ function drawRun(v, t) {
     v.predForce[i].visible &&= !swing;
     v.targets[i].visible = swing && !!r.swing_target;
     if (v.targets[i].visible) v.targets[i].position.copy(vec(r.swing_target[k], i));
+    const planned = r.foothold ? vec(r.foothold[k], i) : null;
+    v.footholds[i].visible = !!planned && planned.lengthSq() > 0;
+    if (v.footholds[i].visible) v.footholds[i].position.copy(planned).add(new THREE.Vector3(0, 0, 0.002));
     v.rings[i].visible = (flag & 1) !== 0;
     v.rings[i].matrix.copy(coneRotation).setPosition(onGround(feet[i]));
     const knee = (flag & 8) ? 'knee through straight' : (flag & 4) ? 'near full extension' : '';
@@ -282,6 +289,11 @@ function drawRun(v, t) {
   const shown = p.clone().multiplyScalar(0.002);
   setArrow(v.push, point.clone().sub(shown), shown);
   const ground = feet.map(onGround);
+  v.capture.visible = !!r.capture_point;
+  if (v.capture.visible) {
+    const [cx, cy] = r.capture_point[k];
+    v.capture.position.copy(onGround(new THREE.Vector3(cx, cy, ground[0].z))).add(new THREE.Vector3(0, 0, 0.003));
+  }
   const support = supportOf(r, k), names = r.support_names ? r.support_names[k] : D.edge_names;
   v.edges.forEach((line, e) => {
     const l = v.labels.edges[e];
@@ -323,7 +335,8 @@ function infoText() {
     const r = v.run, k = v.frame, q = r.q[k], d = r.base_desired[k];
     const e = q.slice(0, 6).map((x, i) => x - d[i]);
     const least = Math.min(...r.edge_moments[k].slice(0, supportOf(r, k).length).map((m) => m ?? Infinity));
-    const stance = r.support ? `  on feet ${D.legs.filter((_, i) => !(r.flags[k][i] & 16)).join(' ')}` : '';
+    const feetDown = r.support ? `  on feet ${D.legs.filter((_, i) => !(r.flags[k][i] & 16)).join(' ')}` : '';
+    const stance = feetDown + (r.steps ? `  steps ${r.steps[k]}` : '');
     lines.push(`${r.label}${views.length > 1 ? ` (${v.index === 0 ? 'grey' : 'orange'})` : ''}${stance}`,
       `  base error  x ${mm(e[0])}  y ${mm(e[1])}  z ${mm(e[2])} mm`,
       `              roll ${mrad(e[3])}  pitch ${mrad(e[4])}  yaw ${mrad(e[5])} mrad`,
@@ -516,6 +529,8 @@ window.replay = {
   }),
   frame: (run = 0) => { const v = views[run]; return { t: v.run.t[v.frame], q: v.run.q[v.frame] }; },
   support: (run = 0) => { const v = views[run]; return v.run.support_names ? v.run.support_names[v.frame] : D.edge_names; },
+  capturePoint: (run = 0) => { const v = views[run]; return v.run.capture_point ? v.run.capture_point[v.frame] : null; },
+  footholds: (run = 0) => views[run].footholds.map((m) => (m.visible ? [m.position.x, m.position.y, m.position.z] : null)),
   footLabels: (run = 0) => views[run].labels.feet.map((l) => (l.style.display === 'none' ? '' : l.textContent)),
   duration: [t0, t1],
   runs: D.runs.map((r) => r.label),

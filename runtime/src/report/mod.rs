@@ -15,6 +15,7 @@ mod metrics;
 mod overlay;
 mod replay;
 mod snapshots;
+mod steps;
 
 pub use csv::{csv_header, feet_header, write_csv, FEET_COLUMNS};
 pub use figures::{write_figures, FIGURE_STEMS};
@@ -27,6 +28,7 @@ pub use metrics::{
 pub use overlay::{plot_overlay, plot_overlay_lateral};
 pub use replay::{write_replay, ReplayGround, ReplayRun, REPLAY_RATE_HZ};
 pub use snapshots::{plot_snapshots, snapshot_poses, LegPoints, SnapshotParams, SnapshotPose};
+pub use steps::plot_steps;
 
 use crate::record::Sample;
 use crate::scenario::PaperFigures;

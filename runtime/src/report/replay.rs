@@ -171,7 +171,9 @@ fn shape_json(s: &Shape) -> Value {
 /// way, 16 in the air (swing), 32 it touched down since the last frame. A run
 /// in which a foot leaves the ground also gives each frame's support edges
 /// (`support`, `[from, to]` legs, in [`Sample::edge_names`] order), their
-/// names, the swing targets and the touch-down impulses (N·s, world).
+/// names, the swing targets and the touch-down impulses (N·s, world); a
+/// stepping run also its capture point (x, y), each swinging leg's planned
+/// foothold (12, 0 for a stance foot) and the steps so far.
 fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
     let reach = pushrec_codegen::reach::LegReach::of_legs(&robot.model);
     let near: [f64; 4] = std::array::from_fn(|l| 1.0 - run.reach_margin / reach[l].max_distance());
@@ -234,6 +236,12 @@ fn run_json(run: &ReplayRun, robot: &Robot, slack: f64) -> Value {
         let impulse_rows: Vec<Vec<f64>> =
             impulses.iter().map(|i| i.iter().flatten().map(|&v| round(v, 4)).collect()).collect();
         data["impulse"] = json!(impulse_rows);
+    }
+    if samples.iter().any(|s| s.stepping.is_some()) {
+        let step = |s: &Sample| s.stepping.unwrap_or_default();
+        data["capture_point"] = col(&|s| step(s).capture_point.to_vec(), 4);
+        data["foothold"] = col(&|s| flat(&step(s).foothold), 4);
+        data["steps"] = json!(frames.iter().map(|s| step(s).steps).collect::<Vec<_>>());
     }
     data
 }
