@@ -4,7 +4,9 @@
 //! (the QP's p99 too: its iterations depend on the state, so it sets the tail).
 //! The dense backend also runs without the reach rows (`control.reach_rows =
 //! false`) on the same states, so the rows' cost is read side by side; and
-//! the states of a `lift_leg` run give three feet down beside four.
+//! the states of a `lift_leg` run give three feet down beside four, and the
+//! states of a `step_diagonal` run the tick during a step's swing (with the
+//! step supervisor's own tick beside it).
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
@@ -125,6 +127,61 @@ fn stance_sets(robot: &pushrec_codegen::Robot, md: &mut String) {
     }
 }
 
+/// During a step: the states of one `step_diagonal` run (pushed diagonally at
+/// twice the standing limit, one step) split by stance set, and the step
+/// supervisor's tick on the run's states.
+fn stepping(robot: &pushrec_codegen::Robot, md: &mut String) {
+    use pushrec::footwork::Footwork;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/step_diagonal.toml");
+    let mut s = Scenario::load(std::path::Path::new(path)).expect("step_diagonal");
+    s.duration = 2.0;
+    let run = pushrec::run::simulate(&s, robot, &mut |_| {}).expect("run");
+    let inputs = pushrec::run::replay_inputs(&s, &run);
+    let _ = writeln!(md, "\n## During a step\n");
+    let _ = writeln!(md, "The states of one `step_diagonal` run (2 s; pushed diagonally at twice the standing limit, RH swings), split by stance set, the scenario's `optimal` law, dense backend, {TICKS} ticks each; then the step supervisor's tick alone on the run's states.\n");
+    let _ = writeln!(md, "| what | feet down | states | p50 | p99 | p99 of fastest | max | allocations / tick | QP (median) | QP (p99) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for feet in [4, 3] {
+        let part: Vec<TickInput> = inputs.iter().filter(|i| i.stance.count() == feet).cloned().collect();
+        let mut c = Controller::new(s.controller_settings(robot).expect("limits"), Generated, [0.0; 12]);
+        let ([p50, p99, max, fastest99], allocations, [qp, qp99]) = measure(&mut c, &part);
+        let line = format!(
+            "| controller tick | {feet} | {} | {p50:.2} | {p99:.2} | {fastest99:.2} | {max:.1} | {allocations:.2} | {qp:.2} | {qp99:.2} |",
+            part.len()
+        );
+        println!("{line}");
+        let _ = writeln!(md, "{line}");
+    }
+    let ground = pushrec_sim::Ground::new(&s.terrain);
+    let q0 = pushrec_sim::standing_state(robot, &ground);
+    let target: [f64; 6] = std::array::from_fn(|i| q0[i]);
+    let mut latency = Vec::with_capacity(TICKS);
+    let mut allocations = 0;
+    while latency.len() < TICKS {
+        // Each pass over the run starts a fresh supervisor (set-up, not counted).
+        let mut footwork =
+            Footwork::of(&s, robot, &ground, (&q0, &target), &run.samples[0].feet).expect("footwork");
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for x in run.samples.iter().take(TICKS - latency.len()) {
+            let normals = x.force_predicted.map(|f| f[2]);
+            let base = (&std::array::from_fn(|i| x.q[i]), &std::array::from_fn(|i| x.qd[i]));
+            let started = Instant::now();
+            std::hint::black_box(footwork.tick(x.t, base, &x.feet, &x.stance, &normals));
+            latency.push(started.elapsed().as_nanos() as u64);
+        }
+        allocations += ALLOCATIONS.load(Ordering::Relaxed) - before;
+    }
+    let allocations = allocations as f64 / TICKS as f64;
+    latency.sort_unstable();
+    let (p50, p99, max) = (percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0));
+    let line = format!(
+        "| step supervisor tick | 4 and 3 | {} | {p50:.3} | {p99:.3} | – | {max:.1} | {allocations:.2} | – | – |",
+        run.samples.len()
+    );
+    println!("{line}");
+    let _ = writeln!(md, "{line}");
+}
+
 fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/case_a.toml");
     let base = Scenario::load(std::path::Path::new(path)).expect("case A");
@@ -153,6 +210,7 @@ fn main() {
         }
     }
     stance_sets(&robot, &mut md);
+    stepping(&robot, &mut md);
     let out = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/tick.md");
     if let Err(e) = std::fs::write(out, md) {
         eprintln!("cannot write {out}: {e}");

@@ -15,6 +15,7 @@ pub mod protocol;
 pub mod record;
 pub mod report;
 pub mod reproduce;
+pub mod reproduce_stepping;
 pub mod robot_init;
 pub mod run;
 pub mod scenario;
