@@ -13,11 +13,14 @@
 //!   leave the ground), or when the instantaneous capture point
 //!   `ξ = x + ẋ/ω`, `ω = √(g/h)`, lies outside the support polygon shrunk by
 //!   `capture_margin`.
-//! - **Leg** ([`StepSupervisor::choose_leg`]). The least-loaded foot whose
-//!   lifting leaves a triangle that holds the base's ground projection by
-//!   `support_margin` (the controller can then keep every edge moment of the
-//!   triangle positive); a foot down for less than `min_stance_time` is not lifted.
-//! - **Foothold** ([`StepSupervisor::foothold`]). The foot's nominal place
+//! - **Leg.** The unloaded foot itself, or for the capture point the foot
+//!   whose step puts it deepest inside the new polygon
+//!   ([`StepSupervisor::leg_towards_capture`]; none if no step moves the
+//!   polygon towards it). Either only if its lifting leaves a triangle that
+//!   holds the base's ground projection by `support_margin` (the controller
+//!   can then keep every edge moment of the triangle positive), and not a foot
+//!   down for less than `min_stance_time`.
+//! - **Foothold** ([`StepSupervisor::capture_foothold`]). The foot's nominal place
 //!   around the capture point (`ξ` + its nominal offset from the base, turned by
 //!   the base's yaw), clipped to the disc the leg reaches on the ground from
 //!   its hip at the base's predicted position at touch-down, and kept
@@ -357,7 +360,11 @@ impl StepSupervisor {
             return StepMode::Standing;
         }
         if let Some(trigger) = self.capture_trigger(input) {
-            if let Some(leg) = self.choose_leg(input) {
+            let leg = match trigger {
+                Trigger::Unloaded(leg) => self.can_lift(leg, input).then_some(leg),
+                _ => self.leg_towards_capture(input),
+            };
+            if let Some(leg) = leg {
                 return self.start_swing(leg, trigger, self.capture_foothold(leg, input), input);
             }
         }
@@ -393,16 +400,37 @@ impl StepSupervisor {
         outside.then_some(Trigger::CapturePoint)
     }
 
-    /// The leg to lift: the least-loaded foot, down for at least
-    /// `min_stance_time`, whose lifting leaves the base's ground projection
-    /// `support_margin` inside the other three feet.
-    pub fn choose_leg(&self, input: &StepInput) -> Option<usize> {
+    /// Whether `leg` may be lifted: down for `min_stance_time` and its
+    /// triangle holding the base's ground projection by `support_margin`.
+    pub fn can_lift(&self, leg: usize, input: &StepInput) -> bool {
         let base = [input.base[0], input.base[1]];
-        let feasible = |&leg: &usize| {
-            let down_long = input.t - self.landed[leg] >= self.settings.min_stance_time;
-            down_long && self.triangle_margin(leg, base, &input.feet) >= self.settings.support_margin
+        input.t - self.landed[leg] >= self.settings.min_stance_time
+            && self.triangle_margin(leg, base, &input.feet) >= self.settings.support_margin
+    }
+
+    /// For a capture point outside the polygon: the leg that may be lifted
+    /// (`can_lift`) whose foothold puts the capture
+    /// point deepest inside the new polygon, if deeper than now by 1 mm. None
+    /// if no step moves the polygon towards it: a foot can move only the
+    /// edges it spans, and the two feet of the edge the capture point has
+    /// crossed carry the robot.
+    pub fn leg_towards_capture(&self, input: &StepInput) -> Option<usize> {
+        let depth = |feet: &[[f64; 3]; 4]| {
+            let (corners, count) = xy_corners(feet, StanceSet::ALL);
+            plane::margin(self.capture_point, &corners[..count])
         };
-        (0..4).filter(feasible).min_by(|&a, &b| input.normal_forces[a].total_cmp(&input.normal_forces[b]))
+        let now = depth(&input.feet);
+        let after = |leg: usize| {
+            let mut feet = input.feet;
+            feet[leg] = self.capture_foothold(leg, input);
+            depth(&feet)
+        };
+        (0..4)
+            .filter(|&leg| self.can_lift(leg, input))
+            .map(|leg| (leg, after(leg)))
+            .filter(|&(_, d)| d > now + 1e-3)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(leg, _)| leg)
     }
 
     /// How far `p` lies inside the triangle of the three feet other than `leg`, m.
@@ -669,25 +697,40 @@ mod tests {
     }
 
     #[test]
-    fn a_capture_point_outside_the_shrunk_polygon_starts_a_step() {
+    fn a_capture_point_outside_the_shrunk_polygon_steps_the_foot_that_moves_the_polygon_towards_it() {
         let mut s = supervisor();
-        // ξ = 0.03 + 1.2 / √(9.81 / 0.37) = 0.263 m, beyond the front edge at 0.25 m.
-        s.tick(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED));
+        // ξ = (0.019, 0.203): beyond the left edge at 0.18 m. Only a left foot moves that edge.
+        s.tick(&input(0.0, [-0.02, -0.03], [0.2, 1.2], LOADED));
         assert_eq!(s.last_trigger(), Some(Trigger::CapturePoint));
+        let swing = swinging(&s).expect("a step");
+        assert!(swing.leg == 0 || swing.leg == 1, "a left foot: {}", swing.leg);
         let mut inside = supervisor();
-        // ξ = 0.21 m: inside by 0.04 m, more than the 0.02 m margin.
+        // ξ = 0.21 m ahead: inside by 0.04 m, more than the 0.02 m margin.
         inside.tick(&input(0.03, [0.03, 0.0], [0.93, 0.0], LOADED));
         assert_eq!(inside.mode(), StepMode::Standing);
     }
 
     #[test]
-    fn the_least_loaded_foot_is_lifted_only_if_its_triangle_holds_the_base() {
-        let s = supervisor();
-        // The base leans towards LF: without LF the triangle LH-RH-RF does not hold it.
-        let leaning = input(1.0, [0.05, 0.05], [0.0, 0.0], [5.0, 150.0, 10.0, 150.0]);
-        assert_eq!(s.choose_leg(&leaning), Some(2), "RH, not the even lighter LF");
-        let centred = input(1.0, [0.0, -0.05], [0.0, 0.0], [5.0, 150.0, 10.0, 150.0]);
-        assert_eq!(s.choose_leg(&centred), Some(0));
+    fn no_step_is_taken_that_cannot_move_the_polygon_towards_the_capture_point() {
+        let mut s = supervisor();
+        // ξ = 0.263 m, past the front edge LF-RF: a hind foot moved forward leaves that edge
+        // where it is, and neither front foot can leave the ground with the base ahead of
+        // the other diagonal.
+        s.tick(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED));
+        assert_eq!(s.mode(), StepMode::Standing);
+        assert_eq!(s.leg_towards_capture(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED)), None);
+    }
+
+    #[test]
+    fn an_unloaded_foot_is_lifted_only_if_its_triangle_holds_the_base() {
+        // LF being unloaded while the base leans towards it: the triangle LH-RH-RF does not hold it.
+        let mut leaning = supervisor();
+        leaning.tick(&input(1.0, [0.05, 0.05], [0.0, 0.0], [2.0, 150.0, 150.0, 150.0]));
+        assert_eq!(leaning.mode(), StepMode::Standing);
+        assert!(!leaning.can_lift(0, &input(1.0, [0.05, 0.05], [0.0, 0.0], LOADED)));
+        let mut centred = supervisor();
+        centred.tick(&input(1.0, [0.0, -0.05], [0.0, 0.0], [2.0, 150.0, 150.0, 150.0]));
+        assert_eq!(swinging(&centred).map(|s| s.leg), Some(0));
     }
 
     #[test]
@@ -707,20 +750,24 @@ mod tests {
     #[test]
     fn a_second_step_follows_when_the_first_did_not_capture_the_push() {
         let mut s = supervisor();
-        s.tick(&input(0.0, [0.03, 0.0], [2.0, 0.0], LOADED));
-        let first = swinging(&s).expect("a first step");
-        let mut lifted = input(0.05, [0.1, 0.0], [2.0, 0.0], LOADED);
+        // Pushed left: RH unloads first and steps.
+        s.tick(&input(0.0, [0.0, 0.03], [0.0, 0.3], [150.0, 150.0, 0.0, 150.0]));
+        let first = swinging(&s).expect("RH unloaded: a first step");
+        assert_eq!(first.leg, 2);
+        let mut lifted = input(0.05, [-0.02, -0.03], [0.2, 1.2], LOADED);
         lifted.in_contact[first.leg] = false;
         s.tick(&lifted);
-        let mut landed = input(0.2, [0.12, 0.0], [1.5, 0.0], LOADED);
+        let mut landed = input(0.2, [-0.02, -0.03], [0.2, 1.2], LOADED);
         landed.feet[first.leg] = first.foothold;
         s.tick(&landed);
         assert_eq!((s.steps(), s.mode()), (1, StepMode::Standing), "touched down");
+        // The base now behind both diagonals' left ends and ξ = (0.019, 0.203) beyond the
+        // left edge: a second step, by a left foot.
         landed.t = 0.201;
         s.tick(&landed);
-        let second = swinging(&s).expect("the capture point is still outside: a second step");
-        assert_ne!(second.leg, first.leg, "the foot that just landed stays down");
+        let second = swinging(&s).expect("the capture point is outside: a second step");
         assert_eq!(second.trigger, Trigger::CapturePoint);
+        assert!(second.leg == 0 || second.leg == 1, "a left foot: {}", second.leg);
     }
 
     #[test]
