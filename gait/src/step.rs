@@ -8,7 +8,8 @@
 //!
 //! - **Trigger** ([`Trigger`]). A capture step starts when, with four feet
 //!   down, a foot is being unloaded (its predicted normal force, extrapolated
-//!   `unload_lookahead` ahead, below `unload_fraction` of its static share
+//!   `unload_lookahead` ahead from its last two ticks if both came from the
+//!   same stance set, below `unload_fraction` of its static share
 //!   `m g / 4`: the QP has reached the tumbling bound and that foot is about to
 //!   leave the ground), or when the instantaneous capture point
 //!   `ξ = x + ẋ/ω`, `ω = √(g/h)`, lies outside the support polygon shrunk by
@@ -265,6 +266,8 @@ pub struct StepSupervisor {
     capture_point: Point,
     /// The previous tick's normal forces and time.
     last_normals: Option<(f64, [f64; 4])>,
+    /// The stance sets the controller used for `last_normals` and for this tick's normals (the last command's).
+    normals_stance: (Option<StanceSet>, StanceSet),
     /// When each foot last touched down (−∞: down since the start).
     landed: [f64; 4],
     last_trigger: Option<Trigger>,
@@ -295,6 +298,7 @@ impl StepSupervisor {
             steps: 0,
             capture_point: [target[0], target[1]],
             last_normals: None,
+            normals_stance: (None, StanceSet::ALL),
             landed: [f64::NEG_INFINITY; 4],
             last_trigger: None,
         })
@@ -348,7 +352,9 @@ impl StepSupervisor {
             StepMode::Swinging(swing) => self.swinging(swing, input),
         };
         self.last_normals = Some((t, input.normal_forces));
-        self.command(t)
+        let command = self.command(t);
+        self.normals_stance = (Some(self.normals_stance.1), command.stance);
+        command
     }
 
     fn capture_point_of(&self, input: &StepInput) -> Point {
@@ -379,8 +385,10 @@ impl StepSupervisor {
         let threshold = self.settings.unload_fraction * self.geometry.weight / 4.0;
         let trend = |leg: usize| {
             let now = input.normal_forces[leg];
+            // Across a change of the stance set (a lift-off, a touch-down) the forces jump: no trend.
+            let same_set = self.normals_stance.0 == Some(self.normals_stance.1);
             match self.last_normals {
-                Some((t0, before)) if input.t > t0 => {
+                Some((t0, before)) if input.t > t0 && same_set => {
                     now + (now - before[leg]) / (input.t - t0) * self.settings.unload_lookahead
                 }
                 _ => now,
@@ -768,6 +776,27 @@ mod tests {
         let second = swinging(&s).expect("the capture point is outside: a second step");
         assert_eq!(second.trigger, Trigger::CapturePoint);
         assert!(second.leg == 0 || second.leg == 1, "a left foot: {}", second.leg);
+    }
+
+    #[test]
+    fn the_force_jump_of_a_touch_down_is_not_read_as_a_foot_unloading() {
+        let mut s = supervisor();
+        s.tick(&input(0.0, [0.0, 0.03], [0.0, 0.3], [150.0, 150.0, 0.0, 150.0]));
+        let first = swinging(&s).expect("RH unloaded: a step");
+        let mut state = input(0.05, [0.0, 0.03], [0.0, 0.0], [200.0, 140.0, 0.0, 150.0]);
+        state.in_contact[first.leg] = false;
+        s.tick(&state);
+        (state.t, state.in_contact[first.leg]) = (0.2, true);
+        s.tick(&state);
+        assert_eq!((s.steps(), s.mode()), (1, StepMode::Standing), "touched down");
+        // The first four-foot prediction: RF drops by 90 N in one tick as RH takes its share.
+        (state.t, state.normal_forces) = (0.201, [160.0, 130.0, 100.0, 60.0]);
+        s.tick(&state);
+        assert_eq!(s.mode(), StepMode::Standing, "a jump across the change of stance set is no trend");
+        // Within one stance set a fall is a trend: RF at 40 N falling 20 N per ms is lifted now.
+        (state.t, state.normal_forces) = (0.202, [160.0, 130.0, 100.0, 40.0]);
+        s.tick(&state);
+        assert_eq!(swinging(&s).map(|swing| swing.leg), Some(3));
     }
 
     #[test]

@@ -104,6 +104,9 @@ fn write_snapshots(
     output: &RunOutput,
     dir: &Path,
 ) -> Result<(), ReportError> {
+    if scenario.snapshots.is_empty() {
+        return Ok(());
+    }
     let poses = report::snapshot_poses(&output.samples, &scenario.snapshots, |s| leg_points(robot, &s.q));
     let slope_deg =
         if scenario.terrain.kind == TerrainKind::Incline { scenario.terrain.incline_deg } else { 0.0 };
