@@ -252,8 +252,8 @@ fn serve(path: &Path, law: Option<&str>) -> Result<(), String> {
     let robot = pushrec_generated::built_robot().map_err(|e| e.to_string())?;
     let (mut controller, frames) =
         pushrec::serve::scenario_controller(&scenario, &robot).map_err(|e| e.to_string())?;
-    let lift = scenario.lift.as_ref().map(|l| l.plan()).transpose()?;
-    pushrec::serve::serve_with_lift(&mut controller, frames, lift, stdin().lock(), stdout().lock())
+    let gait = pushrec::serve::ServeGait::of(&scenario, &robot)?;
+    pushrec::serve::serve_with(&mut controller, frames, gait, stdin().lock(), stdout().lock())
         .map_err(|e| e.to_string())?;
     Ok(())
 }
