@@ -174,18 +174,46 @@ class Diagnostics:
     @property
     def qp_time_ns(self) -> int:
         """Wall time of the QP solve(s), ns."""
+    @property
+    def phase(self) -> Optional[List[str]]:
+        """With stepping: each foot's phase this tick, "stance" or "swing" (leg order); else None."""
+    @property
+    def foothold(self) -> Optional[List[Optional[List[float]]]]:
+        """With stepping: per leg the planned foothold [x, y, z] (world, m) of a
+        swinging leg, None for the others; else None."""
+    @property
+    def capture_point(self) -> Optional[List[float]]:
+        """With stepping: the instantaneous capture point [x, y] (world, m); else None."""
+    @property
+    def steps(self) -> Optional[int]:
+        """With stepping: steps completed so far; else None."""
+    @property
+    def step_mode(self) -> Optional[str]:
+        """With stepping: "standing", "shifting" or "swinging"; else None."""
+    @property
+    def step_trigger(self) -> Optional[str]:
+        """With stepping: why the last step started ("unloaded LH",
+        "capture point", "restore RF"), or None."""
     def to_dict(self) -> Dict[str, Any]:
         """The tick as `pushrec serve` answers it (ok, tau, every diagnostic,
-        stance and support_edges)."""
+        stance and support_edges; with stepping phase, foothold,
+        capture_point, steps, step_mode and step_trigger)."""
 
 class Controller:
     """The controller of a scenario, set up as `pushrec serve` sets it up."""
 
     def __init__(
-        self, scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
+        self,
+        scenario: ScenarioSource,
+        law: Optional[str] = None,
+        backend: Optional[str] = None,
+        stepping: Union[None, bool, Mapping[str, Any]] = None,
     ) -> None:
         """scenario: a TOML path or a dict of the same content; law: "paper",
-        "consistent" or "optimal"; backend: "dense" or "clarabel"."""
+        "consistent" or "optimal"; backend: "dense" or "clarabel". stepping:
+        None runs the step supervisor if the scenario has [stepping]; True
+        runs it (the scenario's settings or the defaults); False never; a
+        dict gives the [stepping] settings."""
     def tick(
         self,
         q: FloatArray,
@@ -197,6 +225,8 @@ class Controller:
         swing_targets: Optional[FloatArray] = None,
         swing_velocities: Optional[FloatArray] = None,
         swing_accelerations: Optional[FloatArray] = None,
+        t: Optional[float] = None,
+        contact: Optional[Sequence[bool]] = None,
     ) -> Tuple[FloatArray, Diagnostics]:
         """One tick: joint torques (12, N·m) and the diagnostics (fields
         converted when read). q and qd are read in place. Without
@@ -208,7 +238,15 @@ class Controller:
         (4, 3), each swing foot's target contact point (world, m; stance feet's
         rows ignored), needed when a foot is in the air; swing_velocities (m/s)
         and swing_accelerations (m/s², feed-forward), (4, 3), default 0. Bad
-        input raises before the controller is touched."""
+        input raises before the controller is touched. With stepping and no
+        stance, the step supervisor decides the stance set, swing targets and
+        base target as `serve` does with [stepping]: t (s; default: ticks
+        since its start × the control period), contact (4 bools, the caller's
+        contact sensors; default: the supervisor's own stance set), and the
+        previous tick's predicted normal forces; see Diagnostics.phase etc."""
+    @property
+    def stepping(self) -> bool:
+        """Whether the step supervisor runs."""
     @property
     def held_target(self) -> Optional[List[float]]:
         """The base pose held when tick gets no base_desired."""

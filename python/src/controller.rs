@@ -6,14 +6,18 @@ use crate::kernels::stance_arg;
 use crate::simulate::load_scenario;
 use nalgebra::Matrix3;
 use numpy::PyArrayDyn;
+use pushrec::scenario::Scenario;
+use pushrec::serve::ServeStepping;
 use pushrec_codegen::stance::StanceSet;
 use pushrec_control::{Controller, SwingTarget, TickInput, TickOutput};
 use pushrec_generated::Generated;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict};
+use serde_json::Value;
 use std::sync::Mutex;
 
-/// Controller(scenario, law=None, backend=None)
+/// Controller(scenario, law=None, backend=None, stepping=None)
 ///
 /// The push-recovery controller of a scenario, set up as ``pushrec serve``
 /// sets it up: the scenario's gains, law, backend, stability model and
@@ -22,31 +26,56 @@ use std::sync::Mutex;
 ///
 /// ``scenario`` is a path (str or os.PathLike) to a scenario TOML file, or a
 /// dict with the same content. ``law`` ("paper", "consistent", "optimal")
-/// and ``backend`` ("dense", "clarabel") override the scenario's. Raises
-/// ValueError with the command line's message for a bad scenario, law or
-/// backend, TypeError for a value that is not TOML data.
+/// and ``backend`` ("dense", "clarabel") override the scenario's.
+/// ``stepping``: None (default) runs the step supervisor if the scenario has
+/// a ``[stepping]`` table; True runs it with the scenario's ``[stepping]`` or
+/// the defaults; False never runs it; a dict gives the ``[stepping]``
+/// settings (its keys, the others default). With the supervisor, ``tick``
+/// decides the stance set, the swing targets and the base target as
+/// ``serve`` does (see ``tick``). Raises ValueError with the command line's
+/// message for a bad scenario, law, backend or stepping setting, TypeError
+/// for a value that is not TOML data.
 #[pyclass(name = "Controller", module = "pushrec")]
 pub struct PyController {
     /// Behind a lock so the object may be shared between Python threads (one tick at a time).
     controller: Mutex<Controller<Generated>>,
     frames: [Matrix3<f64>; 4],
     target: Option<[f64; 6]>,
+    /// The step supervisor, with `stepping`.
+    stepping: Option<ServeStepping>,
 }
 
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (scenario, law=None, backend=None))]
-    fn new(scenario: &Bound<'_, PyAny>, law: Option<&str>, backend: Option<&str>) -> PyResult<Self> {
-        let scenario = load_scenario(scenario, law, backend)?;
+    #[pyo3(signature = (scenario, law=None, backend=None, stepping=None))]
+    fn new(
+        scenario: &Bound<'_, PyAny>,
+        law: Option<&str>,
+        backend: Option<&str>,
+        stepping: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let mut scenario = load_scenario(scenario, law, backend)?;
+        stepping_arg(&mut scenario, stepping)?;
         let robot = crate::built_robot()?;
         let (controller, frames) = pushrec::serve::scenario_controller(&scenario, robot)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(PyController { controller: Mutex::new(controller), frames, target: None })
+        let stepping = match scenario.stepping {
+            Some(settings) => {
+                let ground = pushrec_sim::Ground::new(&scenario.terrain);
+                Some(
+                    ServeStepping::new(settings, robot, ground, scenario.control_dt())
+                        .map_err(PyValueError::new_err)?,
+                )
+            }
+            None => None,
+        };
+        Ok(PyController { controller: Mutex::new(controller), frames, target: None, stepping })
     }
 
     /// tick(q, qd, base_desired=None, base_rate_desired=None, out=None, stance=None,
-    ///      swing_targets=None, swing_velocities=None, swing_accelerations=None) -> (tau, Diagnostics)
+    ///      swing_targets=None, swing_velocities=None, swing_accelerations=None,
+    ///      t=None, contact=None) -> (tau, Diagnostics)
     ///
     /// One control tick. ``q``, ``qd``: float64 arrays (18,), finite, read in
     /// place. ``base_desired``: the target base pose (x, y, z, roll, pitch,
@@ -64,9 +93,22 @@ impl PyController {
     /// N·m, leg order) and the diagnostics, whose fields are converted when
     /// read. Raises TypeError or ValueError for bad arrays or a bad
     /// ``stance`` (see the module doc), before the controller is touched.
+    ///
+    /// With the step supervisor (``stepping``), a tick without ``stance``
+    /// is decided by it, as ``serve`` does with ``[stepping]``: it starts on
+    /// the first tick the controller accepts (a standing tick; its base pose
+    /// is the target), then each tick gives it ``t`` (s; default: the ticks
+    /// since its start times the scenario's control period), the base state
+    /// of ``q``, ``qd``, the feet's contact points, ``contact`` (4 bools, leg
+    /// order: the caller's contact sensors; default: the supervisor's own
+    /// stance set, a swinging foot down once its swing's duration is over)
+    /// and the normal forces of the previous tick. Its stance set, swing
+    /// targets and base target replace ``base_desired`` and the swing
+    /// arguments. ``Diagnostics.phase``, ``foothold``, ``capture_point``,
+    /// ``steps``, ``step_mode`` and ``step_trigger`` say what it did.
     #[pyo3(signature = (
         q, qd, base_desired=None, base_rate_desired=None, out=None, stance=None,
-        swing_targets=None, swing_velocities=None, swing_accelerations=None
+        swing_targets=None, swing_velocities=None, swing_accelerations=None, t=None, contact=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
@@ -81,6 +123,8 @@ impl PyController {
         swing_targets: Option<&Bound<'py, PyAny>>,
         swing_velocities: Option<&Bound<'py, PyAny>>,
         swing_accelerations: Option<&Bound<'py, PyAny>>,
+        t: Option<f64>,
+        contact: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, PyDiagnostics)> {
         let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
         let desired = match base_desired {
@@ -91,11 +135,16 @@ impl PyController {
             Some(b) => vector::<6>(b, "base_rate_desired")?,
             None => [0.0; 6],
         };
-        let stance = stance.map(stance_arg).transpose()?.unwrap_or_default();
+        let given = stance.map(stance_arg).transpose()?;
+        let stance = given.unwrap_or_default();
         let swing = swing_arg(stance, swing_targets, swing_velocities, swing_accelerations)?;
         let out_array = out.map(|o| writable_unborrowed(o, "out", &[12])).transpose()?;
+        let contact = contact.map(contact_arg).transpose()?;
+        if let Some(t) = t.filter(|t| !t.is_finite()) {
+            return Err(PyValueError::new_err(format!("\"t\" must be finite, found {t}")));
+        }
         self.target.get_or_insert(desired);
-        let input = TickInput {
+        let mut input = TickInput {
             q,
             qd,
             base_desired: desired,
@@ -104,11 +153,21 @@ impl PyController {
             stance,
             swing_targets: swing,
         };
+        if let (Some(stepping), None) = (self.stepping.as_mut(), given) {
+            if let Some(c) = stepping.command(t, &q, &qd, contact) {
+                (input.stance, input.swing_targets) = (c.stance, c.swing_targets);
+                (input.base_desired, input.base_rate_desired) = (c.base_desired, c.base_rate_desired);
+            }
+        }
         let result = self
             .controller
             .get_mut()
             .map_err(|_| PyValueError::new_err("the controller is poisoned"))?
             .tick(&input);
+        let step = self.stepping.as_mut().map(|s| {
+            s.observe(t, &q, &desired, &result);
+            s.report()
+        });
         let tau = match out_array {
             Some(array) => {
                 fill(array, "out", &result.tau)?;
@@ -116,7 +175,13 @@ impl PyController {
             }
             None => new_array(py, &[12], &result.tau).into_any(),
         };
-        Ok((tau, PyDiagnostics { out: result }))
+        Ok((tau, PyDiagnostics { out: result, step }))
+    }
+
+    /// Whether the step supervisor runs (``stepping``).
+    #[getter]
+    fn stepping(&self) -> bool {
+        self.stepping.is_some()
     }
 
     /// The base pose held as the target when ``tick`` gets no ``base_desired`` (None before the first tick).
@@ -145,6 +210,56 @@ impl PyController {
             Err(poisoned) => poisoned.into_inner().settings().clone(),
         }
     }
+}
+
+/// Applies `Controller(stepping=)` to `scenario`: None keeps its
+/// `[stepping]`, False removes it, True adds the defaults where it has none,
+/// a dict replaces it.
+fn stepping_arg(scenario: &mut Scenario, stepping: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    let Some(arg) = stepping.filter(|a| !a.is_none()) else { return Ok(()) };
+    if arg.is_instance_of::<PyBool>() {
+        match arg.extract::<bool>()? {
+            false => scenario.stepping = None,
+            true => scenario.stepping = Some(scenario.stepping.unwrap_or_default()),
+        }
+    } else if arg.is_instance_of::<PyDict>() {
+        let value = crate::convert::py_to_toml(arg, "stepping")?;
+        let settings = value.try_into().map_err(|e| PyValueError::new_err(format!("stepping: {e}")))?;
+        scenario.stepping = Some(settings);
+    } else {
+        let kind = arg.get_type().name().map(|s| s.to_string()).unwrap_or_default();
+        return Err(PyTypeError::new_err(format!(
+            "stepping must be None, a bool or a dict of [stepping] settings, found {kind}"
+        )));
+    }
+    if scenario.stepping.is_some() && scenario.lift.is_some() {
+        return Err(PyValueError::new_err("a scenario has either [lift] or [stepping], not both"));
+    }
+    Ok(())
+}
+
+/// The `contact` of `tick`: 4 bools in leg order (true = on the ground).
+fn contact_arg(obj: &Bound<'_, PyAny>) -> PyResult<[bool; 4]> {
+    let kind = |o: &Bound<'_, PyAny>| o.get_type().name().map(|s| s.to_string()).unwrap_or_default();
+    let len = obj.len().map_err(|_| {
+        PyValueError::new_err(format!(
+            "\"contact\" must be 4 booleans (leg order LF, LH, RH, RF), found {}",
+            kind(obj)
+        ))
+    })?;
+    if len != 4 {
+        return Err(PyValueError::new_err(format!(
+            "\"contact\" must have 4 booleans (leg order LF, LH, RH, RF), found {len}"
+        )));
+    }
+    let mut contact = [false; 4];
+    for (leg, foot) in contact.iter_mut().enumerate() {
+        let item = obj.get_item(leg)?;
+        *foot = item.extract::<bool>().map_err(|_| {
+            PyValueError::new_err(format!("\"contact\"[{leg}] must be a bool, found {}", kind(&item)))
+        })?;
+    }
+    Ok(contact)
 }
 
 /// The swing targets of `tick`: positions needed when one foot is in the air
@@ -194,6 +309,18 @@ fn min_support_moment(out: &TickOutput) -> f64 {
 #[pyclass(name = "Diagnostics", module = "pushrec", frozen)]
 pub struct PyDiagnostics {
     out: TickOutput,
+    /// The step supervisor's fields of the tick (`ServeStepping::report`), with `stepping`.
+    step: Option<Value>,
+}
+
+impl PyDiagnostics {
+    /// A field of the step supervisor's report (None without stepping).
+    fn step_field<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        match self.step.as_ref().and_then(|s| s.get(key)) {
+            Some(v) => json_to_py(py, v),
+            None => Ok(py.None().into_bound(py)),
+        }
+    }
 }
 
 #[pymethods]
@@ -278,10 +405,52 @@ impl PyDiagnostics {
         self.out.diagnostics.qp_time_ns
     }
 
+    /// Each foot's phase this tick, "stance" or "swing" (4, leg order), with stepping; else None.
+    #[getter]
+    fn phase<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "phase")
+    }
+
+    /// The planned foothold of a swinging leg ([x, y, z], world, m) or None, per leg, with stepping; else None.
+    #[getter]
+    fn foothold<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "foothold")
+    }
+
+    /// The instantaneous capture point [x, y] (world, m) of the tick, with stepping; else None.
+    #[getter]
+    fn capture_point<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "capture_point")
+    }
+
+    /// Steps completed so far, with stepping; else None.
+    #[getter]
+    fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "steps")
+    }
+
+    /// "standing", "shifting" or "swinging", with stepping; else None.
+    #[getter]
+    fn step_mode<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "step_mode")
+    }
+
+    /// Why the last step started ("unloaded LH", "capture point", "restore RF") or None.
+    #[getter]
+    fn step_trigger<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "step_trigger")
+    }
+
     /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau``, every
-    /// diagnostic, ``stance`` and ``support_edges``).
+    /// diagnostic, ``stance`` and ``support_edges``, and with stepping the
+    /// supervisor's ``phase``, ``foothold``, ``capture_point``, ``steps``,
+    /// ``step_mode`` and ``step_trigger``).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &pushrec::serve::response(&self.out))
+        let mut reply = pushrec::serve::response(&self.out);
+        if let (Value::Object(reply), Some(Value::Object(fields))) = (&mut reply, &self.step) {
+            reply.extend(fields.clone());
+        }
+        json_to_py(py, &reply)
     }
 
     fn __repr__(&self) -> String {
