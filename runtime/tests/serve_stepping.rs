@@ -179,3 +179,29 @@ fn the_binary_runs_a_scenarios_stepping() {
     assert_eq!(answers[0]["step_mode"], "standing");
     assert!(answers[1..].iter().any(|a| a["step_mode"] == "swinging"), "{}", answers[2]);
 }
+
+#[test]
+fn extreme_states_never_stop_a_stepping_server() {
+    let q = standing();
+    let mut qd = [0.0; 18];
+    (qd[0], qd[1]) = (1.2, 1.2);
+    let mut lines = vec![line(0.0, &q, &[0.0; 18], "")];
+    for (k, value) in [1e300, -1e300, 1e-300, 1e6, -5.0].iter().enumerate() {
+        for i in 0..18 {
+            let (mut qx, mut qdx) = (q, qd);
+            qx[i] = *value;
+            qdx[(i + k) % 18] = *value;
+            let t = [0.001 * (k * 18 + i) as f64, 1e300, -1e300][i % 3];
+            lines.push(line(t, &qx, &qd, ""));
+            lines.push(line(t, &q, &qdx, r#", "contact": [false, false, false, false]"#));
+        }
+    }
+    lines.push(line(1.0, &q, &[0.0; 18], ""));
+    let answers = serve(&lines);
+    assert_eq!(answers.len(), lines.len(), "every line answered");
+    for a in &answers {
+        let tau = a["tau"].as_array().expect("torques on every line");
+        assert!(tau.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{a}");
+        assert_eq!(a["phase"].as_array().map(Vec::len), Some(4), "{a}");
+    }
+}
