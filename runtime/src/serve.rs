@@ -294,7 +294,9 @@ pub fn serve_with<K: Kernels>(
                 let mut reply = response(&out);
                 if let ServeGait::Step(stepping) = &mut gait {
                     stepping.observe(r.t, &r.q, &desired, &out);
-                    if let (Value::Object(reply), Value::Object(fields)) = (&mut reply, stepping.report()) {
+                    if let (Value::Object(reply), Value::Object(fields)) =
+                        (&mut reply, stepping.report(tick.stance))
+                    {
                         reply.extend(fields);
                     }
                 }
@@ -434,10 +436,12 @@ impl ServeStepping {
         }
     }
 
-    /// What the supervisor did this tick, as the answer's fields (see the module docs).
-    pub fn report(&self) -> Value {
+    /// What the supervisor did this tick, as the answer's fields (see the
+    /// module docs); `phase` from `stance`, the stance set the tick ran with
+    /// (the supervisor's, or the line's own `"stance"`).
+    pub fn report(&self, stance: StanceSet) -> Value {
         let phase: Vec<&str> =
-            self.stance.feet().iter().map(|&down| if down { "stance" } else { "swing" }).collect();
+            stance.feet().iter().map(|&down| if down { "stance" } else { "swing" }).collect();
         let mut foothold = [Value::Null, Value::Null, Value::Null, Value::Null];
         let Some(s) = &self.supervisor else {
             return json!({

@@ -205,3 +205,23 @@ fn extreme_states_never_stop_a_stepping_server() {
         assert_eq!(a["phase"].as_array().map(Vec::len), Some(4), "{a}");
     }
 }
+
+#[test]
+fn a_lines_own_stance_overrides_the_supervisor_for_that_line() {
+    let q = standing();
+    let mut feet = [[0.0; 3]; 4];
+    pushrec_codegen::Kernels::feet(
+        &pushrec_generated::Generated,
+        &q,
+        &pushrec_codegen::FLAT_GROUND,
+        &mut feet,
+    );
+    let mut target = [0.0; 12];
+    target[9..].copy_from_slice(&[feet[3][0], feet[3][1], feet[3][2] + 0.03]);
+    let own = format!(r#", "stance": [true, true, true, false], "swing_target": {:?}"#, target.to_vec());
+    let answers = serve(&[line(0.0, &q, &[0.0; 18], ""), line(0.001, &q, &[0.0; 18], &own)]);
+    assert_eq!(answers[1]["ok"], true, "{}", answers[1]);
+    assert_eq!(answers[1]["stance"], "123");
+    assert_eq!(phases(&answers[1]), ["stance", "stance", "stance", "swing"]);
+    assert_eq!(answers[1]["step_mode"], "standing", "the supervisor was not asked");
+}

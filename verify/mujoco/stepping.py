@@ -49,7 +49,6 @@ page (`pushrec.write_replay`).
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import dataclasses
 import json
@@ -374,8 +373,9 @@ def pool_map(fn, tasks, jobs: int, label: str) -> list:
 
 
 def load_text() -> str:
+    """The load averages over 1, 5 and 15 minutes (`uptime`'s)."""
     try:
-        return open("/proc/loadavg").read().split()[:3].__str__()
+        return " / ".join(open("/proc/loadavg").read().split()[:3])
     except OSError:
         return "?"
 
@@ -465,7 +465,7 @@ def envelope(args) -> int:
         w.writerows({k: r[k] for k in keys} for r in rows)
     (out / "envelope.json").write_text(json.dumps({"wall_s": wall, "jobs": args.jobs, "load_start": load0,
                                                    "load_end": load_text(), "ours_wall_s": t_ours}) + "\n")
-    lines = [f"# Stepping envelope in MuJoCo, 8 directions, standing and stepping", "",
+    lines = ["# Stepping envelope in MuJoCo, 8 directions, standing and stepping", "",
              f"Largest surviving force (N) of a 0.1 s push through the base origin, flat.toml (starleth18, μ 0.5, "
              f"optimal, Kp 20 / Kv 15), {args.horizon:g} s after the push; bisected in [0, {args.upper:g}] N to "
              f"{args.tolerance:g} N. MuJoCo survival as in `verify/mujoco/stepping.py` (no fall, no body within "
