@@ -128,8 +128,10 @@ def write_replay(
     each foot, world, N); optional force_predicted (N, 4, 3), edge_moments
     (N, 4, N·m), push (N, 3, world, N) (not drawn when absent), base_desired
     (N, 6; default: the first base pose held), push_point (3, base frame;
-    default: the scenario's). Slip and lift-off are judged as the report
-    judges them. TypeError/ValueError for bad runs, OSError if unwritable."""
+    default: the scenario's), stance (N, 4: 1 = in the stance set, 0 =
+    swinging; default all four) and swing_target (N, 4, 3, world, m) for a
+    run that lifts or steps feet. Slip and lift-off are judged as the report
+    judges them (a swinging foot is neither). TypeError/ValueError for bad runs, OSError if unwritable."""
 
 class Diagnostics:
     """What one tick did."""

@@ -166,7 +166,7 @@ impl PyController {
             .tick(&input);
         let step = self.stepping.as_mut().map(|s| {
             s.observe(t, &q, &desired, &result);
-            s.report(input.stance)
+            s.report(&input)
         });
         let tau = match out_array {
             Some(array) => {

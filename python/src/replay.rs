@@ -15,7 +15,7 @@ use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
 
 /// The keys a run dict may hold.
-const RUN_KEYS: [&str; 9] = [
+const RUN_KEYS: [&str; 11] = [
     "label",
     "t",
     "q",
@@ -25,6 +25,8 @@ const RUN_KEYS: [&str; 9] = [
     "push",
     "base_desired",
     "push_point",
+    "stance",
+    "swing_target",
 ];
 
 /// write_replay(path, scenario, runs, title=None) -> None
@@ -38,7 +40,11 @@ const RUN_KEYS: [&str; 9] = [
 /// N), ``edge_moments`` (N, 4, N·m, edges 41, 34, 23, 12) and ``push`` (N, 3,
 /// world, N), left out of the drawing when not given; ``base_desired`` (N, 6),
 /// by default the first base pose held (as the controller holds it);
-/// ``push_point`` (3, base frame, m), by default the scenario's. Feet come
+/// ``push_point`` (3, base frame, m), by default the scenario's; ``stance``
+/// (N, 4, float64: 1 = the foot is in the tick's stance set, 0 = it swings;
+/// by default all four down) and ``swing_target`` (N, 4, 3, world, m; a
+/// stance foot's row unused), so a run that steps is drawn with its support
+/// triangle and its swing foot *in the air* rather than lifting off. Feet come
 /// from the robot's kinematics at ``q``; slip and lift-off are judged from
 /// ``force_true`` with the report's tolerance. Raises TypeError or ValueError
 /// for bad runs (wrong shape, NaN, unknown key), OSError if the file cannot
@@ -141,6 +147,8 @@ struct Columns {
     edge_moments: Option<Vec<f64>>,
     push: Option<Vec<f64>>,
     base_desired: Option<Vec<f64>>,
+    stance: Option<Vec<f64>>,
+    swing_target: Option<Vec<f64>>,
 }
 
 impl Columns {
@@ -183,8 +191,31 @@ impl Columns {
             edge_moments: optional("edge_moments", &[4])?,
             push: optional("push", &[3])?,
             base_desired: optional("base_desired", &[6])?,
+            stance: optional("stance", &[4])?,
+            swing_target: optional("swing_target", &[4, 3])?,
             t,
         })
+        .and_then(|c| c.checked(name))
+    }
+
+    /// Refuses a `stance` entry other than 0 or 1 and a row with fewer than two feet down.
+    fn checked(self, name: &str) -> PyResult<Columns> {
+        if let Some(stance) = &self.stance {
+            if let Some(k) = stance.iter().position(|&v| v != 0.0 && v != 1.0) {
+                return Err(PyValueError::new_err(format!(
+                    "{name}.stance[{}][{}] = {} must be 0 (swing) or 1 (stance)",
+                    k / 4,
+                    k % 4,
+                    stance[k]
+                )));
+            }
+            if let Some(row) = stance.chunks(4).position(|r| r.iter().sum::<f64>() < 2.0) {
+                return Err(PyValueError::new_err(format!(
+                    "{name}.stance[{row}] has fewer than two feet on the ground"
+                )));
+            }
+        }
+        Ok(self)
     }
 
     /// One sample per row; what was not given is NaN (not drawn), the feet
@@ -225,6 +256,14 @@ impl Columns {
                     push: std::array::from_fn(|i| push[i]),
                     leg_reach: knees.reach(&q),
                     knee_bend: knees.bend(&q),
+                    stance: match &self.stance {
+                        Some(d) => std::array::from_fn(|l| d[4 * k + l] == 1.0),
+                        None => [true; 4],
+                    },
+                    swing_target: match &self.swing_target {
+                        Some(d) => std::array::from_fn(|l| std::array::from_fn(|i| d[12 * k + 3 * l + i])),
+                        None => [[0.0; 3]; 4],
+                    },
                     ..Sample::default()
                 }
             })

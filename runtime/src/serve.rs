@@ -32,7 +32,9 @@
 //! completed), `"step_mode"` (`"standing"`, `"shifting"` or `"swinging"`) and
 //! `"step_trigger"` (why the last step started: `"unloaded LH"`,
 //! `"capture point"`, `"restore RF"`, or null) and `"base_desired"` (the
-//! supervisor's base target of the tick, null on the first, standing line).
+//! supervisor's base target of the tick, null on the first, standing line),
+//! `"swing_target"` (each swing foot's target contact point of the tick,
+//! world, m; null for a stance foot).
 //!
 //! Each line is answered by one line: `{"ok": true, "tau": [12], …diagnostics}` or
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
@@ -295,7 +297,7 @@ pub fn serve_with<K: Kernels>(
                 if let ServeGait::Step(stepping) = &mut gait {
                     stepping.observe(r.t, &r.q, &desired, &out);
                     if let (Value::Object(reply), Value::Object(fields)) =
-                        (&mut reply, stepping.report(tick.stance))
+                        (&mut reply, stepping.report(&tick))
                     {
                         reply.extend(fields);
                     }
@@ -437,15 +439,19 @@ impl ServeStepping {
     }
 
     /// What the supervisor did this tick, as the answer's fields (see the
-    /// module docs); `phase` from `stance`, the stance set the tick ran with
-    /// (the supervisor's, or the line's own `"stance"`).
-    pub fn report(&self, stance: StanceSet) -> Value {
-        let phase: Vec<&str> =
-            stance.feet().iter().map(|&down| if down { "stance" } else { "swing" }).collect();
+    /// module docs); `phase` and `swing_target` from `tick`, the controller's
+    /// input of the tick (the supervisor's command, or the line's own `"stance"`).
+    pub fn report(&self, tick: &TickInput) -> Value {
+        let feet = tick.stance.feet();
+        let phase: Vec<&str> = feet.iter().map(|&down| if down { "stance" } else { "swing" }).collect();
+        let swing_target: Vec<Value> = (0..4)
+            .map(|l| if feet[l] { Value::Null } else { json!(tick.swing_targets[l].position) })
+            .collect();
         let mut foothold = [Value::Null, Value::Null, Value::Null, Value::Null];
         let Some(s) = &self.supervisor else {
             return json!({
                 "phase": phase,
+                "swing_target": swing_target,
                 "foothold": foothold,
                 "capture_point": Value::Null,
                 "steps": 0,
@@ -471,6 +477,7 @@ impl ServeStepping {
         });
         json!({
             "phase": phase,
+            "swing_target": swing_target,
             "foothold": foothold,
             "capture_point": s.capture_point(),
             "steps": s.steps(),

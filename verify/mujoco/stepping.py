@@ -231,6 +231,8 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
                              "push": pforce.copy() if p_start <= t < p_end else np.zeros(3),
                              "base_desired": target.copy(), "contact": list(contact), "stance": stance,
                              "phase": list(phase), "steps": steps, "capture_point": ans.get("capture_point"),
+                             "swing_target": np.array([x if x is not None else [0.0] * 3
+                                                       for x in (ans.get("swing_target") or [None] * 4)], float),
                              "slide": slide.copy(), "ok": bool(ans.get("ok"))})
             # The rules (the first broken one names the failure).
             broken = None
@@ -306,7 +308,10 @@ def write_run(r: StepRun, out: Path) -> tuple[Path, Path | None]:
                "t": np.ascontiguousarray(log["t"], float), "q": np.ascontiguousarray(log["q"], float),
                "force_true": np.ascontiguousarray(log["force_true"], float),
                "push": np.ascontiguousarray(log["push"], float),
-               "base_desired": np.ascontiguousarray(log["base_desired"], float)}
+               "base_desired": np.ascontiguousarray(log["base_desired"], float),
+               # The stance set of each tick, so the page draws the swing foot in the air.
+               "stance": np.ascontiguousarray([[1.0 if p == "stance" else 0.0 for p in ph] for ph in log["phase"]]),
+               "swing_target": np.ascontiguousarray(log["swing_target"], float)}
         for key in ("force_predicted", "edge_moments"):
             if np.isfinite(log[key]).all():
                 run[key] = np.ascontiguousarray(log[key], float)

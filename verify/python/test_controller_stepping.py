@@ -105,3 +105,38 @@ def test_bad_stepping_arguments_raise():
         c.tick(q, np.zeros(18), contact=[True, 1, True, True])
     with pytest.raises(ValueError, match='"t" must be finite'):
         c.tick(q, np.zeros(18), t=float("nan"))
+
+
+def test_write_replay_draws_a_stepping_runs_swing_foot(tmp_path):
+    """A run given with `stance` and `swing_target` (as verify/mujoco/stepping.py gives
+    MuJoCo's) is drawn with its support triangle and the swing foot in the air."""
+    c = pushrec.Controller(stepping_scenario())
+    q = standing()
+    qd = np.zeros(18)
+    t, qs, stance, target = [], [], [], []
+    for k in range(60):
+        _, d = c.tick(q, qd if k else np.zeros(18), t=0.001 * k)
+        qd[:2] = 1.2
+        t.append(0.001 * k)
+        qs.append(q.copy())
+        stance.append([1.0 if p == "stance" else 0.0 for p in d.phase])
+        target.append([x if x is not None else [0.0] * 3 for x in d.to_dict()["swing_target"]])
+    assert min(map(sum, stance)) == 3.0, "a foot swings"
+    run = {"label": "stepping", "t": np.array(t), "q": np.array(qs), "force_true": np.zeros((60, 4, 3)),
+           "stance": np.array(stance), "swing_target": np.array(target)}
+    page = tmp_path / "replay.html"
+    pushrec.write_replay(page, stepping_scenario(), [run])
+    text = page.read_text()
+    start = text.index('id="replay-data">') + len('id="replay-data">')
+    data = json.loads(text[start:text.index("</script>", start)])
+    drawn = next(r for r in data["runs"] if r["label"] == "stepping")
+    ticks = [round(tf / 0.001) for tf in drawn["t"]]          # the page's frames are a subsample
+    swinging = [f for f, k in enumerate(ticks) if sum(stance[k]) == 3.0]
+    assert swinging and all(len(drawn["support"][f]) == 3 for f in swinging), "the triangle while a foot swings"
+    f = swinging[0]
+    leg = stance[ticks[f]].index(0.0)
+    assert drawn["flags"][f][leg] & 16, "the swing foot is drawn in the air"
+    assert not drawn["flags"][f][leg] & 2, "not as a lift-off"
+    bad = dict(run, stance=np.full((60, 4), 0.5))
+    with pytest.raises(ValueError, match=r"stance\[0\]\[0\] = 0.5 must be 0 \(swing\) or 1 \(stance\)"):
+        pushrec.write_replay(tmp_path / "bad.html", stepping_scenario(), [bad])
