@@ -29,12 +29,14 @@
 //! command, leg order), `"foothold": [[x, y, z] or null, ×4]` (the planned
 //! foothold of a swinging leg, world, m), `"capture_point": [x, y]` (the
 //! instantaneous capture point of the tick, world, m), `"steps"` (steps
-//! completed), `"step_mode"` (`"standing"`, `"shifting"` or `"swinging"`) and
-//! `"step_trigger"` (why the last step started: `"unloaded LH"`,
-//! `"capture point"`, `"restore RF"`, or null) and `"base_desired"` (the
-//! supervisor's base target of the tick, null on the first, standing line),
-//! `"swing_target"` (each swing foot's target contact point of the tick,
-//! world, m; null for a stance foot).
+//! completed), `"step_mode"` (`"standing"`, `"shifting"` or `"swinging"`),
+//! `"step_trigger"` (why the last step started: `"unloaded LH"` names the
+//! unloaded foot, which need not be the one that swings; `"capture point"`,
+//! `"restore RF"`, or null), `"base_desired"` (the supervisor's base target
+//! of the tick, null on the first, standing line) and `"swing_target"` (each
+//! swing foot's target contact point of the tick, world, m; null for a stance
+//! foot). If the supervisor cannot start on the robot's first accepted pose,
+//! `"step_error"` says why and the next accepted line tries again.
 //!
 //! Each line is answered by one line: `{"ok": true, "tau": [12], …diagnostics}` or
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
