@@ -14,7 +14,8 @@
 //!   leave the ground), or when the instantaneous capture point
 //!   `ξ = x + ẋ/ω`, `ω = √(g/h)`, lies outside the support polygon shrunk by
 //!   `capture_margin`.
-//! - **Leg.** The unloaded foot itself, or for the capture point the foot
+//! - **Leg.** The unloaded foot itself, if every other foot carries at least
+//!   `others_fraction` of its share ([`StepSupervisor::others_carry`]), or for the capture point the foot
 //!   whose step puts it deepest inside the new polygon
 //!   ([`StepSupervisor::leg_towards_capture`]; none if no step moves the
 //!   polygon towards it). Either only if its lifting leaves a triangle that
@@ -68,6 +69,8 @@ pub struct StepSettings {
     pub unload_fraction: f64,
     /// How far ahead the normal force is extrapolated from its last two ticks, s.
     pub unload_lookahead: f64,
+    /// An unloaded foot is lifted only if every other foot carries at least this fraction of its static share.
+    pub others_fraction: f64,
     /// The capture point outside the support polygon shrunk by this starts a step, m.
     pub capture_margin: f64,
     /// A foot is lifted only if the base's ground projection lies this far inside the other three, m.
@@ -99,6 +102,7 @@ impl Default for StepSettings {
             apex_height: 0.06,
             unload_fraction: 0.05,
             unload_lookahead: 0.003,
+            others_fraction: 0.2,
             capture_margin: 0.02,
             support_margin: 0.0,
             keep_out: 0.12,
@@ -134,6 +138,7 @@ impl StepSettings {
             ("apex_height", self.apex_height, 0.005, 0.3),
             ("unload_fraction", self.unload_fraction, 0.0, 1.0),
             ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
+            ("others_fraction", self.others_fraction, 0.0, 1.0),
             ("capture_margin", self.capture_margin, -0.5, 0.5),
             ("support_margin", self.support_margin, 0.0, 0.5),
             ("keep_out", self.keep_out, 0.0, 1.0),
@@ -367,7 +372,9 @@ impl StepSupervisor {
         }
         if let Some(trigger) = self.capture_trigger(input) {
             let leg = match trigger {
-                Trigger::Unloaded(leg) => self.can_lift(leg, input).then_some(leg),
+                Trigger::Unloaded(leg) => {
+                    (self.can_lift(leg, input) && self.others_carry(leg, input)).then_some(leg)
+                }
                 _ => self.leg_towards_capture(input),
             };
             if let Some(leg) = leg {
@@ -406,6 +413,15 @@ impl StepSupervisor {
         let outside =
             plane::margin(self.capture_point, &corners.0[..corners.1]) < self.settings.capture_margin;
         outside.then_some(Trigger::CapturePoint)
+    }
+
+    /// Whether every foot but `leg` carries at least `others_fraction` of its
+    /// static share: lifting `leg` then leaves three loaded feet. Pushed along
+    /// an axis of the body the two feet off the tipping edge unload together,
+    /// and lifting one would only hasten the other's lift-off.
+    pub fn others_carry(&self, leg: usize, input: &StepInput) -> bool {
+        let floor = self.settings.others_fraction * self.geometry.weight / 4.0;
+        (0..4).filter(|&l| l != leg).all(|l| input.normal_forces[l] >= floor)
     }
 
     /// Whether `leg` may be lifted: down for `min_stance_time` and its
@@ -727,6 +743,17 @@ mod tests {
         s.tick(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED));
         assert_eq!(s.mode(), StepMode::Standing);
         assert_eq!(s.leg_towards_capture(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED)), None);
+    }
+
+    #[test]
+    fn two_feet_unloading_together_lift_neither() {
+        // Pushed left along y: RH and RF unload together; lifting RH would leave RF at zero.
+        let mut s = supervisor();
+        s.tick(&input(0.0, [0.0, 0.03], [0.0, 0.3], [230.0, 230.0, 2.0, 15.0]));
+        assert_eq!(s.mode(), StepMode::Standing);
+        let mut alone = supervisor();
+        alone.tick(&input(0.0, [0.0, 0.03], [0.0, 0.3], [230.0, 150.0, 2.0, 100.0]));
+        assert_eq!(swinging(&alone).map(|swing| swing.leg), Some(2), "RH alone when RF carries load");
     }
 
     #[test]
