@@ -473,6 +473,9 @@ impl SweepSpec {
         let c = &self.criterion;
         check("criterion.position", c.position, 1e-6, 1.0)?;
         check("criterion.angle", c.angle, 1e-6, 1.0)?;
+        if let Some(speed) = c.speed {
+            check("criterion.speed", speed, 1e-6, 10.0)?;
+        }
         check("criterion.dwell", c.dwell, 0.0, b.horizon)
     }
 
