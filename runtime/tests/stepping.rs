@@ -59,6 +59,7 @@ fn pushed(direction_deg: f64, force: f64, stepping: bool) -> Scenario {
     s
 }
 
+/// The run's `log.csv` text; `name` must be unique among the runs in flight (tests run in parallel).
 fn csv_text(samples: &[Sample], name: &str) -> String {
     let path = std::env::temp_dir().join(format!("pushrec_stepping_{}_{name}.csv", std::process::id()));
     write_csv(samples, &path).expect("csv");
@@ -86,7 +87,10 @@ fn pushes_inside_the_standing_envelope_take_no_step_and_log_as_standing() {
                     );
                     let steps = stepping.samples.last().and_then(|s| s.stepping).map(|s| s.steps);
                     assert_eq!(steps, Some(0), "{direction}°: steps");
-                    let (a, b) = (csv_text(&standing.samples, "a"), csv_text(&stepping.samples, "b"));
+                    let (a, b) = (
+                        csv_text(&standing.samples, &format!("{direction}_standing")),
+                        csv_text(&stepping.samples, &format!("{direction}_stepping")),
+                    );
                     let columns = a.lines().next().unwrap().split(',').count();
                     assert_eq!(a.lines().count(), b.lines().count(), "{direction}°: ticks");
                     for (x, y) in a.lines().zip(b.lines()) {
