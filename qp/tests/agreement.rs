@@ -1,7 +1,7 @@
 //! DenseQp against quadprog and Clarabel on random feasible QPs, with a direct
 //! KKT check, plus infeasibility and bad-data handling.
 
-mod common;
+use crate::common;
 
 use common::{feasible, feasible_with, infeasible, kkt_error, quadprog_solve, rel_diff, Rng};
 use pushrec_qp::{ClarabelQp, ClarabelQpSettings, DenseQp, DenseQpSettings, QpProblem, QpSolver, QpStatus};

@@ -1,7 +1,7 @@
 //! Warm start on slowly changing problems: the same answer; never more
 //! iterations while the active set stays the same, fewer in total.
 
-mod common;
+use crate::common;
 
 use common::{drift, feasible, rel_diff, Rng};
 use pushrec_qp::{DenseQp, DenseQpSettings, QpSolver, QpStatus};
