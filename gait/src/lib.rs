@@ -11,9 +11,11 @@
 //! - [`step`]: the step supervisor: stand while the controller can hold a
 //!   push, step when it cannot.
 //! - [`plane`]: the support polygon's geometry on the ground.
+//! - [`foothold`]: where feet go: nominal places, reach, keep-out.
 
 #![warn(missing_docs)]
 
+pub mod foothold;
 pub mod lift;
 pub mod plane;
 pub mod step;
@@ -23,7 +25,7 @@ pub use lift::{LiftPhase, LiftPlan, LiftPlanError, Lifter};
 pub use step::{
     LegGeometry, StepGeometry, StepInput, StepMode, StepSettings, StepSupervisor, Swing, Trigger,
 };
-pub use swing::Quintic;
+pub use swing::{Quintic, SwingPath};
 
 /// What the feet and the base should do this tick: the parts of the
 /// controller's [`pushrec_control::TickInput`] a gait decides.

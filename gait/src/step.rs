@@ -29,7 +29,7 @@
 //!   `keep_out` from the other feet.
 //! - **Swing.** A quintic in x–y from lift-off to the foothold over
 //!   `swing_duration`; in z up to `apex_height` above the higher end in the
-//!   first half and down to [`PRESS_DEPTH`] below the foothold in the second,
+//!   first half and down to [`crate::lift::PRESS_DEPTH`] below the foothold in the second,
 //!   so the foot meets the ground moving down. Touch-down is the contact
 //!   sensor's, early or late.
 //! - **Base target.** When a step starts the base target moves (a quintic
@@ -43,9 +43,9 @@
 //!   target is put back there: the base shifts towards the other three feet,
 //!   the foot steps, the base shifts back.
 
-use crate::lift::PRESS_DEPTH;
+use crate::foothold::{without, xy_corners, Placement};
 use crate::plane::{self, Point};
-use crate::swing::Quintic;
+use crate::swing::{Quintic, SwingPath};
 use crate::FootCommand;
 use pushrec_control::{StanceSet, SwingTarget};
 
@@ -239,26 +239,15 @@ pub struct Swing {
     pub start: f64,
     /// The foothold it aims for, world, m.
     pub foothold: [f64; 3],
-    xy: [Quintic; 2],
-    rise: Quintic,
-    lower: Quintic,
+    path: SwingPath,
     left_ground: bool,
-}
-
-impl Swing {
-    fn target(&self, t: f64) -> SwingTarget {
-        let [x, vx, ax] = self.xy[0].at(t);
-        let [y, vy, ay] = self.xy[1].at(t);
-        let [z, vz, az] = if t < self.lower.start { self.rise.at(t) } else { self.lower.at(t) };
-        SwingTarget { position: [x, y, z], velocity: [vx, vy, vz], acceleration: [ax, ay, az] }
-    }
 }
 
 /// Decides, tick by tick, whether to stand or step, and where (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepSupervisor {
     settings: StepSettings,
-    geometry: StepGeometry,
+    placement: Placement,
     omega: f64,
     /// The base target's fixed coordinates (z, roll, pitch, yaw and the x–y rest).
     target: [f64; 6],
@@ -294,7 +283,11 @@ impl StepSupervisor {
         let hold = |k: usize| Quintic { start: 0.0, duration: 1.0, from: target[k], to: target[k] };
         Ok(StepSupervisor {
             settings,
-            geometry,
+            placement: Placement {
+                geometry,
+                reach_margin: settings.reach_margin,
+                keep_out: settings.keep_out,
+            },
             omega: (GRAVITY / geometry.base_height).sqrt(),
             target,
             base_xy: [hold(0), hold(1)],
@@ -389,7 +382,7 @@ impl StepSupervisor {
 
     /// Whether a capture step is due (see [`Trigger`]).
     pub fn capture_trigger(&self, input: &StepInput) -> Option<Trigger> {
-        let threshold = self.settings.unload_fraction * self.geometry.weight / 4.0;
+        let threshold = self.settings.unload_fraction * self.placement.geometry.weight / 4.0;
         let trend = |leg: usize| {
             let now = input.normal_forces[leg];
             // Across a change of the stance set (a lift-off, a touch-down) the forces jump: no trend.
@@ -420,7 +413,7 @@ impl StepSupervisor {
     /// an axis of the body the two feet off the tipping edge unload together,
     /// and lifting one would only hasten the other's lift-off.
     pub fn others_carry(&self, leg: usize, input: &StepInput) -> bool {
-        let floor = self.settings.others_fraction * self.geometry.weight / 4.0;
+        let floor = self.settings.others_fraction * self.placement.geometry.weight / 4.0;
         (0..4).filter(|&l| l != leg).all(|l| input.normal_forces[l] >= floor)
     }
 
@@ -459,11 +452,8 @@ impl StepSupervisor {
 
     /// How far `p` lies inside the triangle of the three feet other than `leg`, m.
     fn triangle_margin(&self, leg: usize, p: Point, feet: &[[f64; 3]; 4]) -> f64 {
-        let mut feet_down = [true; 4];
-        feet_down[leg] = false;
-        let set = StanceSet::new(feet_down).expect("three feet");
-        let corners = xy_corners(feet, set);
-        plane::margin(p, &corners.0[..corners.1])
+        let (corners, count) = xy_corners(feet, without(leg));
+        plane::margin(p, &corners[..count])
     }
 
     /// A capture step's foothold for `leg`: its nominal place around the
@@ -482,38 +472,14 @@ impl StepSupervisor {
 
     /// The foot's nominal place (x–y) with the base at `base`.
     fn around(&self, leg: usize, base: Point) -> Point {
-        let offset = self.turn(&self.geometry.legs[leg].nominal_foot);
-        [base[0] + offset[0], base[1] + offset[1]]
-    }
-
-    /// A base-frame x–y offset turned by the target's yaw.
-    fn turn(&self, v: &[f64; 3]) -> Point {
-        let (s, c) = self.target[5].sin_cos();
-        [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+        self.placement.nominal(leg, base, self.target[5])
     }
 
     /// `aim` clipped to the disc `leg` reaches on the ground from its hip with
     /// the base at `base`, kept `keep_out` from the other feet; on the ground's
-    /// plane through the foot's current point.
+    /// plane through the foot's current point ([`Placement::clip`]).
     pub fn clip_foothold(&self, leg: usize, aim: Point, base: Point, input: &StepInput) -> [f64; 3] {
-        let g = &self.geometry.legs[leg];
-        let hip_offset = self.turn(&g.hip);
-        let hip = [base[0] + hip_offset[0], base[1] + hip_offset[1]];
-        let drop = self.geometry.base_height + g.hip[2] - g.foot_radius;
-        let reach = (g.reach - self.settings.reach_margin).max(0.0);
-        let radius = (reach * reach - drop * drop).max(0.0).sqrt();
-        let mut p = plane::into_disc(aim, hip, radius);
-        for other in (0..4).filter(|&l| l != leg) {
-            let foot = [input.feet[other][0], input.feet[other][1]];
-            p = plane::into_disc(plane::out_of_disc(p, foot, self.settings.keep_out), hip, radius);
-        }
-        [p[0], p[1], self.ground_height(p, &input.feet[leg])]
-    }
-
-    /// The height of the ground's plane through `point` at `p`, m.
-    fn ground_height(&self, p: Point, point: &[f64; 3]) -> f64 {
-        let n = self.geometry.ground_normal;
-        point[2] - (n[0] * (p[0] - point[0]) + n[1] * (p[1] - point[1])) / n[2].max(1e-6)
+        self.placement.clip(leg, aim, (base, self.target[5]), &input.feet)
     }
 
     fn start_swing(
@@ -523,20 +489,15 @@ impl StepSupervisor {
         foothold: [f64; 3],
         input: &StepInput,
     ) -> StepMode {
-        let (t, from, duration) = (input.t, input.feet[leg], self.settings.swing_duration);
-        let quintic = |k: usize| Quintic { start: t, duration, from: from[k], to: foothold[k] };
-        let apex = from[2].max(foothold[2]) + self.settings.apex_height;
-        let half = 0.5 * duration;
-        let rise = Quintic { start: t, duration: half, from: from[2], to: apex };
-        let lower = Quintic { start: t + half, duration: half, from: apex, to: foothold[2] - PRESS_DEPTH };
+        let (t, duration) = (input.t, self.settings.swing_duration);
+        let path = SwingPath::new(t, duration, input.feet[leg], foothold, self.settings.apex_height);
         self.last_trigger = Some(trigger);
         if !matches!(trigger, Trigger::Restore(_)) {
             let mut feet = input.feet;
             feet[leg] = foothold;
             self.move_base(self.rest_point(&feet), t, duration);
         }
-        let xy = [quintic(0), quintic(1)];
-        StepMode::Swinging(Swing { leg, trigger, start: t, foothold, xy, rise, lower, left_ground: false })
+        StepMode::Swinging(Swing { leg, trigger, start: t, foothold, path, left_ground: false })
     }
 
     fn swinging(&mut self, mut swing: Swing, input: &StepInput) -> StepMode {
@@ -599,17 +560,9 @@ impl StepSupervisor {
         self.start_swing(leg, Trigger::Restore(leg), foothold, input)
     }
 
-    /// Where the base should come to rest on `feet`: the base position whose
-    /// nominal stance has the feet's centroid.
+    /// Where the base should come to rest on `feet` ([`Placement::rest_point`]).
     fn rest_point(&self, feet: &[[f64; 3]; 4]) -> Point {
-        let mut centre = [0.0; 2];
-        for (leg, foot) in feet.iter().enumerate() {
-            let offset = self.turn(&self.geometry.legs[leg].nominal_foot);
-            for k in 0..2 {
-                centre[k] += 0.25 * (foot[k] - offset[k]);
-            }
-        }
-        centre
+        self.placement.rest_point(feet, self.target[5])
     }
 
     /// Moves the base target's x–y from where it is at `t` to `to` over `duration`.
@@ -625,7 +578,7 @@ impl StepSupervisor {
         let mut swing_targets = [SwingTarget::default(); 4];
         if let StepMode::Swinging(swing) = &self.mode {
             feet[swing.leg] = false;
-            swing_targets[swing.leg] = swing.target(t);
+            swing_targets[swing.leg] = swing.path.target(t);
         }
         let (mut base_desired, mut base_rate_desired) = (self.target, [0.0; 6]);
         for k in 0..2 {
@@ -634,17 +587,6 @@ impl StepSupervisor {
         let stance = StanceSet::new(feet).expect("three or four feet");
         FootCommand { stance, swing_targets, base_desired, base_rate_desired }
     }
-}
-
-/// The x–y corners of the stance feet of `set` in cycle order, and their count.
-fn xy_corners(feet: &[[f64; 3]; 4], set: StanceSet) -> ([Point; 4], usize) {
-    let mut corners = [[0.0; 2]; 4];
-    let mut count = 0;
-    for (_, foot) in feet.iter().enumerate().filter(|(leg, _)| set.in_stance(*leg)) {
-        corners[count] = [foot[0], foot[1]];
-        count += 1;
-    }
-    (corners, count)
 }
 
 #[cfg(test)]

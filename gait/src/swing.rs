@@ -1,5 +1,9 @@
 //! Minimum-jerk profiles: a quintic from rest to rest, with its rate and
-//! acceleration, for the swing feet and the base's weight shift.
+//! acceleration, for the base's weight shift, and the swing foot's path built
+//! from them.
+
+use crate::lift::PRESS_DEPTH;
+use pushrec_control::SwingTarget;
 
 /// `x(t) = x₀ + (x₁ − x₀) s(τ)`, `s = 10τ³ − 15τ⁴ + 6τ⁵`, `τ = (t − t₀)/T`
 /// clamped to `[0, 1]`: at rest at both ends, zero acceleration there too.
@@ -30,6 +34,37 @@ impl Quintic {
         };
         let value = if tau >= 1.0 { self.to } else { self.from + span * s };
         [value, rate, acc]
+    }
+}
+
+/// A swing foot's path from lift-off to a foothold: a quintic in x–y over
+/// the whole swing; in z up to `apex_height` above the higher end in the first
+/// half and down to [`PRESS_DEPTH`] below the foothold in the second, so the
+/// foot meets the ground moving down. World, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingPath {
+    xy: [Quintic; 2],
+    rise: Quintic,
+    lower: Quintic,
+}
+
+impl SwingPath {
+    /// From `from` at `start` (s) to `to` over `duration` (s), rising `apex_height` (m).
+    pub fn new(start: f64, duration: f64, from: [f64; 3], to: [f64; 3], apex_height: f64) -> SwingPath {
+        let quintic = |k: usize| Quintic { start, duration, from: from[k], to: to[k] };
+        let apex = from[2].max(to[2]) + apex_height;
+        let half = 0.5 * duration;
+        let rise = Quintic { start, duration: half, from: from[2], to: apex };
+        let lower = Quintic { start: start + half, duration: half, from: apex, to: to[2] - PRESS_DEPTH };
+        SwingPath { xy: [quintic(0), quintic(1)], rise, lower }
+    }
+
+    /// The foot's target at time `t` (s).
+    pub fn target(&self, t: f64) -> SwingTarget {
+        let [x, vx, ax] = self.xy[0].at(t);
+        let [y, vy, ay] = self.xy[1].at(t);
+        let [z, vz, az] = if t < self.lower.start { self.rise.at(t) } else { self.lower.at(t) };
+        SwingTarget { position: [x, y, z], velocity: [vx, vy, vz], acceleration: [ax, ay, az] }
     }
 }
 
