@@ -25,17 +25,29 @@ impl Placement {
         [base[0] + offset[0], base[1] + offset[1]]
     }
 
-    /// `leg`'s hip (x–y) with the base at `base`, turned by `yaw`.
+    /// The centre of the disc `leg` reaches on the ground (x–y) with the base
+    /// at `base`, turned by `yaw`: its hip projected onto the ground along
+    /// the ground's normal (straight below it on flat ground).
     pub fn hip(&self, leg: usize, base: Point, yaw: f64) -> Point {
-        let offset = turn(&self.geometry.legs[leg].hip, yaw);
-        [base[0] + offset[0], base[1] + offset[1]]
+        let hip = &self.geometry.legs[leg].hip;
+        let [ox, oy] = turn(hip, yaw);
+        let n = self.geometry.ground_normal;
+        let depth = self.hip_height([ox, oy, hip[2]]);
+        [base[0] + ox - depth * n[0], base[1] + oy - depth * n[1]]
     }
 
-    /// The radius of the disc `leg` reaches on the ground around its hip at
-    /// the nominal base height (full extension less `reach_margin`), m.
+    /// The height above the ground, along its normal, of a hip at `offset`
+    /// (world directions) from the base origin at its nominal height, m.
+    fn hip_height(&self, offset: [f64; 3]) -> f64 {
+        let n = self.geometry.ground_normal;
+        self.geometry.base_height + offset[0] * n[0] + offset[1] * n[1] + offset[2] * n[2]
+    }
+
+    /// The radius of the disc `leg` reaches on the ground around [`Placement::hip`]
+    /// at the nominal base height (full extension less `reach_margin`), m.
     pub fn reach_radius(&self, leg: usize) -> f64 {
         let g = &self.geometry.legs[leg];
-        let drop = self.geometry.base_height + g.hip[2] - g.foot_radius;
+        let drop = self.hip_height(g.hip) - g.foot_radius;
         let reach = (g.reach - self.reach_margin).max(0.0);
         (reach * reach - drop * drop).max(0.0).sqrt()
     }

@@ -10,17 +10,20 @@
 //!   lift the foot, hold it up, put it down on contact, shift back.
 //! - [`step`]: the step supervisor: stand while the controller can hold a
 //!   push, step when it cannot.
+//! - [`crawl`]: the crawl gait: a static walk driven by a velocity command.
 //! - [`plane`]: the support polygon's geometry on the ground.
 //! - [`foothold`]: where feet go: nominal places, reach, keep-out.
 
 #![warn(missing_docs)]
 
+pub mod crawl;
 pub mod foothold;
 pub mod lift;
 pub mod plane;
 pub mod step;
 pub mod swing;
 
+pub use crawl::{CrawlPhase, Crawler, WalkError, WalkInput, WalkSettings};
 pub use lift::{LiftPhase, LiftPlan, LiftPlanError, Lifter};
 pub use step::{
     LegGeometry, StepGeometry, StepInput, StepMode, StepSettings, StepSupervisor, Swing, Trigger,

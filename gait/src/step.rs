@@ -166,9 +166,9 @@ impl StepSettings {
 /// One leg's geometry, from the robot's model at its nominal stance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegGeometry {
-    /// The hip-pitch joint's origin, base frame, m.
+    /// The hip-pitch joint's origin from the base origin in the nominal stance, heading frame (world turned by the base's yaw), m.
     pub hip: [f64; 3],
-    /// The foot's contact point in the nominal stance, base frame, m.
+    /// The foot's contact point from the base origin in the nominal stance, heading frame, m.
     pub nominal_foot: [f64; 3],
     /// The longest hip-to-foot-centre distance (full extension), m.
     pub reach: f64,

@@ -1,14 +1,18 @@
 //! What decides the feet in a run: standing still, the scenario's scripted
-//! lift (`[lift]`) or the step supervisor (`[stepping]`), built from the robot
-//! and the ground once, then asked every tick.
+//! lift (`[lift]`), the step supervisor (`[stepping]`) or the crawl gait
+//! (`[walking]` with its `[[command]]` schedule), built from the robot and the
+//! ground once, then asked every tick.
 
 use crate::run::RunError;
-use crate::scenario::{LiftSettings, Scenario};
+use crate::scenario::{LiftSettings, Scenario, WalkCommand};
 use nalgebra::Vector3;
 use pushrec_codegen::reach::{hip_position, LegReach};
 use pushrec_codegen::Robot;
 use pushrec_control::{StanceSet, SwingTarget};
-use pushrec_gait::{FootCommand, LegGeometry, Lifter, StepGeometry, StepInput, StepMode, StepSupervisor};
+use pushrec_gait::{
+    CrawlPhase, Crawler, FootCommand, LegGeometry, Lifter, StepGeometry, StepInput, StepMode, StepSupervisor,
+    WalkInput,
+};
 use pushrec_sim::{base_rotation, Ground};
 
 /// The one source of a run's foot commands.
@@ -20,6 +24,67 @@ pub enum Footwork {
     Lift(Box<Lifter>),
     /// The step supervisor.
     Step(Box<StepSupervisor>),
+    /// The crawl gait.
+    Walk(Box<Walker>),
+}
+
+/// The crawl gait and the scenario's command schedule.
+#[derive(Clone, Debug)]
+pub struct Walker {
+    crawler: Crawler,
+    commands: Vec<WalkCommand>,
+    /// How many of `commands` have been given to the crawler.
+    given: usize,
+    omega: f64,
+    capture_point: [f64; 2],
+}
+
+impl Walker {
+    /// The crawl gait on `geometry` with its base target `target`, walking
+    /// `commands`; a command beyond the gait's speed limit is an error unless
+    /// the settings clip it.
+    pub fn new(
+        settings: pushrec_gait::WalkSettings,
+        geometry: StepGeometry,
+        target: &[f64; 6],
+        commands: &[WalkCommand],
+    ) -> Result<Walker, RunError> {
+        let mut crawler = Crawler::new(settings, geometry, *target).map_err(|e| RunError::Walk(e.0))?;
+        for (i, c) in commands.iter().enumerate() {
+            let mut probe = crawler.clone();
+            probe.set_command(c.v).map_err(|e| RunError::Walk(format!("command[{i}] at {} s: {e}", c.t)))?;
+        }
+        crawler.set_command([0.0; 3]).map_err(|e| RunError::Walk(e.0))?;
+        let omega = (pushrec_gait::step::GRAVITY / geometry.base_height).sqrt();
+        Ok(Walker {
+            crawler,
+            commands: commands.to_vec(),
+            given: 0,
+            omega,
+            capture_point: [target[0], target[1]],
+        })
+    }
+
+    /// The crawl gait.
+    pub fn crawler(&self) -> &Crawler {
+        &self.crawler
+    }
+
+    fn tick(
+        &mut self,
+        t: f64,
+        (base, base_rate): (&[f64; 6], &[f64; 6]),
+        feet: &[[f64; 3]; 4],
+        in_contact: &[bool; 4],
+    ) -> FootCommand {
+        while self.given < self.commands.len() && self.commands[self.given].t <= t {
+            // Checked against the speed limit when the walker was made.
+            let _ = self.crawler.set_command(self.commands[self.given].v);
+            self.given += 1;
+        }
+        self.capture_point = std::array::from_fn(|k| base[k] + base_rate[k] / self.omega);
+        self.crawler.tick(&WalkInput { t, base: *base, feet: *feet, in_contact: *in_contact })
+    }
 }
 
 /// What the supervisor said in a tick, for the log.
@@ -55,7 +120,14 @@ impl Footwork {
                     StepSupervisor::new(*settings, geometry, *target).map_err(|e| RunError::Step(e.0))?;
                 Ok(Footwork::Step(Box::new(supervisor)))
             }
-            None => Ok(Footwork::Stand(*target)),
+            None => match &scenario.walking {
+                Some(settings) => {
+                    let geometry = step_geometry(robot, ground, q0, feet);
+                    let walker = Walker::new(*settings, geometry, target, &scenario.commands)?;
+                    Ok(Footwork::Walk(Box::new(walker)))
+                }
+                None => Ok(Footwork::Stand(*target)),
+            },
         }
     }
 
@@ -84,11 +156,15 @@ impl Footwork {
                 };
                 supervisor.tick(&input)
             }
+            Footwork::Walk(walker) => walker.tick(t, (base, base_rate), feet, in_contact),
         }
     }
 
     /// The supervisor's state after the last tick (`None` without stepping).
     pub fn step_sample(&self) -> Option<StepSample> {
+        if let Footwork::Walk(walker) = self {
+            return Some(walk_sample(walker));
+        }
         let Footwork::Step(supervisor) = self else { return None };
         let mut foothold = [[0.0; 3]; 4];
         if let Some((leg, at)) = supervisor.planned_foothold() {
@@ -108,6 +184,21 @@ impl Footwork {
     }
 }
 
+/// What the crawl gait said in a tick, in the stepping log's columns.
+fn walk_sample(walker: &Walker) -> StepSample {
+    let crawler = walker.crawler();
+    let mut foothold = [[0.0; 3]; 4];
+    if let Some((leg, at)) = crawler.planned_foothold() {
+        foothold[leg] = at;
+    }
+    let mode = match crawler.phase() {
+        CrawlPhase::Standing => "standing",
+        CrawlPhase::Shifting { .. } => "shifting",
+        CrawlPhase::Swinging { .. } => "swinging",
+    };
+    StepSample { capture_point: walker.capture_point, foothold, steps: crawler.steps(), mode }
+}
+
 /// Four feet down, the base held at `target`.
 pub fn standing(target: &[f64; 6]) -> FootCommand {
     FootCommand {
@@ -118,15 +209,19 @@ pub fn standing(target: &[f64; 6]) -> FootCommand {
     }
 }
 
-/// The supervisor's view of `robot` standing at `q0` on `ground` with its feet at `feet`.
+/// The supervisor's view of `robot` standing at `q0` on `ground` with its
+/// feet at `feet`. The hips and the nominal feet are given in the heading
+/// frame (world turned by the base's yaw), so their x–y are where they lie
+/// on the ground whatever the slope pitches the base by.
 pub fn step_geometry(robot: &Robot, ground: &Ground, q0: &[f64; 18], feet: &[[f64; 3]; 4]) -> StepGeometry {
     let level = robot.stance_q([0.0; 6]);
-    let to_base = base_rotation(q0).transpose();
+    let to_heading = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -q0[5]).matrix();
+    let base_to_heading = to_heading * base_rotation(q0);
     let base = Vector3::new(q0[0], q0[1], q0[2]);
     let radius = robot.foot_radius();
     let legs = std::array::from_fn(|leg| LegGeometry {
-        hip: hip_position(&robot.model, leg, &level),
-        nominal_foot: (to_base * (Vector3::from(feet[leg]) - base)).into(),
+        hip: (base_to_heading * Vector3::from(hip_position(&robot.model, leg, &level))).into(),
+        nominal_foot: (to_heading * (Vector3::from(feet[leg]) - base)).into(),
         reach: LegReach::of(&robot.model, leg).max_distance(),
         foot_radius: radius[leg],
     });

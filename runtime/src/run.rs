@@ -34,6 +34,9 @@ pub enum RunError {
     /// The scenario's step settings cannot be used on this robot.
     #[error("{0}")]
     Step(String),
+    /// The scenario's walking settings or commands cannot be walked by this robot.
+    #[error("walking: {0}")]
+    Walk(String),
 }
 
 /// The result of a run.
@@ -99,7 +102,8 @@ pub fn simulate(
                 ended_early = Some(format!("contact violation at t = {:.3} s", sim.time()))
             }
             Ok(_) => {
-                ended_early = fallen(&q, &q0).map(|why| format!("fell at t = {:.3} s: {why}", sim.time()))
+                ended_early =
+                    fallen(&q, &q0, &ground).map(|why| format!("fell at t = {:.3} s: {why}", sim.time()))
             }
         }
         if ended_early.is_some() {
@@ -149,9 +153,13 @@ fn tick_input(q: &[f64; 18], qd: &[f64; 18], command: &FootCommand, frames: &[Ma
     }
 }
 
-fn fallen(q: &[f64; 18], q0: &[f64; 18]) -> Option<String> {
-    if q0[2] - q[2] > FALL_HEIGHT {
-        return Some(format!("base {:.3} m below its start", q0[2] - q[2]));
+/// Whether the base has fallen: more than [`FALL_HEIGHT`] lower above the
+/// ground (along its normal) than at the start, or tilted by [`FALL_TILT`].
+fn fallen(q: &[f64; 18], q0: &[f64; 18], ground: &Ground) -> Option<String> {
+    let height = |q: &[f64; 18]| ground.height(&Vector3::new(q[0], q[1], q[2]));
+    let sunk = height(q0) - height(q);
+    if sunk > FALL_HEIGHT {
+        return Some(format!("base {sunk:.3} m nearer the ground than at its start"));
     }
     let tilt = (q[3] - q0[3]).abs().max((q[4] - q0[4]).abs());
     (tilt > FALL_TILT || !q.iter().all(|v| v.is_finite())).then(|| format!("base tilted by {tilt:.3} rad"))

@@ -45,6 +45,23 @@ pub struct Scenario {
     /// The step supervisor (absent: the robot stands whatever the push).
     #[serde(default)]
     pub stepping: Option<pushrec_gait::StepSettings>,
+    /// The crawl gait (absent: the robot does not walk).
+    #[serde(default)]
+    pub walking: Option<pushrec_gait::WalkSettings>,
+    /// The walking command over time (`[[command]]`), in time order; before
+    /// the first, and without any, the command is zero.
+    #[serde(default, rename = "command")]
+    pub commands: Vec<WalkCommand>,
+}
+
+/// `[[command]]`: from time `t` on, walk with `v`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WalkCommand {
+    /// When the command starts, s.
+    pub t: f64,
+    /// `(v_x, v_y, ω_z)` in the base's heading frame, m/s and rad/s.
+    pub v: [f64; 3],
 }
 
 /// `[lift]`: lift one foot, hold it up, put it down (see [`pushrec_gait::LiftPlan`]). Times in s.
@@ -355,6 +372,7 @@ impl Scenario {
                 return Err("a scenario has either [lift] or [stepping], not both".into());
             }
         }
+        self.validate_walking()?;
         check("terrain.mu", t.mu, 0.0, 10.0)?;
         check("terrain.incline_deg", t.incline_deg, -45.0, 45.0)?;
         check("terrain.stiffness", t.stiffness, 1.0, 1e9)?;
@@ -383,6 +401,29 @@ impl Scenario {
         check("sim.noise_qd", s.noise_qd, 0.0, 10.0)?;
         for (i, &t) in self.snapshots.iter().enumerate() {
             check(&format!("snapshots[{i}]"), t, 0.0, self.duration)?;
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    fn validate_walking(&self) -> Result<(), String> {
+        if let Some(walking) = &self.walking {
+            walking.validate().map_err(|e| e.0)?;
+            if self.lift.is_some() || self.stepping.is_some() {
+                return Err("a scenario with [walking] has neither [lift] nor [stepping]".into());
+            }
+        } else if !self.commands.is_empty() {
+            return Err("[[command]] needs [walking]".into());
+        }
+        for (i, c) in self.commands.iter().enumerate() {
+            check(&format!("command[{i}].t"), c.t, 0.0, self.duration)?;
+            for (k, name) in ["v_x", "v_y", "ω_z"].iter().enumerate() {
+                check(&format!("command[{i}].v[{k}] ({name})"), c.v[k], -10.0, 10.0)?;
+            }
+            if i > 0 && c.t <= self.commands[i - 1].t {
+                return Err(format!("command[{i}].t = {} is not after command[{}].t", c.t, i - 1));
+            }
         }
         Ok(())
     }
