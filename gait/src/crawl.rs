@@ -13,9 +13,12 @@
 //!   (a quintic over `shift_duration`, so smooth in acceleration) to the point
 //!   of the other three feet's triangle, shrunk by `stability_margin`, nearest
 //!   to where the reference base will be at the beat's end. The leg lifts
-//!   once the shift has ended and the measured base lies inside the triangle
-//!   by half the margin; the controller then balances on that triangle with
-//!   its tumbling, friction and torque rows.
+//!   once the shift has ended, or earlier once the controller has unloaded
+//!   it (its predicted normal force below `unload_fraction` of its static
+//!   share: a foot left on the ground without load would count as lifting
+//!   off unplanned), and the measured base lies inside the triangle by half
+//!   the margin; the controller then balances on that triangle with its
+//!   tumbling, friction and torque rows.
 //! - **Footholds** (the footstep planner). The foot's nominal place around the
 //!   reference base predicted for the middle of its coming stance (three
 //!   beats long), turned by the reference yaw then; clipped to the disc its
@@ -59,6 +62,8 @@ pub struct WalkSettings {
     pub swing_duration: f64,
     /// How high a swing foot rises above the higher of its lift-off and touch-down points, m.
     pub apex_height: f64,
+    /// How far below its foothold a swing foot aims, so it meets the ground moving down, m.
+    pub touch_down_depth: f64,
     /// How far inside the support triangle the base's target lies during a swing, m.
     pub stability_margin: f64,
     /// How far short of the leg's longest reach (hip to foot centre) a foothold stays, m.
@@ -67,6 +72,8 @@ pub struct WalkSettings {
     pub keep_out: f64,
     /// How far the reference base may run ahead of the measured base, m.
     pub max_lead: f64,
+    /// The shift ends early once the controller unloads the foot to below this fraction of its static share `m g / 4`.
+    pub unload_fraction: f64,
     /// With a zero command, the gait stands once every foot is this close to its nominal place, m.
     pub stand_tolerance: f64,
     /// Scale a command beyond the gait's speed limit down to it instead of refusing it.
@@ -79,10 +86,12 @@ impl Default for WalkSettings {
             shift_duration: 0.25,
             swing_duration: 0.25,
             apex_height: 0.05,
+            touch_down_depth: 0.01,
             stability_margin: 0.03,
             reach_margin: 0.03,
             keep_out: 0.1,
             max_lead: 0.1,
+            unload_fraction: 0.1,
             stand_tolerance: 0.02,
             clip_command: false,
         }
@@ -108,10 +117,12 @@ impl WalkSettings {
             ("shift_duration", self.shift_duration, 0.05, 5.0),
             ("swing_duration", self.swing_duration, 0.1, 2.0),
             ("apex_height", self.apex_height, 0.005, 0.3),
+            ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
             ("stability_margin", self.stability_margin, 0.0, 0.3),
             ("reach_margin", self.reach_margin, 0.0, 0.5),
             ("keep_out", self.keep_out, 0.0, 1.0),
             ("max_lead", self.max_lead, 0.0, 1.0),
+            ("unload_fraction", self.unload_fraction, 0.0, 1.0),
             ("stand_tolerance", self.stand_tolerance, 0.001, 0.5),
         ] {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
@@ -165,6 +176,8 @@ pub struct WalkInput {
     pub feet: [[f64; 3]; 4],
     /// Each foot's contact sensor (true: on the ground).
     pub in_contact: [bool; 4],
+    /// The normal force the controller's last tick predicted for each foot, N (0 for a swing foot).
+    pub normal_forces: [f64; 4],
 }
 
 /// The crawl gait (see the module docs). Allocation-free per tick.
@@ -389,11 +402,19 @@ impl Crawler {
     fn shifting(&mut self, leg: usize, foothold: [f64; 3], lift_at: f64, input: &WalkInput) -> CrawlPhase {
         let (corners, count) = xy_corners(&input.feet, without(leg));
         let inside = plane::margin([input.base[0], input.base[1]], &corners[..count]);
-        if input.t < lift_at || inside < 0.5 * self.settings.stability_margin {
+        let unloaded =
+            input.normal_forces[leg] < self.settings.unload_fraction * self.placement.geometry.weight / 4.0;
+        if !(input.t >= lift_at || unloaded) || inside < 0.5 * self.settings.stability_margin {
             return CrawlPhase::Shifting { leg, foothold, lift_at };
         }
         let s = &self.settings;
-        let path = SwingPath::new(input.t, s.swing_duration, input.feet[leg], foothold, s.apex_height);
+        let path = SwingPath::new(
+            input.t,
+            s.swing_duration,
+            (input.feet[leg], foothold),
+            s.apex_height,
+            s.touch_down_depth,
+        );
         CrawlPhase::Swinging { leg, foothold, path, left_ground: false }
     }
 
@@ -503,7 +524,13 @@ mod tests {
         /// One 1 ms tick; the command and the lifted leg, if any.
         fn tick(&mut self) -> (FootCommand, Option<usize>) {
             let in_contact = std::array::from_fn(|l| self.feet[l][2] <= 1e-9);
-            let input = WalkInput { t: self.t, base: self.base, feet: self.feet, in_contact };
+            let input = WalkInput {
+                t: self.t,
+                base: self.base,
+                feet: self.feet,
+                in_contact,
+                normal_forces: [122.6; 4],
+            };
             let command = self.crawler.tick(&input);
             self.base = command.base_desired;
             let swinging = (0..4).find(|&l| !command.stance.in_stance(l));

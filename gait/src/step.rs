@@ -44,6 +44,7 @@
 //!   the foot steps, the base shifts back.
 
 use crate::foothold::{without, xy_corners, Placement};
+use crate::lift::PRESS_DEPTH;
 use crate::plane::{self, Point};
 use crate::swing::{Quintic, SwingPath};
 use crate::FootCommand;
@@ -490,7 +491,8 @@ impl StepSupervisor {
         input: &StepInput,
     ) -> StepMode {
         let (t, duration) = (input.t, self.settings.swing_duration);
-        let path = SwingPath::new(t, duration, input.feet[leg], foothold, self.settings.apex_height);
+        let path =
+            SwingPath::new(t, duration, (input.feet[leg], foothold), self.settings.apex_height, PRESS_DEPTH);
         self.last_trigger = Some(trigger);
         if !matches!(trigger, Trigger::Restore(_)) {
             let mut feet = input.feet;

@@ -2,7 +2,6 @@
 //! acceleration, for the base's weight shift, and the swing foot's path built
 //! from them.
 
-use crate::lift::PRESS_DEPTH;
 use pushrec_control::SwingTarget;
 
 /// `x(t) = x₀ + (x₁ − x₀) s(τ)`, `s = 10τ³ − 15τ⁴ + 6τ⁵`, `τ = (t − t₀)/T`
@@ -39,8 +38,8 @@ impl Quintic {
 
 /// A swing foot's path from lift-off to a foothold: a quintic in x–y over
 /// the whole swing; in z up to `apex_height` above the higher end in the first
-/// half and down to [`PRESS_DEPTH`] below the foothold in the second, so the
-/// foot meets the ground moving down. World, m.
+/// half and down to `depth` below the foothold in the second, so the foot
+/// meets the ground moving down (the deeper, the faster). World, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SwingPath {
     xy: [Quintic; 2],
@@ -49,13 +48,20 @@ pub struct SwingPath {
 }
 
 impl SwingPath {
-    /// From `from` at `start` (s) to `to` over `duration` (s), rising `apex_height` (m).
-    pub fn new(start: f64, duration: f64, from: [f64; 3], to: [f64; 3], apex_height: f64) -> SwingPath {
+    /// From `from` at `start` (s) to `to` over `duration` (s), rising
+    /// `apex_height` (m) and aiming `depth` (m) below `to`.
+    pub fn new(
+        start: f64,
+        duration: f64,
+        (from, to): ([f64; 3], [f64; 3]),
+        apex_height: f64,
+        depth: f64,
+    ) -> SwingPath {
         let quintic = |k: usize| Quintic { start, duration, from: from[k], to: to[k] };
         let apex = from[2].max(to[2]) + apex_height;
         let half = 0.5 * duration;
         let rise = Quintic { start, duration: half, from: from[2], to: apex };
-        let lower = Quintic { start: start + half, duration: half, from: apex, to: to[2] - PRESS_DEPTH };
+        let lower = Quintic { start: start + half, duration: half, from: apex, to: to[2] - depth };
         SwingPath { xy: [quintic(0), quintic(1)], rise, lower }
     }
 

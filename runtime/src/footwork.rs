@@ -75,7 +75,7 @@ impl Walker {
         t: f64,
         (base, base_rate): (&[f64; 6], &[f64; 6]),
         feet: &[[f64; 3]; 4],
-        in_contact: &[bool; 4],
+        (in_contact, normal_forces): (&[bool; 4], &[f64; 4]),
     ) -> FootCommand {
         while self.given < self.commands.len() && self.commands[self.given].t <= t {
             // Checked against the speed limit when the walker was made.
@@ -83,7 +83,9 @@ impl Walker {
             self.given += 1;
         }
         self.capture_point = std::array::from_fn(|k| base[k] + base_rate[k] / self.omega);
-        self.crawler.tick(&WalkInput { t, base: *base, feet: *feet, in_contact: *in_contact })
+        let input =
+            WalkInput { t, base: *base, feet: *feet, in_contact: *in_contact, normal_forces: *normal_forces };
+        self.crawler.tick(&input)
     }
 }
 
@@ -156,7 +158,7 @@ impl Footwork {
                 };
                 supervisor.tick(&input)
             }
-            Footwork::Walk(walker) => walker.tick(t, (base, base_rate), feet, in_contact),
+            Footwork::Walk(walker) => walker.tick(t, (base, base_rate), feet, (in_contact, normal_forces)),
         }
     }
 

@@ -19,3 +19,4 @@ mod stepping;
 mod sweep_bisection;
 mod sweep_determinism;
 mod sweep_resume;
+mod walking;
