@@ -16,6 +16,7 @@ pub mod record;
 pub mod report;
 pub mod reproduce;
 pub mod reproduce_stepping;
+pub mod reproduce_walking;
 pub mod robot_init;
 pub mod run;
 pub mod scenario;

@@ -81,7 +81,7 @@ pub fn simulate_to_dir(
     if report::lifted_leg(&output.samples).is_some() {
         report::plot_lift(&[(&info.torque_law, &output.samples)], &dir.join("fig_lift"))?;
     }
-    if scenario.stepping.is_some() {
+    if scenario.stepping.is_some() || scenario.walking.is_some() {
         report::plot_steps(&output.samples, &dir.join("fig_steps"))?;
     }
     let run = replay_run(&info.torque_law, scenario, &output.samples);

@@ -67,6 +67,7 @@ pub fn reproduce(scenarios: &Path, out: &Path, robot: &Robot) -> Result<PathBuf,
     lift_leg(&mut md, scenarios, robot, out)?;
     if robot.name == "starleth18" {
         crate::reproduce_stepping::stepping_section(&mut md, scenarios, robot, out)?;
+        crate::reproduce_walking::walking_section(&mut md, scenarios, robot, out)?;
     }
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| ReproduceError::Io(path.display().to_string(), e))?;

@@ -213,18 +213,17 @@ fn refused_states_allocate_nothing() {
     assert_eq!(n, 0, "{n} allocations over refused and good ticks");
 }
 
-/// A diagonal push at twice the standing limit with `[stepping]`
-/// (`scenarios/step_diagonal.toml`): the step supervisor and the controller,
-/// ticked on the run's states through its standing, swinging and touch-down
-/// ticks, allocate nothing.
-#[test]
-fn stepping_ticks_allocate_nothing() {
+/// The allocations of the footwork (step supervisor or crawl gait) and the
+/// controller ticked on the states of a run of the scenario at `path`
+/// (relative to the repository) cut to `duration` s: (allocations, ticks with
+/// a foot in the air, ticks).
+fn footwork_allocations(path: &str, duration: f64) -> (usize, usize, usize) {
     use pushrec::footwork::Footwork;
     use pushrec_sim::{standing_state, Ground};
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/step_diagonal.toml");
-    let mut s = Scenario::load(std::path::Path::new(path)).expect("step_diagonal loads");
-    s.duration = 1.5;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(path);
+    let mut s = Scenario::load(&path).expect("scenario loads");
+    s.duration = duration;
     let robot = pushrec_generated::built_robot().expect("robot");
     let run = pushrec::run::simulate(&s, &robot, &mut |_| {}).expect("run");
     let inputs = pushrec::run::replay_inputs(&s, &run);
@@ -245,6 +244,26 @@ fn stepping_ticks_allocate_nothing() {
             std::hint::black_box(c.tick(&TickInput { stance: command.stance, ..*input }));
         }
     });
+    (n, swinging, inputs.len())
+}
+
+/// A diagonal push at twice the standing limit with `[stepping]`
+/// (`scenarios/step_diagonal.toml`): the step supervisor and the controller,
+/// ticked on the run's states through its standing, swinging and touch-down
+/// ticks, allocate nothing.
+#[test]
+fn stepping_ticks_allocate_nothing() {
+    let (n, swinging, ticks) = footwork_allocations("scenarios/step_diagonal.toml", 1.5);
     assert!(swinging > 100, "only {swinging} ticks with a foot in the air");
-    assert_eq!(n, 0, "{n} allocations over {} ticks, {swinging} swinging", inputs.len());
+    assert_eq!(n, 0, "{n} allocations over {ticks} ticks, {swinging} swinging");
+}
+
+/// The crawl gait walking forward (`scenarios/walk_forward.toml`, its first
+/// 4 s: the command schedule, shifts, swings and touch-downs of every leg) and
+/// the controller allocate nothing.
+#[test]
+fn walking_ticks_allocate_nothing() {
+    let (n, swinging, ticks) = footwork_allocations("scenarios/walk_forward.toml", 4.0);
+    assert!(swinging > 1000, "only {swinging} ticks with a foot in the air");
+    assert_eq!(n, 0, "{n} allocations over {ticks} ticks, {swinging} swinging");
 }

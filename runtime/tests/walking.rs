@@ -6,12 +6,10 @@
 //! clear of the ground, and the gait's footholds within the legs' reach. A
 //! command beyond the gait is refused with its limit.
 
-use nalgebra::Vector3;
+use pushrec::reproduce_walking::WalkSummary;
 use pushrec::run::{simulate, RunOutput};
 use pushrec::scenario::Scenario;
-use pushrec_codegen::algo::forward_kinematics;
 use pushrec_codegen::Robot;
-use pushrec_sim::Ground;
 
 /// The least height above the ground of the base origin and the knees, m.
 const BODY_CLEARANCE: f64 = 0.05;
@@ -32,59 +30,26 @@ fn scenario(text: &str) -> Scenario {
     Scenario::parse(text).expect("scenario parses")
 }
 
-/// Checks every tick of a walk; returns the first time the base is `distance` m from its start.
-fn judge_walk(s: &Scenario, robot: &Robot, run: &RunOutput, distance: f64) -> Option<f64> {
+/// Runs `s` and checks what must hold in every tick of a walk.
+fn walk(s: &Scenario, robot: &Robot) -> (RunOutput, WalkSummary) {
     let name = &s.name;
+    let run = simulate(s, robot, &mut |_| {}).expect("run");
     assert!(run.ended_early.is_none(), "{name}: {:?}", run.ended_early);
     if let Some(v) = run.violations.first() {
         let what = if v.lift_off { "lifted off" } else { "slipped" };
         panic!("{name}: stance foot {} {what} from {:.3} s to {:.3} s", v.foot, v.start, v.end);
     }
-    let ground = Ground::new(&s.terrain);
-    let knees: Vec<usize> = (0..4)
-        .map(|leg| robot.model.bodies.iter().position(|b| b.v_index == 6 + 3 * leg + 2).expect("knee"))
-        .collect();
+    let w = WalkSummary::of(s, robot, &run);
     let m_min = s.control.min_edge_moment;
-    let start = run.samples[0].q;
-    let mut reached = None;
-    for x in &run.samples {
-        let (edges, count) = x.stance_set().edges();
-        let least = x.edge_moments[..count].iter().copied().fold(f64::INFINITY, f64::min);
-        assert!(
-            least >= m_min - 1e-6,
-            "{name}: t {:.3}: edge moment {least} below m_min {m_min} ({edges:?})",
-            x.t
-        );
-        for leg in 0..4 {
-            assert!(x.knee_bend[leg] > 0.0, "{name}: t {:.3}: knee {leg} bent {}", x.t, x.knee_bend[leg]);
-            assert!(
-                x.leg_reach[leg] < 0.97,
-                "{name}: t {:.3}: leg {leg} at {} of its reach",
-                x.t,
-                x.leg_reach[leg]
-            );
-        }
-        let kin = forward_kinematics(&robot.model, &x.q);
-        let base = Vector3::new(x.q[0], x.q[1], x.q[2]);
-        for p in knees.iter().map(|&b| kin.world[b].translation).map(|p| Vector3::new(p.0[0], p.0[1], p.0[2]))
-        {
-            let h = ground.height(&p).min(ground.height(&base));
-            assert!(h > BODY_CLEARANCE, "{name}: t {:.3}: body {h:.3} m above the ground", x.t);
-        }
-        let travelled = (x.q[0] - start[0]).hypot(x.q[1] - start[1]);
-        if reached.is_none() && travelled >= distance {
-            reached = Some(x.t);
-        }
-    }
-    reached
-}
-
-/// Mean speed over `distance` from the first command's start, m/s.
-fn mean_speed(s: &Scenario, robot: &Robot, distance: f64) -> f64 {
-    let run = simulate(s, robot, &mut |_| {}).expect("run");
-    let reached = judge_walk(s, robot, &run, distance);
-    let t = reached.unwrap_or_else(|| panic!("{}: the base did not get {distance} m from its start", s.name));
-    distance / (t - s.commands[0].t)
+    assert!(
+        w.least_edge_moment >= m_min - 1e-6,
+        "{name}: an edge moment {} below m_min {m_min}",
+        w.least_edge_moment
+    );
+    assert!(w.least_knee_bend > 0.0, "{name}: a knee bent {} rad", w.least_knee_bend);
+    assert!(w.max_reach < 0.97, "{name}: a leg at {} of its reach", w.max_reach);
+    assert!(w.body_clearance > BODY_CLEARANCE, "{name}: the body {:.3} m above the ground", w.body_clearance);
+    (run, w)
 }
 
 #[test]
@@ -101,7 +66,8 @@ fn the_paper_robot_walks_two_metres_on_flat_ground_and_the_incline() {
             let robot = &robot;
             scope.spawn(move || {
                 let s = scenario(text);
-                let speed = mean_speed(&s, robot, 2.0);
+                let (_, w) = walk(&s, robot);
+                let speed = w.mean_speed.unwrap_or_else(|| panic!("{}: not 2 m from its start", s.name));
                 assert!(speed >= least, "{}: {speed:.4} m/s over 2 m, below {least}", s.name);
             });
         }
@@ -112,8 +78,7 @@ fn the_paper_robot_walks_two_metres_on_flat_ground_and_the_incline() {
 fn the_paper_robot_turns_ninety_degrees_in_place_and_stands() {
     let Some(robot) = paper_robot() else { return };
     let s = scenario(include_str!("../../scenarios/turn_in_place.toml"));
-    let run = simulate(&s, &robot, &mut |_| {}).expect("run");
-    judge_walk(&s, &robot, &run, f64::INFINITY);
+    let (run, _) = walk(&s, &robot);
     let last = run.samples.last().expect("samples");
     let yaw = last.q[5];
     assert!((yaw - std::f64::consts::FRAC_PI_2).abs() < 0.02, "yaw {yaw} rad");
