@@ -196,6 +196,10 @@ class Diagnostics:
     def step_trigger(self) -> Optional[str]:
         """With stepping: why the last step started ("unloaded LH",
         "capture point", "restore RF"), or None."""
+    @property
+    def command(self) -> Optional[List[float]]:
+        """With [walking]: the command (v_x, v_y, ω_z) the crawl gait walks
+        (heading frame, m/s and rad/s); else None."""
     def to_dict(self) -> Dict[str, Any]:
         """The tick as `pushrec serve` answers it (ok, tau, every diagnostic,
         stance and support_edges; with stepping phase, foothold,
@@ -229,6 +233,7 @@ class Controller:
         swing_accelerations: Optional[FloatArray] = None,
         t: Optional[float] = None,
         contact: Optional[Sequence[bool]] = None,
+        command: Optional[Sequence[float]] = None,
     ) -> Tuple[FloatArray, Diagnostics]:
         """One tick: joint torques (12, N·m) and the diagnostics (fields
         converted when read). q and qd are read in place. Without
@@ -245,7 +250,11 @@ class Controller:
         base target as `serve` does with [stepping]: t (s; default: ticks
         since its start × the control period), contact (4 bools, the caller's
         contact sensors; default: the supervisor's own stance set), and the
-        previous tick's predicted normal forces; see Diagnostics.phase etc."""
+        previous tick's predicted normal forces; see Diagnostics.phase etc.
+        With [walking] the crawl gait decides the same way, walking the
+        scenario's [[command]] schedule; command: (v_x, v_y, ω_z), heading
+        frame, m/s and rad/s, walked from this tick on (beyond the gait's
+        speed limit: ValueError naming the limit)."""
     @property
     def stepping(self) -> bool:
         """Whether the step supervisor runs."""

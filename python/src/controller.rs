@@ -7,7 +7,7 @@ use crate::simulate::load_scenario;
 use nalgebra::Matrix3;
 use numpy::PyArrayDyn;
 use pushrec::scenario::Scenario;
-use pushrec::serve::ServeStepping;
+use pushrec::serve::{GaitPlan, ServeStepping};
 use pushrec_codegen::stance::StanceSet;
 use pushrec_control::{Controller, SwingTarget, TickInput, TickOutput};
 use pushrec_generated::Generated;
@@ -60,16 +60,16 @@ impl PyController {
         let robot = crate::built_robot()?;
         let (controller, frames) = pushrec::serve::scenario_controller(&scenario, robot)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let stepping = match scenario.stepping {
-            Some(settings) => {
-                let ground = pushrec_sim::Ground::new(&scenario.terrain);
-                Some(
-                    ServeStepping::new(settings, robot, ground, scenario.control_dt())
-                        .map_err(PyValueError::new_err)?,
-                )
-            }
-            None => None,
+        let plan = match (scenario.stepping, scenario.walking) {
+            (Some(settings), _) => Some(GaitPlan::Step(settings)),
+            (None, Some(settings)) => Some(GaitPlan::Walk(settings, scenario.commands.clone())),
+            (None, None) => None,
         };
+        let ground = pushrec_sim::Ground::new(&scenario.terrain);
+        let stepping = plan
+            .map(|plan| ServeStepping::new(plan, robot, ground, scenario.control_dt()))
+            .transpose()
+            .map_err(PyValueError::new_err)?;
         Ok(PyController { controller: Mutex::new(controller), frames, target: None, stepping })
     }
 
@@ -106,9 +106,17 @@ impl PyController {
     /// targets and base target replace ``base_desired`` and the swing
     /// arguments. ``Diagnostics.phase``, ``foothold``, ``capture_point``,
     /// ``steps``, ``step_mode`` and ``step_trigger`` say what it did.
+    ///
+    /// With a scenario that has ``[walking]``, the crawl gait decides the
+    /// same way, walking the scenario's ``[[command]]`` schedule (times in
+    /// ``t``); ``command``: (v_x, v_y, ω_z), heading frame, m/s and rad/s,
+    /// walked from this tick on (a command beyond the gait raises ValueError
+    /// naming its limit, before the controller is touched).
+    /// ``Diagnostics.command`` is the command it walks.
     #[pyo3(signature = (
         q, qd, base_desired=None, base_rate_desired=None, out=None, stance=None,
-        swing_targets=None, swing_velocities=None, swing_accelerations=None, t=None, contact=None
+        swing_targets=None, swing_velocities=None, swing_accelerations=None, t=None, contact=None,
+        command=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn tick<'py>(
@@ -125,6 +133,7 @@ impl PyController {
         swing_accelerations: Option<&Bound<'py, PyAny>>,
         t: Option<f64>,
         contact: Option<&Bound<'py, PyAny>>,
+        command: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, PyDiagnostics)> {
         let (q, qd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?);
         let desired = match base_desired {
@@ -142,6 +151,14 @@ impl PyController {
         let contact = contact.map(contact_arg).transpose()?;
         if let Some(t) = t.filter(|t| !t.is_finite()) {
             return Err(PyValueError::new_err(format!("\"t\" must be finite, found {t}")));
+        }
+        let command = command.map(|c| vector::<3>(c, "command")).transpose()?;
+        if let Some(v) = command {
+            let stepping = self
+                .stepping
+                .as_mut()
+                .ok_or_else(|| PyValueError::new_err("\"command\" needs a scenario with [walking]"))?;
+            stepping.set_command(v).map_err(PyValueError::new_err)?;
         }
         self.target.get_or_insert(desired);
         let mut input = TickInput {
@@ -439,6 +456,12 @@ impl PyDiagnostics {
     #[getter]
     fn step_trigger<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.step_field(py, "step_trigger")
+    }
+
+    /// The walking command (v_x, v_y, ω_z) the crawl gait walks, or None without ``[walking]``.
+    #[getter]
+    fn command<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.step_field(py, "command")
     }
 
     /// to_dict() -> dict: the tick as ``serve`` answers it (``ok``, ``tau``, every

@@ -70,7 +70,20 @@ impl Walker {
         &self.crawler
     }
 
-    fn tick(
+    /// The instantaneous capture point `x + ẋ/ω` of the last tick, world x–y, m.
+    pub fn capture_point(&self) -> [f64; 2] {
+        self.capture_point
+    }
+
+    /// Walks `v` (`(v_x, v_y, ω_z)`, heading frame, m/s and rad/s) from now
+    /// on, in place of the schedule's command (which goes on at its next entry).
+    pub fn set_command(&mut self, v: [f64; 3]) -> Result<(), String> {
+        self.crawler.set_command(v).map_err(|e| e.0)
+    }
+
+    /// This tick's command from the measured base `(base, base_rate)`, the
+    /// feet, the contact sensors and the controller's last predicted normal forces (N).
+    pub fn tick(
         &mut self,
         t: f64,
         (base, base_rate): (&[f64; 6], &[f64; 6]),

@@ -38,27 +38,41 @@
 //! foot). If the supervisor cannot start on the robot's first accepted pose,
 //! `"step_error"` says why and the next accepted line tries again.
 //!
+//! With a scenario that has `[walking]`, the crawl gait decides the same way
+//! (started on the first accepted line, ticked with `"t"`, the base state,
+//! the feet, `"contact"` and the previous answer's normal forces), walking the
+//! scenario's `[[command]]` schedule; a line's `"command": [v_x, v_y, ω_z]`
+//! (heading frame, m/s and rad/s) is walked from that line on. A command
+//! beyond the gait's speed limit is answered with `"command_error"` (naming
+//! the limit) and the last good command goes on; `"command"` without
+//! `[walking]` is a `"command_error"` too. The answers have the fields of
+//! stepping (`"step_mode"`: the crawl's phase; `"foothold"`: the planned
+//! foothold of the leg shifting or swinging) and `"command"`, the command walked.
+//!
 //! Each line is answered by one line: `{"ok": true, "tau": [12], …diagnostics}` or
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
 //! never stops the server.
 
+use crate::footwork::Walker;
 use crate::protocol::{
     finite_array, numbered_lines, only_keys, optional_number, optional_stance, parse_object, LineError,
 };
 use crate::scenario::Scenario;
+use crate::scenario::WalkCommand;
 use nalgebra::Matrix3;
 use pushrec_codegen::Kernels;
 use pushrec_codegen::Robot;
 use pushrec_control::{Controller, MissingTorqueLimit, StanceSet, SwingTarget, TickInput, TickOutput};
 use pushrec_gait::{
-    FootCommand, LiftPlan, Lifter, StepInput, StepMode, StepSettings, StepSupervisor, Trigger,
+    CrawlPhase, FootCommand, LiftPlan, Lifter, StepInput, StepMode, StepSettings, StepSupervisor, Trigger,
+    WalkSettings,
 };
 use pushrec_generated::Generated;
 use pushrec_sim::Ground;
 use serde_json::{json, Map, Value};
 use std::io::{BufRead, Write};
 
-const KEYS: [&str; 10] = [
+const KEYS: [&str; 11] = [
     "t",
     "q",
     "qd",
@@ -69,6 +83,7 @@ const KEYS: [&str; 10] = [
     "swing_velocity",
     "swing_acceleration",
     "contact",
+    "command",
 ];
 
 /// One parsed request.
@@ -81,6 +96,7 @@ struct Request {
     stance: Option<StanceSet>,
     swing_targets: [SwingTarget; 4],
     contact: Option<[bool; 4]>,
+    command: Option<[f64; 3]>,
 }
 
 /// Reads an optional array of 12 finite numbers (zeros when absent) as four 3-vectors.
@@ -147,6 +163,10 @@ fn parse_request(text: &str, line: usize) -> Result<Request, LineError> {
         stance: optional_stance(&object, line)?,
         swing_targets,
         contact: optional_contact(&object, line)?,
+        command: match object.contains_key("command") {
+            true => Some(finite_array(&object, "command", line)?),
+            false => None,
+        },
     })
 }
 
@@ -209,7 +229,7 @@ pub enum ServeGait {
     Stand,
     /// The scenario's scripted lift (`[lift]`).
     Lift(LiftPlan),
-    /// The step supervisor (`[stepping]`).
+    /// The step supervisor (`[stepping]`) or the crawl gait (`[walking]`).
     Step(Box<ServeStepping>),
 }
 
@@ -219,18 +239,13 @@ impl ServeGait {
         if let Some(lift) = &scenario.lift {
             return Ok(ServeGait::Lift(lift.plan()?));
         }
-        match &scenario.stepping {
-            Some(settings) => {
-                let ground = Ground::new(&scenario.terrain);
-                Ok(ServeGait::Step(Box::new(ServeStepping::new(
-                    *settings,
-                    robot,
-                    ground,
-                    scenario.control_dt(),
-                )?)))
-            }
-            None => Ok(ServeGait::Stand),
-        }
+        let ground = Ground::new(&scenario.terrain);
+        let plan = match (&scenario.stepping, &scenario.walking) {
+            (Some(settings), _) => GaitPlan::Step(*settings),
+            (None, Some(settings)) => GaitPlan::Walk(*settings, scenario.commands.clone()),
+            (None, None) => return Ok(ServeGait::Stand),
+        };
+        Ok(ServeGait::Step(Box::new(ServeStepping::new(plan, robot, ground, scenario.control_dt())?)))
     }
 }
 
@@ -282,6 +297,10 @@ pub fn serve_with<K: Kernels>(
                     let command = l.tick(r.t.unwrap_or(0.0), &r.contact.unwrap_or(tick.stance.feet()));
                     apply(&mut tick, &command);
                 }
+                let mut command_error = None;
+                if let (ServeGait::Step(stepping), Some(v)) = (&mut gait, r.command) {
+                    command_error = stepping.set_command(v).err();
+                }
                 if let (ServeGait::Step(stepping), None) = (&mut gait, r.stance) {
                     if let Some(command) = stepping.command(r.t, &r.q, &r.qd, r.contact) {
                         apply(&mut tick, &command);
@@ -302,6 +321,9 @@ pub fn serve_with<K: Kernels>(
                         (&mut reply, stepping.report(&tick))
                     {
                         reply.extend(fields);
+                        if let Some(e) = command_error {
+                            reply.insert("command_error".into(), json!(e));
+                        }
                     }
                 }
                 reply
@@ -321,19 +343,45 @@ fn apply(tick: &mut TickInput, command: &FootCommand) {
     (tick.base_desired, tick.base_rate_desired) = (command.base_desired, command.base_rate_desired);
 }
 
-/// The step supervisor as `serve` (and the Python package's `Controller`)
-/// runs it: started from the first state the controller accepts, then ticked
-/// on each state with the normal forces of the controller's previous answer.
+/// What [`ServeStepping`] runs: the step supervisor or the crawl gait, with their settings.
+#[derive(Clone, Debug)]
+pub enum GaitPlan {
+    /// `[stepping]`.
+    Step(StepSettings),
+    /// `[walking]` and its `[[command]]` schedule.
+    Walk(WalkSettings, Vec<WalkCommand>),
+}
+
+impl GaitPlan {
+    fn swing_duration(&self) -> f64 {
+        match self {
+            GaitPlan::Step(s) => s.swing_duration,
+            GaitPlan::Walk(s, _) => s.swing_duration,
+        }
+    }
+}
+
+/// The running planner of a [`GaitPlan`].
+#[derive(Clone, Debug)]
+enum Planner {
+    Step(StepSupervisor),
+    Walk(Walker),
+}
+
+/// The step supervisor or the crawl gait as `serve` (and the Python
+/// package's `Controller`) runs it: started from the first state the
+/// controller accepts, then ticked on each state with the normal forces of
+/// the controller's previous answer.
 #[derive(Clone, Debug)]
 pub struct ServeStepping {
-    settings: StepSettings,
+    plan: GaitPlan,
     robot: Robot,
     ground: Ground,
     dt: f64,
-    supervisor: Option<StepSupervisor>,
-    /// The ticks since the supervisor started (for a state without `"t"`).
+    planner: Option<Planner>,
+    /// The ticks since the planner started (for a state without `"t"`).
     ticks: u64,
-    /// The time of the supervisor's start, s.
+    /// The time of the planner's start, s.
     start: f64,
     /// The normal forces the controller last predicted (accepted ticks only), N.
     normals: [f64; 4],
@@ -341,46 +389,71 @@ pub struct ServeStepping {
     stance: StanceSet,
     /// The base target of the last command.
     base_desired: Option<[f64; 6]>,
-    /// The last command's swing end (s) of a swinging leg, for the contact state without sensors.
+    /// The swinging leg and its swing's end (s), for the contact state without sensors.
     swing_end: Option<(usize, f64)>,
-    /// Why the supervisor could not start, if it could not.
+    /// A command given before the planner started.
+    pending_command: Option<[f64; 3]>,
+    /// Why the planner could not start, if it could not.
     problem: Option<String>,
 }
 
 impl ServeStepping {
-    /// A supervisor of `settings` for `robot` on `ground`, ticked every `dt`
+    /// A planner of `plan` for `robot` on `ground`, ticked every `dt`
     /// seconds when a state gives no time. Refuses settings out of range.
-    pub fn new(
-        settings: StepSettings,
-        robot: &Robot,
-        ground: Ground,
-        dt: f64,
-    ) -> Result<ServeStepping, String> {
-        settings.validate().map_err(|e| format!("stepping: {e}"))?;
+    pub fn new(plan: GaitPlan, robot: &Robot, ground: Ground, dt: f64) -> Result<ServeStepping, String> {
+        match &plan {
+            GaitPlan::Step(s) => s.validate().map_err(|e| format!("stepping: {e}"))?,
+            GaitPlan::Walk(s, _) => s.validate().map_err(|e| format!("walking: {e}"))?,
+        }
         Ok(ServeStepping {
-            settings,
+            plan,
             robot: robot.clone(),
             ground,
             dt,
-            supervisor: None,
+            planner: None,
             ticks: 0,
             start: 0.0,
             normals: [0.0; 4],
             stance: StanceSet::ALL,
             base_desired: None,
             swing_end: None,
+            pending_command: None,
             problem: None,
         })
     }
 
-    /// The supervisor, once started.
+    /// The step supervisor, once started (None for the crawl gait).
     pub fn supervisor(&self) -> Option<&StepSupervisor> {
-        self.supervisor.as_ref()
+        match &self.planner {
+            Some(Planner::Step(s)) => Some(s),
+            _ => None,
+        }
     }
 
-    /// This state's command (None before the supervisor has started: the
+    /// The crawl gait and its command schedule, once started (None for the step supervisor).
+    pub fn walker(&self) -> Option<&Walker> {
+        match &self.planner {
+            Some(Planner::Walk(w)) => Some(w),
+            _ => None,
+        }
+    }
+
+    /// Walks `v` (`(v_x, v_y, ω_z)`, heading frame, m/s and rad/s) from now
+    /// on; an error for the step supervisor or a command beyond the gait.
+    pub fn set_command(&mut self, v: [f64; 3]) -> Result<(), String> {
+        match (&mut self.planner, &self.plan) {
+            (Some(Planner::Walk(w)), _) => w.set_command(v),
+            (None, GaitPlan::Walk(..)) => {
+                self.pending_command = Some(v);
+                Ok(())
+            }
+            _ => Err("\"command\" needs a scenario with [walking]".into()),
+        }
+    }
+
+    /// This state's command (None before the planner has started: the
     /// caller stands). `t` absent: the start's time plus the ticks since it
-    /// times the control period. `contact` absent: the supervisor's own
+    /// times the control period. `contact` absent: the planner's own
     /// stance set (see the module docs).
     pub fn command(
         &mut self,
@@ -389,7 +462,7 @@ impl ServeStepping {
         qd: &[f64; 18],
         contact: Option<[bool; 4]>,
     ) -> Option<FootCommand> {
-        let supervisor = self.supervisor.as_mut()?;
+        let planner = self.planner.as_mut()?;
         self.ticks += 1;
         let t = t.unwrap_or(self.start + self.ticks as f64 * self.dt);
         let feet = contact_points(q, &self.ground);
@@ -400,25 +473,26 @@ impl ServeStepping {
             }
             down
         });
-        let input = StepInput {
-            t,
-            base: std::array::from_fn(|k| q[k]),
-            base_rate: std::array::from_fn(|k| qd[k]),
-            feet,
-            in_contact,
-            normal_forces: self.normals,
+        let (base, base_rate) = (std::array::from_fn(|k| q[k]), std::array::from_fn(|k| qd[k]));
+        let command = match planner {
+            Planner::Step(supervisor) => {
+                let normal_forces = self.normals;
+                supervisor.tick(&StepInput { t, base, base_rate, feet, in_contact, normal_forces })
+            }
+            Planner::Walk(walker) => walker.tick(t, (&base, &base_rate), &feet, (&in_contact, &self.normals)),
         };
-        let command = supervisor.tick(&input);
+        let swinging = (0..4).find(|&l| !command.stance.in_stance(l));
+        self.swing_end = match (swinging, self.stance.is_all()) {
+            (Some(leg), true) => Some((leg, t + self.plan.swing_duration())),
+            (Some(_), false) => self.swing_end,
+            (None, _) => None,
+        };
         (self.stance, self.base_desired) = (command.stance, Some(command.base_desired));
-        self.swing_end = match supervisor.mode() {
-            StepMode::Swinging(swing) => Some((swing.leg, swing.start + self.settings.swing_duration)),
-            _ => None,
-        };
         Some(command)
     }
 
     /// Takes in the controller's answer to the state `q` at `t` with the base
-    /// target `target`: starts the supervisor on the first accepted state and
+    /// target `target`: starts the planner on the first accepted state and
     /// keeps the predicted normal forces of every accepted one.
     pub fn observe(&mut self, t: Option<f64>, q: &[f64; 18], target: &[f64; 6], out: &TickOutput) {
         if out.diagnostics.error.is_some() {
@@ -426,23 +500,34 @@ impl ServeStepping {
         }
         let n = self.ground.normal();
         self.normals = out.diagnostics.forces_predicted.map(|f| n[0] * f[0] + n[1] * f[1] + n[2] * f[2]);
-        if self.supervisor.is_some() {
+        if self.planner.is_some() {
             return;
         }
         let feet = contact_points(q, &self.ground);
         let geometry = crate::footwork::step_geometry(&self.robot, &self.ground, q, &feet);
-        match StepSupervisor::new(self.settings, geometry, *target) {
-            Ok(supervisor) => {
-                self.supervisor = Some(supervisor);
-                (self.start, self.ticks, self.problem) = (t.unwrap_or(0.0), 0, None);
+        let planner = match &self.plan {
+            GaitPlan::Step(settings) => {
+                StepSupervisor::new(*settings, geometry, *target).map(Planner::Step).map_err(|e| e.0)
             }
-            Err(e) => self.problem = Some(e.0),
+            GaitPlan::Walk(settings, commands) => Walker::new(*settings, geometry, target, commands)
+                .map(Planner::Walk)
+                .map_err(|e| e.to_string()),
+        };
+        match planner {
+            Ok(planner) => {
+                self.planner = Some(planner);
+                (self.start, self.ticks, self.problem) = (t.unwrap_or(0.0), 0, None);
+                if let Some(v) = self.pending_command.take() {
+                    self.problem = self.set_command(v).err();
+                }
+            }
+            Err(e) => self.problem = Some(e),
         }
     }
 
-    /// What the supervisor did this tick, as the answer's fields (see the
+    /// What the planner did this tick, as the answer's fields (see the
     /// module docs); `phase` and `swing_target` from `tick`, the controller's
-    /// input of the tick (the supervisor's command, or the line's own `"stance"`).
+    /// input of the tick (the planner's command, or the line's own `"stance"`).
     pub fn report(&self, tick: &TickInput) -> Value {
         let feet = tick.stance.feet();
         let phase: Vec<&str> = feet.iter().map(|&down| if down { "stance" } else { "swing" }).collect();
@@ -450,44 +535,57 @@ impl ServeStepping {
             .map(|l| if feet[l] { Value::Null } else { json!(tick.swing_targets[l].position) })
             .collect();
         let mut foothold = [Value::Null, Value::Null, Value::Null, Value::Null];
-        let Some(s) = &self.supervisor else {
-            return json!({
-                "phase": phase,
-                "swing_target": swing_target,
-                "foothold": foothold,
-                "capture_point": Value::Null,
-                "steps": 0,
-                "step_mode": "standing",
-                "step_trigger": Value::Null,
-                "base_desired": Value::Null,
-                "step_error": self.problem,
-            });
+        let mut fields = json!({
+            "phase": phase,
+            "capture_point": Value::Null,
+            "steps": 0,
+            "step_mode": "standing",
+            "step_trigger": Value::Null,
+            "base_desired": self.base_desired,
+        });
+        let (planned, more) = match &self.planner {
+            None => (None, json!({"step_error": self.problem})),
+            Some(Planner::Step(s)) => (s.planned_foothold(), step_fields(s)),
+            Some(Planner::Walk(w)) => (w.crawler().planned_foothold(), walk_fields(w)),
         };
-        if let Some((leg, at)) = s.planned_foothold() {
+        if let Some((leg, at)) = planned {
             foothold[leg] = json!(at);
         }
-        let mode = match s.mode() {
-            StepMode::Standing => "standing",
-            StepMode::Shifting(_) => "shifting",
-            StepMode::Swinging(_) => "swinging",
-        };
-        const LEGS: [&str; 4] = ["LF", "LH", "RH", "RF"];
-        let trigger = s.last_trigger().map(|t| match t {
-            Trigger::Unloaded(leg) => format!("unloaded {}", LEGS[leg]),
-            Trigger::CapturePoint => "capture point".to_string(),
-            Trigger::Restore(leg) => format!("restore {}", LEGS[leg]),
-        });
-        json!({
-            "phase": phase,
-            "swing_target": swing_target,
-            "foothold": foothold,
-            "capture_point": s.capture_point(),
-            "steps": s.steps(),
-            "step_mode": mode,
-            "step_trigger": trigger,
-            "base_desired": self.base_desired,
-        })
+        if let (Value::Object(fields), Value::Object(more)) = (&mut fields, more) {
+            fields.extend(more);
+            fields.insert("foothold".into(), json!(foothold));
+            fields.insert("swing_target".into(), json!(swing_target));
+        }
+        fields
     }
+}
+
+const LEGS: [&str; 4] = ["LF", "LH", "RH", "RF"];
+
+/// The step supervisor's own answer fields.
+fn step_fields(s: &StepSupervisor) -> Value {
+    let mode = match s.mode() {
+        StepMode::Standing => "standing",
+        StepMode::Shifting(_) => "shifting",
+        StepMode::Swinging(_) => "swinging",
+    };
+    let trigger = s.last_trigger().map(|t| match t {
+        Trigger::Unloaded(leg) => format!("unloaded {}", LEGS[leg]),
+        Trigger::CapturePoint => "capture point".to_string(),
+        Trigger::Restore(leg) => format!("restore {}", LEGS[leg]),
+    });
+    json!({"capture_point": s.capture_point(), "steps": s.steps(), "step_mode": mode, "step_trigger": trigger})
+}
+
+/// The crawl gait's own answer fields: its mode, steps and the command it walks.
+fn walk_fields(w: &Walker) -> Value {
+    let crawler = w.crawler();
+    let mode = match crawler.phase() {
+        CrawlPhase::Standing => "standing",
+        CrawlPhase::Shifting { .. } => "shifting",
+        CrawlPhase::Swinging { .. } => "swinging",
+    };
+    json!({"capture_point": w.capture_point(), "steps": crawler.steps(), "step_mode": mode, "command": crawler.command()})
 }
 
 /// The feet's contact points at `q` on `ground` (world, m), from the generated kernels.

@@ -225,3 +225,48 @@ fn a_lines_own_stance_overrides_the_supervisor_for_that_line() {
     assert_eq!(phases(&answers[1]), ["stance", "stance", "stance", "swing"]);
     assert_eq!(answers[1]["step_mode"], "standing", "the supervisor was not asked");
 }
+
+/// The answers of `serve` with `scenario` (TOML text) to `lines`.
+fn serve_scenario(scenario: &str, lines: &[String]) -> Vec<Value> {
+    let robot = pushrec_generated::built_robot().expect("robot");
+    let scenario = Scenario::parse(scenario).expect("scenario");
+    let (mut controller, frames) = scenario_controller(&scenario, &robot).expect("controller");
+    let gait = ServeGait::of(&scenario, &robot).expect("gait");
+    let mut out = Vec::new();
+    serve_with(&mut controller, frames, gait, lines.join("\n").as_bytes(), &mut out).expect("serve");
+    String::from_utf8(out).expect("UTF-8").lines().map(|l| serde_json::from_str(l).expect("JSON")).collect()
+}
+
+/// `serve` with a `[walking]` scenario: a `"command"` line starts the crawl
+/// gait, whose first beat shifts the base target over LH's triangle (towards
+/// RF: +x, −y), and the answer says the command walked; a command beyond the
+/// gait is refused with its limit and the gait goes on with the last good
+/// one; a stepping scenario refuses `"command"`. (State lines that do not
+/// follow the target never lift a leg: the gait waits for the base to be
+/// inside the triangle. The walk itself is closed in runtime/tests/walking.rs
+/// and in verify/mujoco.)
+#[test]
+fn a_command_line_starts_the_crawl_gait_and_a_too_fast_one_is_refused() {
+    let walking = format!("{FLAT}\n[walking]\n");
+    let q = standing();
+    let mut lines: Vec<String> = (0..3).map(|k| line(0.001 * k as f64, &q, &[0.0; 18], "")).collect();
+    lines.push(line(0.003, &q, &[0.0; 18], r#", "command": [0.08, 0.0, 0.0]"#));
+    lines.extend((4..400).map(|k| line(0.001 * k as f64, &q, &[0.0; 18], "")));
+    lines.push(line(0.4, &q, &[0.0; 18], r#", "command": [3.0, 0.0, 0.0]"#));
+    let answers = serve_scenario(&walking, &lines);
+    assert_eq!(answers.len(), lines.len());
+    assert_eq!(answers[2]["step_mode"], "standing", "no command yet: {}", answers[2]);
+    assert_eq!(answers[3]["command"], serde_json::json!([0.08, 0.0, 0.0]));
+    assert_eq!(answers[3]["step_mode"], "shifting", "{}", answers[3]);
+    assert!(answers[3]["foothold"][1].is_array(), "LH's foothold planned first: {}", answers[3]["foothold"]);
+    let shifted = answers[350]["base_desired"].as_array().expect("base target");
+    let (dx, dy) = (shifted[0].as_f64().unwrap() - q[0], shifted[1].as_f64().unwrap() - q[1]);
+    assert!(dx > 0.01 && dy < 0.0, "the base target moves over LF, RH, RF: ({dx:.3}, {dy:.3})");
+    let last = answers.last().unwrap();
+    let error = last["command_error"].as_str().expect("refused");
+    assert!(error.contains("at most ("), "{error}");
+    assert_eq!(last["command"], serde_json::json!([0.08, 0.0, 0.0]), "the last good command goes on");
+    assert_eq!(last["ok"], true);
+    let stepping = serve(&[line(0.0, &q, &[0.0; 18], r#", "command": [0.1, 0.0, 0.0]"#)]);
+    assert!(stepping[0]["command_error"].as_str().unwrap().contains("[walking]"), "{}", stepping[0]);
+}
