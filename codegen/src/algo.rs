@@ -9,8 +9,8 @@ mod derivatives;
 mod forward;
 
 pub use derivatives::{
-    contact_force_derivatives, forward_dynamics_derivatives, rnea_derivatives, ForwardDynamicsDerivatives,
-    RneaDerivatives,
+    contact_force_derivatives, forward_dynamics_derivatives, rnea_derivatives, stance_map_derivatives,
+    ForwardDynamicsDerivatives, RneaDerivatives, StanceMapDerivatives,
 };
 pub use forward::{forward_dynamics, jacobian_transpose_times, mass_matrix_inverse, ForwardDynamics, Ltdl};
 

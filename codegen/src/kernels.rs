@@ -247,6 +247,19 @@ pub struct RneaDerivativeOutputs {
     pub dtau_dqd: [[f64; NV]; NV],
 }
 
+/// The `stance_map_derivatives` kernel's output: the four-foot stance map's
+/// `q̈ = S β̈ + c` and its derivatives (all feet held, ground normals fixed).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StanceMapDerivativeOutputs {
+    /// `q̈ = S β̈ + c`, 18 (its first six entries are `β̈`).
+    pub qdd: [f64; NV],
+    /// `∂(S β̈ + c)/∂q`, 18×18, with `β̈` held (row: q̈ entry, column: q entry;
+    /// the base rows are zero).
+    pub dqdd_dq: [[f64; NV]; NV],
+    /// `∂c/∂q̇`, 18×18 (= `∂q̈/∂q̇`: `S` does not depend on `q̇`).
+    pub dc_dqd: [[f64; NV]; NV],
+}
+
 /// The `forward_dynamics_derivatives` kernel's output.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FdDerivativeOutputs {
@@ -317,6 +330,16 @@ pub trait Kernels {
         forces: &LegVector,
         normals: &Normals,
         out: &mut [[f64; NV]; NV],
+    );
+    /// The four-foot stance map's `q̈ = S β̈ + c` for the base accelerations
+    /// `betadd` (6), with `∂(S β̈ + c)/∂q` and `∂c/∂q̇`.
+    fn stance_map_derivatives(
+        &self,
+        q: &State,
+        qd: &State,
+        betadd: &[f64; 6],
+        normals: &Normals,
+        out: &mut StanceMapDerivativeOutputs,
     );
     /// Forward dynamics with `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` and `∂q̈/∂F`.
     ///

@@ -47,7 +47,7 @@ pub mod sym;
 pub use error::RobotError;
 pub use kernels::{
     FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
-    FLAT_GROUND,
+    StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 pub use robot::Robot;
 pub use scalar::Scalar;

@@ -4,7 +4,8 @@
 
 use crate::algo::{self, Dynamics};
 use crate::kernels::{
-    FdDerivativeOutputs, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs, State,
+    FdDerivativeOutputs, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
+    StanceMapDerivativeOutputs, State,
 };
 use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, NV};
@@ -139,6 +140,19 @@ impl Kernels for GenericKernels {
         out: &mut [[f64; NV]; NV],
     ) {
         copy_rows(&algo::contact_force_derivatives(&self.model, q, forces, &vectors(normals)), out);
+    }
+    fn stance_map_derivatives(
+        &self,
+        q: &State,
+        qd: &State,
+        betadd: &[f64; 6],
+        normals: &Normals,
+        out: &mut StanceMapDerivativeOutputs,
+    ) {
+        let d = algo::stance_map_derivatives(&self.model, q, qd, betadd, &vectors(normals));
+        out.qdd.copy_from_slice(&d.qdd);
+        copy_rows(&d.dqdd_dq, &mut out.dqdd_dq);
+        copy_rows(&d.dc_dqd, &mut out.dc_dqd);
     }
     /// The dual-number algorithm [`algo::forward_dynamics_derivatives`] (one
     /// `LᵀDL` solve per column), not the trait's composition of kernels.

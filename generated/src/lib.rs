@@ -13,7 +13,7 @@
 
 pub use pushrec_codegen::{
     FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
-    FLAT_GROUND,
+    StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 
 /// The generated functions and robot constants.
@@ -127,5 +127,16 @@ impl Kernels for Generated {
         out: &mut [[f64; 18]; 18],
     ) {
         kernels::contact_force_derivatives(q, forces, normals, out)
+    }
+    #[inline]
+    fn stance_map_derivatives(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        betadd: &[f64; 6],
+        normals: &Normals,
+        out: &mut StanceMapDerivativeOutputs,
+    ) {
+        kernels::stance_map_derivatives(q, qd, betadd, normals, out)
     }
 }

@@ -3,7 +3,9 @@
 //! portable builds too, and the composed `forward_dynamics_derivatives`,
 //! whose temporaries are fixed-size arrays on the stack).
 
-use pushrec_codegen::{FdDerivativeOutputs, Kernels, RneaDerivativeOutputs, FLAT_GROUND};
+use pushrec_codegen::{
+    FdDerivativeOutputs, Kernels, RneaDerivativeOutputs, StanceMapDerivativeOutputs, FLAT_GROUND,
+};
 use pushrec_generated::{kernels, Generated};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -73,6 +75,8 @@ fn kernels_for_optimal_control_allocate_nothing() {
     let mut rnea = Box::<RneaDerivativeOutputs>::default();
     let mut contact = Box::new([[0.0; 18]; 18]);
     let mut fd = Box::<FdDerivativeOutputs>::default();
+    let mut stance = Box::<StanceMapDerivativeOutputs>::default();
+    let mut stance_portable = Box::<StanceMapDerivativeOutputs>::default();
     type Call<'a> = Box<dyn FnMut(&[f64; 18], &[f64; 18], &[f64; 12]) + 'a>;
     let calls: Vec<(&str, Call)> = vec![
         ("mass_matrix_inverse", Box::new(|q, _, _| Generated.mass_matrix_inverse(q, &mut inverse))),
@@ -94,6 +98,20 @@ fn kernels_for_optimal_control_allocate_nothing() {
         (
             "contact_force_derivatives",
             Box::new(|q, _, f| Generated.contact_force_derivatives(q, f, &FLAT_GROUND, &mut contact)),
+        ),
+        (
+            "stance_map_derivatives",
+            Box::new(|q, qd, f| {
+                let betadd = std::array::from_fn(|i| f[i]);
+                Generated.stance_map_derivatives(q, qd, &betadd, &FLAT_GROUND, &mut stance)
+            }),
+        ),
+        (
+            "stance_map_derivatives_portable",
+            Box::new(|q, qd, f| {
+                let betadd = std::array::from_fn(|i| f[i]);
+                kernels::stance_map_derivatives_portable(q, qd, &betadd, &FLAT_GROUND, &mut stance_portable)
+            }),
         ),
         (
             "forward_dynamics_derivatives",

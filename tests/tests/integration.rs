@@ -4,4 +4,5 @@
 mod kernels_properties;
 mod optimal_control;
 mod rolling_feet;
+mod stance_derivatives;
 mod stance_sets;

@@ -5,9 +5,9 @@
 //! structurally zero tangent.
 
 use super::forward::{forward_dynamics, jacobian_transpose_times};
-use super::{contact_jacobian, forward_kinematics, rnea};
+use super::{contact_jacobian, foot_bias, forward_kinematics, rnea, stance_map, Kinematics};
 use crate::dual::Dual;
-use crate::linalg::Vec3;
+use crate::linalg::{Mat3, Vec3};
 use crate::model::{Model, GRAVITY, LEGS, NV};
 use crate::scalar::Scalar;
 
@@ -36,6 +36,17 @@ pub struct ForwardDynamicsDerivatives<S> {
     pub dqdd_dtau: Vec<Vec<S>>,
     /// `∂q̈/∂F = M⁻¹ Jᵀ`, 18×12.
     pub dqdd_dforces: Vec<Vec<S>>,
+}
+
+/// The four-foot stance map's `q̈ = S β̈ + c` and its partial derivatives.
+#[derive(Clone, Debug)]
+pub struct StanceMapDerivatives<S> {
+    /// `q̈ = S β̈ + c`, 18.
+    pub qdd: Vec<S>,
+    /// `∂(S β̈ + c)/∂q` with `β̈` held, 18×18 (the base rows are zero).
+    pub dqdd_dq: Vec<Vec<S>>,
+    /// `∂c/∂q̇` (`S` does not depend on `q̇`, so this is `∂q̈/∂q̇`), 18×18.
+    pub dc_dqd: Vec<Vec<S>>,
 }
 
 fn constants<S: Scalar>(x: &[S]) -> Vec<Dual<S>> {
@@ -134,4 +145,63 @@ pub fn forward_dynamics_derivatives<S: Scalar>(
         dqdd_dtau: by_rows(&dtau),
         dqdd_dforces: by_rows(&dforces),
     }
+}
+
+/// `q̈ = S β̈ + c` of the four-foot stance map ([`stance_map`]) with its
+/// derivatives along `q` (β̈ held) and `q̇`, for the ground normals `normals`
+/// held fixed in the world.
+///
+/// `S` and `c` keep every foot still: `J(q) q̈ + J̇(q, q̇) q̇ = 0` holds for
+/// every state with `q̈ = S β̈ + c`, whose base rows are `β̈` itself.
+/// Differentiating it along a coordinate `x` of `q` or `q̇` gives, for each
+/// leg, `J_L ∂q̈_L/∂x = −∂(J q̈* + J̇ q̇)/∂x` at the fixed `q̈*`: one dual-number
+/// pass per coordinate through the contact Jacobians and `J̇ q̇` (no
+/// derivative of the 3×3 inverse), then the same closed-form inverse of `J_L`
+/// as the stance map.
+pub fn stance_map_derivatives<S: Scalar>(
+    model: &Model,
+    q: &[S],
+    qd: &[S],
+    betadd: &[S],
+    normals: &[Vec3<S>; LEGS],
+) -> StanceMapDerivatives<S> {
+    let kin = forward_kinematics(model, q);
+    let jacobian: Vec<Vec<S>> =
+        model.feet.iter().zip(normals).flat_map(|(f, n)| contact_jacobian(model, &kin, f, n)).collect();
+    let (s, c) = stance_map(&jacobian, &foot_bias(model, &kin, qd, normals));
+    let qdd: Vec<S> = (0..NV).map(|i| (0..6).fold(c[i], |acc, b| acc + s[i][b] * betadd[b])).collect();
+    let (qdd_c, qd_c) = (constants(&qdd), constants(qd));
+    let normals_c: [Vec3<Dual<S>>; LEGS] = std::array::from_fn(|l| Vec3(normals[l].0.map(Dual::constant)));
+    // The tangent of `J q̈* + J̇ q̇` (12) along the seeded direction.
+    let residual = |kin: &Kinematics<Dual<S>>, qd: &[Dual<S>], with_jacobian: bool| -> Vec<S> {
+        let bias = foot_bias(model, kin, qd, &normals_c);
+        if !with_jacobian {
+            return bias.iter().map(|d| d.tangent).collect();
+        }
+        let jac: Vec<Vec<Dual<S>>> =
+            model.feet.iter().zip(&normals_c).flat_map(|(f, n)| contact_jacobian(model, kin, f, n)).collect();
+        jac.iter()
+            .zip(&bias)
+            .map(|(row, &b)| row.iter().zip(&qdd_c).fold(b, |acc, (&j, &a)| acc + j * a).tangent)
+            .collect()
+    };
+    let inverses: [Mat3<S>; LEGS] = std::array::from_fn(|leg| {
+        let (rows, cols) = (&jacobian[3 * leg..3 * leg + 3], 6 + 3 * leg);
+        Mat3([0, 1, 2].map(|r| [0, 1, 2].map(|k| rows[r][cols + k]))).inverse()
+    });
+    // One column of the derivative: zero base rows, `−J_L⁻¹ r_L` per leg.
+    let column = |r: Vec<S>| -> Vec<S> {
+        let mut col = vec![S::zero(); NV];
+        for (leg, inv) in inverses.iter().enumerate() {
+            for i in 0..3 {
+                col[6 + 3 * leg + i] = -(0..3).fold(S::zero(), |acc, k| acc + inv.0[i][k] * r[3 * leg + k]);
+            }
+        }
+        col
+    };
+    let dq: Vec<Vec<S>> =
+        (0..NV).map(|j| column(residual(&forward_kinematics(model, &seeded(q, j)), &qd_c, true))).collect();
+    let kin_c = forward_kinematics(model, &constants(q));
+    let dqd: Vec<Vec<S>> = (0..NV).map(|j| column(residual(&kin_c, &seeded(qd, j), false))).collect();
+    StanceMapDerivatives { qdd, dqdd_dq: by_rows(&dq), dc_dqd: by_rows(&dqd) }
 }

@@ -33,10 +33,11 @@ pub(super) struct Optimal {
     forward_dynamics: Vec<Expr>,
     rnea: algo::RneaDerivatives<Expr>,
     contact_force: Vec<Vec<Expr>>,
+    stance: algo::StanceMapDerivatives<Expr>,
 }
 
 /// Records `M⁻¹`, the forward dynamics and the derivatives, with the new
-/// inputs `tau` and `forces` (12 each, leg order) and `qdd` (18).
+/// inputs `tau` and `forces` (12 each, leg order), `qdd` (18) and `betadd` (6).
 pub(super) fn record_optimal(
     robot: &Robot,
     q: &[Expr],
@@ -55,11 +56,14 @@ pub(super) fn record_optimal(
         .collect();
     let qdd: Vec<Expr> =
         (0..NV).map(|i| Graph::input(&format!("qdd_{}", ident_text(&names[i])), "qdd", &[i])).collect();
+    let betadd: Vec<Expr> =
+        (0..6).map(|i| Graph::input(&format!("betadd_{}", ident_text(&names[i])), "betadd", &[i])).collect();
     Optimal {
         mass_matrix_inverse: algo::mass_matrix_inverse(model, q),
         forward_dynamics: algo::forward_dynamics(model, q, qd, &tau, &forces, normals).qdd,
         rnea: algo::rnea_derivatives(model, q, qd, &qdd, GRAVITY),
         contact_force: algo::contact_force_derivatives(model, q, &forces, normals),
+        stance: algo::stance_map_derivatives(model, q, qd, &betadd, normals),
     }
 }
 
@@ -127,6 +131,18 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
             params: quote!(#q_param, forces: &[f64; 12], #n_param, out: &mut [[f64; 18]; 18]),
             args: quote!(q, forces, normals, out),
             outputs: matrix_outputs(quote!(out), &o.contact_force),
+        },
+        KernelSpec {
+            name: "stance_map_derivatives",
+            doc: "All four feet held: `q̈ = S β̈ + c` (18) for base accelerations `betadd` (6), `∂(S β̈ + c)/∂q` with `β̈` held and `∂c/∂q̇` (18×18 each), the ground normals fixed.".into(),
+            params: quote!(#q_param, #qd_param, betadd: &[f64; 6], #n_param, out: &mut pushrec_codegen::StanceMapDerivativeOutputs),
+            args: quote!(q, qd, betadd, normals, out),
+            outputs: [
+                vector_outputs(quote!(out.qdd), &o.stance.qdd),
+                matrix_outputs(quote!(out.dqdd_dq), &o.stance.dqdd_dq),
+                matrix_outputs(quote!(out.dc_dqd), &o.stance.dc_dqd),
+            ]
+            .concat(),
         },
     ]
 }
