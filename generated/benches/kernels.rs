@@ -19,7 +19,8 @@
 //! algorithms: `crba`, `rnea` with gravity, `point_jacobian` x 4, each with
 //! its forward kinematics); then the kernels for optimal control
 //! (`mass_matrix_inverse`, `forward_dynamics`, `rnea_derivatives`,
-//! `contact_force_derivatives`, `fd_derivatives`), generated and generic.
+//! `contact_force_derivatives`, `fd_derivatives`, `stance_map_derivatives`),
+//! generated and generic.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -30,7 +31,8 @@ use pushrec_codegen::algo;
 use pushrec_codegen::model::{GRAVITY, NV};
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{
-    FdDerivativeOutputs, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot, FLAT_GROUND,
+    FdDerivativeOutputs, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot, StanceMapDerivativeOutputs,
+    FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
 
@@ -302,6 +304,7 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
     let mut v18 = [0.0; NV];
     let mut rnea = Box::<RneaDerivativeOutputs>::default();
     let mut fd = Box::<FdDerivativeOutputs>::default();
+    let mut stance = Box::<StanceMapDerivativeOutputs>::default();
     let kernels: [(&str, &dyn Kernels); 2] = [("generated", &gen), ("generic", generic)];
     {
         let mut g = c.benchmark_group("mass_matrix_inverse");
@@ -349,6 +352,17 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
             bench!(g, name, states, |q, qd| {
                 k.forward_dynamics_derivatives(q, qd, &load(qd, 3.0), &load(qd, 15.0), &FLAT_GROUND, &mut fd);
                 fd.qdd[0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("stance_map_derivatives");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                let betadd = std::array::from_fn(|i| 2.0 * qd[i]);
+                k.stance_map_derivatives(q, qd, &betadd, &FLAT_GROUND, &mut stance);
+                stance.qdd[6]
             });
         }
         g.finish();
