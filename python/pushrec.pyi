@@ -95,6 +95,16 @@ def forward_dynamics_derivatives(
     (18, 12) (the joint columns of M⁻¹), "dqdd_dforces": (18, 12) (M⁻¹ Jᵀ)},
     with tau and the world-frame forces held; arguments as `forward_dynamics`."""
 
+def stance_map_derivatives(
+    q: FloatArray,
+    qd: FloatArray,
+    betadd: FloatArray,
+    normals: Optional[FloatArray] = None,
+) -> Dict[str, FloatArray]:
+    """All four feet held: {"qdd": (18,) = S β̈ + c for the base accelerations
+    betadd (6,), "dqdd_dq": (18, 18) ∂(S β̈ + c)/∂q with β̈ held, "dc_dqd":
+    (18, 18) ∂c/∂q̇}; normals (12,) as for `kernels`, held fixed."""
+
 def forward_dynamics_batch(
     q: FloatArray, qd: FloatArray, tau: FloatArray, forces: FloatArray
 ) -> FloatArray:

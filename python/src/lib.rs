@@ -92,6 +92,7 @@ fn pushrec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::rnea_derivatives, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics_derivatives, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::stance_map_derivatives, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics_batch, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics_derivatives_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;

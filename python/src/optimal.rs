@@ -1,11 +1,15 @@
 //! The kernels for optimal control on NumPy states: `mass_matrix_inverse`,
-//! `forward_dynamics`, `rnea_derivatives`, `forward_dynamics_derivatives`, and
+//! `forward_dynamics`, `rnea_derivatives`, `forward_dynamics_derivatives`,
+//! `stance_map_derivatives`, and
 //! the batched forward dynamics and its derivatives (all cores, GIL released).
 
 use crate::arrays::{new_array, rows_in_place, vector};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods};
-use pushrec_codegen::{FdDerivativeOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs, FLAT_GROUND};
+use pushrec_codegen::{
+    FdDerivativeOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs, StanceMapDerivativeOutputs,
+    FLAT_GROUND,
+};
 use pushrec_generated::Generated;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -123,6 +127,32 @@ pub fn forward_dynamics_derivatives<'py>(
     for ((key, shape), data) in FD_KEYS.iter().zip(fd_fields(&o)) {
         dict.set_item(*key, new_array(py, shape, data))?;
     }
+    Ok(dict)
+}
+
+/// stance_map_derivatives(q, qd, betadd, normals=None) -> dict[str, numpy.ndarray]
+///
+/// All four feet held: ``qdd`` (18) ``= S β̈ + c`` for the base accelerations
+/// ``betadd`` (6), ``dqdd_dq`` (18×18, ``∂(S β̈ + c)/∂q`` with ``β̈`` held) and
+/// ``dc_dqd`` (18×18, ``∂c/∂q̇``); ``normals`` (12) as for :func:`kernels`,
+/// held fixed.
+#[pyfunction]
+#[pyo3(signature = (q, qd, betadd, normals=None))]
+pub fn stance_map_derivatives<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    betadd: &Bound<'py, PyAny>,
+    normals: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (q, qd, betadd) = (vector::<18>(q, "q")?, vector::<18>(qd, "qd")?, vector::<6>(betadd, "betadd")?);
+    let normals = normals_arg(normals)?;
+    let mut o = Box::<StanceMapDerivativeOutputs>::default();
+    Generated.stance_map_derivatives(&q, &qd, &betadd, &normals, &mut o);
+    let dict = PyDict::new(py);
+    dict.set_item("qdd", new_array(py, &[18], &o.qdd))?;
+    dict.set_item("dqdd_dq", new_array(py, &[18, 18], o.dqdd_dq.as_flattened()))?;
+    dict.set_item("dc_dqd", new_array(py, &[18, 18], o.dc_dqd.as_flattened()))?;
     Ok(dict)
 }
 
