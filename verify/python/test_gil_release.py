@@ -62,7 +62,7 @@ def counter_rate(target) -> tuple[float, float]:
 
 
 @pytest.mark.parametrize("name, n", [("forward_dynamics_derivatives_batch", 20_000),
-                                     ("forward_dynamics_batch", 200_000)])
+                                     ("forward_dynamics_batch", 400_000)])
 def test_batch_releases_the_gil(name, n):
     call = getattr(pushrec, name)
     args = inputs(n)
