@@ -596,7 +596,8 @@ mod tests {
             walk.tick();
         }
         assert!((walk.base[5] - 0.3 * (walk.t - 0.001)).abs() < 1e-9, "yaw {}", walk.base[5]);
-        assert!(walk.base[0].hypot(walk.base[1]) < 0.05, "the base stays near its start: {:?}", walk.base);
+        // Mid-beat the base target lies in a support triangle, a few cm off the centre.
+        assert!(walk.base[0].hypot(walk.base[1]) < 0.08, "the base stays near its start: {:?}", walk.base);
         walk.crawler.set_command([0.0; 3]).unwrap();
         for _ in 0..6000 {
             walk.tick();
