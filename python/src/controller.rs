@@ -152,7 +152,7 @@ impl PyController {
         if let Some(t) = t.filter(|t| !t.is_finite()) {
             return Err(PyValueError::new_err(format!("\"t\" must be finite, found {t}")));
         }
-        let command = command.map(|c| vector::<3>(c, "command")).transpose()?;
+        let command = command.map(command_arg).transpose()?;
         if let Some(v) = command {
             let stepping = self
                 .stepping
@@ -226,6 +226,19 @@ impl PyController {
             Ok(c) => c.settings().clone(),
             Err(poisoned) => poisoned.into_inner().settings().clone(),
         }
+    }
+}
+
+/// `command=`: three finite numbers (v_x, v_y, ω_z), any sequence.
+fn command_arg(command: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    let values: Vec<f64> = command
+        .extract()
+        .map_err(|_| PyTypeError::new_err("\"command\" must be a sequence of 3 numbers (v_x, v_y, ω_z)"))?;
+    match <[f64; 3]>::try_from(values.as_slice()) {
+        Ok(v) if v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(PyValueError::new_err(format!(
+            "\"command\" must be 3 finite numbers (v_x m/s, v_y m/s, ω_z rad/s), found {values:?}"
+        ))),
     }
 }
 
