@@ -5,8 +5,9 @@
 //! The dense backend also runs without the reach rows (`control.reach_rows =
 //! false`) on the same states, so the rows' cost is read side by side; and
 //! the states of a `lift_leg` run give three feet down beside four, and the
-//! states of a `step_diagonal` run the tick during a step's swing (with the
-//! step supervisor's own tick beside it).
+//! states of a `step_diagonal` run the tick during a step's swing and those of
+//! a `walk_forward` run the tick while walking (each with the gait's own tick
+//! beside it).
 //!
 //! `cargo bench -p pushrec --bench tick` (writes `bench/tick.md`).
 
@@ -127,18 +128,45 @@ fn stance_sets(robot: &pushrec_codegen::Robot, md: &mut String) {
     }
 }
 
-/// During a step: the states of one `step_diagonal` run (pushed diagonally at
-/// twice the standing limit, one step) split by stance set, and the step
-/// supervisor's tick on the run's states.
-fn stepping(robot: &pushrec_codegen::Robot, md: &mut String) {
+/// A run whose feet a gait decides: its file, how much of it, the section's
+/// heading and text, and the planner's name in the table.
+struct GaitRun {
+    file: &'static str,
+    duration: f64,
+    heading: &'static str,
+    text: &'static str,
+    planner: &'static str,
+}
+
+/// During a step (`step_diagonal`, pushed diagonally at twice the standing
+/// limit, one step) and while walking (`walk_forward`): the controller's
+/// tick on the run's states split by stance set, and the gait's own tick.
+const GAIT_RUNS: [GaitRun; 2] = [
+    GaitRun {
+        file: "step_diagonal.toml",
+        duration: 2.0,
+        heading: "During a step",
+        text: "The states of one `step_diagonal` run (2 s; pushed diagonally at twice the standing limit, RH swings)",
+        planner: "step supervisor",
+    },
+    GaitRun {
+        file: "walk_forward.toml",
+        duration: 6.0,
+        heading: "While walking",
+        text: "The states of one `walk_forward` run (its first 6 s: the crawl gait at 0.11 m/s, ten steps)",
+        planner: "crawl gait",
+    },
+];
+
+fn gait_section(robot: &pushrec_codegen::Robot, md: &mut String, g: &GaitRun) {
     use pushrec::footwork::Footwork;
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/step_diagonal.toml");
-    let mut s = Scenario::load(std::path::Path::new(path)).expect("step_diagonal");
-    s.duration = 2.0;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(g.file);
+    let mut s = Scenario::load(&path).expect("scenario");
+    s.duration = g.duration;
     let run = pushrec::run::simulate(&s, robot, &mut |_| {}).expect("run");
     let inputs = pushrec::run::replay_inputs(&s, &run);
-    let _ = writeln!(md, "\n## During a step\n");
-    let _ = writeln!(md, "The states of one `step_diagonal` run (2 s; pushed diagonally at twice the standing limit, RH swings), split by stance set, the scenario's `optimal` law, dense backend, {TICKS} ticks each; then the step supervisor's tick alone on the run's states.\n");
+    let _ = writeln!(md, "\n## {}\n", g.heading);
+    let _ = writeln!(md, "{}, split by stance set, the scenario's `optimal` law, dense backend, {TICKS} ticks each; then the {}'s tick alone on the run's states.\n", g.text, g.planner);
     let _ = writeln!(md, "| what | feet down | states | p50 | p99 | p99 of fastest | max | allocations / tick | QP (median) | QP (p99) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for feet in [4, 3] {
@@ -158,7 +186,7 @@ fn stepping(robot: &pushrec_codegen::Robot, md: &mut String) {
     let mut latency = Vec::with_capacity(TICKS);
     let mut allocations = 0;
     while latency.len() < TICKS {
-        // Each pass over the run starts a fresh supervisor (set-up, not counted).
+        // Each pass over the run starts a fresh planner (set-up, not counted).
         let mut footwork =
             Footwork::of(&s, robot, &ground, (&q0, &target), &run.samples[0].feet).expect("footwork");
         let before = ALLOCATIONS.load(Ordering::Relaxed);
@@ -175,7 +203,8 @@ fn stepping(robot: &pushrec_codegen::Robot, md: &mut String) {
     latency.sort_unstable();
     let (p50, p99, max) = (percentile(&latency, 0.5), percentile(&latency, 0.99), percentile(&latency, 1.0));
     let line = format!(
-        "| step supervisor tick | 4 and 3 | {} | {p50:.3} | {p99:.3} | – | {max:.1} | {allocations:.2} | – | – |",
+        "| {} tick | 4 and 3 | {} | {p50:.3} | {p99:.3} | – | {max:.1} | {allocations:.2} | – | – |",
+        g.planner,
         run.samples.len()
     );
     println!("{line}");
@@ -210,7 +239,9 @@ fn main() {
         }
     }
     stance_sets(&robot, &mut md);
-    stepping(&robot, &mut md);
+    for g in &GAIT_RUNS {
+        gait_section(&robot, &mut md, g);
+    }
     let out = concat!(env!("CARGO_MANIFEST_DIR"), "/../bench/tick.md");
     if let Err(e) = std::fs::write(out, md) {
         eprintln!("cannot write {out}: {e}");
