@@ -4,7 +4,8 @@
 ``verify/robots/`` it builds ``pushrec`` (``PUSHREC_ROBOT=… cargo build
 --release -p pushrec`` with ``CARGO_TARGET_DIR=target/robots/<name>``, so
 switching robots rebuilds nothing), runs ``pushrec simulate`` on each scenario
-of ``scenarios/robots/<name>/`` (flat, 10° slope, soft ground) and writes
+of ``scenarios/robots/<name>/`` (flat, 10° slope, soft ground, and the crawl
+gait's walk) and writes
 ``out/robots/report.md``: a table per robot and its figures.
 
 ``verify/test_robots_loop.py`` runs a short flat episode per robot with the
@@ -21,6 +22,7 @@ import os
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -121,12 +123,39 @@ def budget(robot: Robot, out: Path) -> str:
             f"{mu / math.sqrt(2):.3f}.\n")
 
 
+WALK_HEADER = ("| walk | command (m/s) | time to 2 m (s) | mean speed (m/s) | steps | true-cone violations | "
+               "min edge moment (N·m; m_min) | least knee bend (rad) | largest reach | outcome |\n"
+               "|---|---|---|---|---|---|---|---|---|---|")
+
+
+def walk_row(robot: Robot, summary: dict, folder: Path) -> str:
+    """The walking row of a robot: how far and fast ``scenarios/robots/<name>/walk.toml`` went."""
+    scenario = tomllib.loads(scenario_path(robot, "walk").read_text())
+    start = scenario["command"][0]["t"]
+    with open(folder / "log.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    x0, y0 = float(rows[0]["x"]), float(rows[0]["y"])
+    reached = next((float(r["t"]) for r in rows if math.hypot(float(r["x"]) - x0, float(r["y"]) - y0) >= 2.0), None)
+    m = summary["metrics"]
+    knee = min(k["least_bend"] for k in m["knees"])
+    reach = max(k["max_reach"] for k in m["knees"])
+    speed = f"{2.0 / (reached - start):.4f}" if reached is not None else "–"
+    return (f"| walk | {scenario['command'][0]['v'][0]} | {reached if reached is not None else '–'} | {speed} | "
+            f"{rows[-1]['steps']} | {cone_ticks(summary)} | {m['stability']['min']:.2f}; "
+            f"{scenario['control'].get('min_edge_moment', 0.0)} | {knee:.3f} | {reach:.3f} | "
+            f"{summary['ended_early'] or 'completed'} |")
+
+
 def robot_section(robot: Robot, results: dict[str, dict], out: Path) -> str:
     md = [f"## {robot.name}\n", f"`{robot.toml_path.relative_to(REPO_DIR)}`. "
           + " ".join(scenario_lines(scenario_path(robot, "flat"))) + "\n", budget(robot, out), HEADER]
-    md += [row(name, s) for name, s in results.items()]
+    md += [row(name, s) for name, s in results.items() if name != "walk"]
     md.append("")
-    for name in results:
+    if "walk" in results:
+        md += [" ".join(scenario_lines(scenario_path(robot, "walk"))) + "\n", WALK_HEADER,
+               walk_row(robot, results["walk"], out / robot.name / "walk"), "",
+               f"![{robot.name} walk: top view]({robot.name}/walk/fig_steps_top.png)\n"]
+    for name in (n for n in results if n != "walk"):
         rel = f"{robot.name}/{name}"
         md.append(f"![{robot.name} {name}: base]({rel}/fig_base.png) "
                   f"![{robot.name} {name}: tangential forces]({rel}/fig_tangential.png) "
@@ -145,7 +174,8 @@ def run(names: list[str] | None, out: Path, skip_build: bool = False, with_envel
     for robot in robots:
         binary = build(robot, skip_build)
         results = {}
-        for name in SCENARIOS:
+        walks = ("walk",) if scenario_path(robot, "walk").exists() else ()
+        for name in SCENARIOS + walks:
             started = time.monotonic()
             results[name] = simulate(binary, scenario_path(robot, name), out / robot.name / name)
             print(f"[run] {robot.name} {name}: {results[name]['ended_early'] or 'completed'} "
