@@ -64,3 +64,37 @@ def test_short_push_episode(robot, tmp_path):
     peak = max(abs(e) for e in errors)
     assert peak > 1e-3, f"the push moved the base by only {peak} m"
     assert abs(errors[-1]) < 0.5 * peak, f"x error {errors[-1]} m at {EPISODE_S} s, peak {peak} m"
+
+
+WALK_S = 6.0
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_short_walk(robot, tmp_path):
+    """Each robot's walk (``scenarios/robots/<name>/walk.toml``; the paper
+    robot's is ``scenarios/walk_forward.toml``) for 6 s: every leg steps at
+    least twice, the base goes forward at least 40 % of the commanded distance
+    since the command's start, no fall, no true-force cone violation, every
+    edge moment at least the scenario's m_min."""
+    model = check_kernels.select_robots([robot])[0]
+    path = robots_loop.scenario_path(model, "walk")
+    if not path.exists():
+        path = robots_loop.REPO_DIR / "scenarios" / "walk_forward.toml"
+    text, n = re.subn(r"(?m)^duration = .*$", f"duration = {WALK_S}", path.read_text(), count=1)
+    assert n == 1
+    text = re.sub(r"(?m)^snapshots = .*$", "snapshots = [0.0]", text, count=1)
+    short = tmp_path / "walk_short.toml"
+    short.write_text(text)
+    scenario = robots_loop.tomllib.loads(text)
+    command = scenario["command"][0]
+    summary = robots_loop.simulate(binary_for(model), short, tmp_path / "run")
+    assert summary["ended_early"] is None, summary["ended_early"]
+    assert robots_loop.cone_ticks(summary) == 0
+    m_min = scenario["control"]["min_edge_moment"]
+    assert summary["metrics"]["stability"]["min"] >= m_min - 1e-6
+    with open(tmp_path / "run" / "log.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert int(rows[-1]["steps"]) >= 8, f"{rows[-1]['steps']} steps in {WALK_S} s"
+    advanced = float(rows[-1]["x"]) - float(rows[0]["x"])
+    commanded = command["v"][0] * (WALK_S - command["t"])
+    assert advanced >= 0.4 * commanded, f"{advanced:.3f} m of {commanded:.3f} m commanded"
