@@ -36,7 +36,11 @@ G = 9.81
 
 
 def scenario_path(robot: Robot, scenario: str) -> Path:
-    return SCENARIO_DIR / robot.name / f"{scenario}.toml"
+    """``scenarios/robots/<name>/<scenario>.toml``; the paper robot walks ``scenarios/walk_forward.toml``."""
+    path = SCENARIO_DIR / robot.name / f"{scenario}.toml"
+    if scenario == "walk" and not path.exists():
+        return REPO_DIR / "scenarios" / "walk_forward.toml"
+    return path
 
 
 def build(robot: Robot, skip: bool = False) -> Path:

@@ -78,8 +78,6 @@ def test_short_walk(robot, tmp_path):
     edge moment at least the scenario's m_min."""
     model = check_kernels.select_robots([robot])[0]
     path = robots_loop.scenario_path(model, "walk")
-    if not path.exists():
-        path = robots_loop.REPO_DIR / "scenarios" / "walk_forward.toml"
     text, n = re.subn(r"(?m)^duration = .*$", f"duration = {WALK_S}", path.read_text(), count=1)
     assert n == 1
     text = re.sub(r"(?m)^snapshots = .*$", "snapshots = [0.0]", text, count=1)
