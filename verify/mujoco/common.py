@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -67,8 +68,8 @@ class PackageController:
 class Server:
     """`pushrec serve --stdio --scenario FILE`: one JSON line in, one out."""
 
-    def __init__(self, scenario: Path, extra: list[str] | None = None):
-        cmd = [str(PUSHREC), "serve", "--stdio", "--scenario", str(scenario)] + (extra or [])
+    def __init__(self, scenario: Path, extra: list[str] | None = None, binary: Path | None = None):
+        cmd = [str(binary or PUSHREC), "serve", "--stdio", "--scenario", str(scenario)] + (extra or [])
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True, bufsize=1)
         self.lines = 0
@@ -103,3 +104,42 @@ class Server:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class ScenarioPackage:
+    """A scenario (dict or path) in `pushrec.Controller`, ticked with the time and
+    MuJoCo's contacts (and any other keyword `tick` takes, e.g. `command`);
+    `ask` returns the reply as `serve` gives it (`Diagnostics.to_dict()`)."""
+
+    def __init__(self, scenario):
+        import pushrec
+        self.c = pushrec.Controller(scenario if isinstance(scenario, dict) else Path(scenario))
+
+    def ask(self, t, q, qd, contact, **extra):
+        _, d = self.c.tick(np.ascontiguousarray(q), np.ascontiguousarray(qd), t=float(t), contact=contact,
+                           **extra)
+        return d.to_dict()
+
+    def close(self):
+        pass
+
+
+class ScenarioServe:
+    """The same through `pushrec serve --stdio --scenario FILE` (PUSHREC, or `binary`), a dict scenario
+    written to a temporary file first."""
+
+    def __init__(self, scenario, binary: Path | None = None):
+        if isinstance(scenario, dict):
+            from run_case import dump_toml   # run_case imports this module
+            self.dir = Path(tempfile.mkdtemp(prefix="pushrec_serve_"))
+            path = self.dir / "scenario.toml"
+            path.write_text(dump_toml(scenario))
+        else:
+            path = Path(scenario)
+        self.s = Server(path, binary=binary)
+
+    def ask(self, t, q, qd, contact, **extra):
+        return self.s.ask(t, q, qd, contact=contact, **extra)
+
+    def close(self):
+        self.s.close()

@@ -57,7 +57,6 @@ import multiprocessing
 import os
 import subprocess
 import sys
-import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -69,7 +68,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import common  # noqa: E402
 from lift_leg import feet_in_contact  # noqa: E402
-from run_case import LEGS, dump_toml  # noqa: E402
+from run_case import LEGS  # noqa: E402
 from scene import build_scene, initial_state, terrain_of  # noqa: E402
 from state import foot_positions, rot_zyx, to_q  # noqa: E402
 
@@ -131,33 +130,6 @@ class StepRun:
                 f"{self.max_slide * 1e3:.2f} mm; {self.ticks} ticks, {self.wall:.1f} s wall")
 
 
-class _Package:
-    def __init__(self, scenario: dict):
-        import pushrec
-        self.c = pushrec.Controller(scenario)
-
-    def ask(self, t, q, qd, contact):
-        _, d = self.c.tick(np.ascontiguousarray(q), np.ascontiguousarray(qd), t=float(t), contact=contact)
-        return d.to_dict()
-
-    def close(self):
-        pass
-
-
-class _Serve:
-    def __init__(self, scenario: dict):
-        self.dir = Path(tempfile.mkdtemp(prefix="pushrec_step_"))
-        path = self.dir / "scenario.toml"
-        path.write_text(dump_toml(scenario))
-        self.s = common.Server(path)
-
-    def ask(self, t, q, qd, contact):
-        return self.s.ask(t, q, qd, contact=contact)
-
-    def close(self):
-        self.s.close()
-
-
 def run_push(scenario: dict, controller: str = "package", record: bool = False,
              stop_on_failure: bool = True) -> StepRun:
     """One push in MuJoCo, judged by the survival rules of the module docs."""
@@ -180,7 +152,7 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
     base_id = scene.base_body
     limbs = [b for b in range(1, m.nbody) if b != base_id and not m.body(b).name.endswith("_pad")]
     window_start = float(scenario["duration"]) - STILL_WINDOW
-    ctrl = {"package": _Package, "serve": _Serve}[controller](scenario)
+    ctrl = {"package": common.ScenarioPackage, "serve": common.ScenarioServe}[controller](scenario)
     anchor: list[np.ndarray | None] = [None] * 4
     failure, why = None, ""
     max_slide, min_clear = 0.0, math.inf
@@ -282,8 +254,9 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
 
 # ----------------------------------------------------------------------------- CSV and the replay page
 
-def write_run(r: StepRun, out: Path) -> tuple[Path, Path | None]:
-    """The recorded run's CSV and replay page under `out` (stem = scenario name)."""
+def write_run(r, out: Path, label: str | None = None) -> tuple[Path, Path | None]:
+    """The recorded run's CSV and replay page under `out` (stem = scenario name); `r` is a
+    StepRun or anything with its `scenario`, `stepping` and `log` (walking.py's WalkRun)."""
     out.mkdir(parents=True, exist_ok=True)
     log = r.log
     stem = r.scenario["name"]
@@ -304,7 +277,7 @@ def write_run(r: StepRun, out: Path) -> tuple[Path, Path | None]:
     page = None
     try:
         import pushrec
-        run = {"label": f"MuJoCo, {'stepping' if r.stepping else 'standing'}",
+        run = {"label": label or f"MuJoCo, {'stepping' if r.stepping else 'standing'}",
                "t": np.ascontiguousarray(log["t"], float), "q": np.ascontiguousarray(log["q"], float),
                "force_true": np.ascontiguousarray(log["force_true"], float),
                "push": np.ascontiguousarray(log["push"], float),
