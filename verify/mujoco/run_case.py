@@ -79,12 +79,19 @@ def _toml_value(v) -> str:
 
 
 def dump_toml(data: dict) -> str:
-    """Minimal TOML writer for scenario files (top-level keys and one level of tables)."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    """Minimal TOML writer for scenario files (top-level keys, one level of tables and arrays of
+    tables such as walking's `[[command]]`)."""
+    def table_array(v) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and not table_array(v)]
     for k, v in data.items():
         if isinstance(v, dict):
             lines.append(f"\n[{k}]")
             lines += [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
+        elif table_array(v):
+            for x in v:
+                lines.append(f"\n[[{k}]]")
+                lines += [f"{kk} = {_toml_value(vv)}" for kk, vv in x.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -52,7 +52,8 @@ Measured per run:
 A run stops at its first step error, fall or body contact.  `--ours` runs our simulator
 (`pushrec simulate` through ours.py, the paper's robot only) on the same scenarios for the
 table.  Writes OUT/<scenario>.csv, OUT/<scenario>.replay.html (stepping.py's
-`write_run`), OUT/walking.json and, with `--doc`, the markdown table.
+`write_run`), OUT/walking.json, OUT/walking.md and, with `--doc`, the same
+markdown there (keeping the doc's own section from `## Notes by hand` on).
 """
 
 from __future__ import annotations
@@ -82,6 +83,7 @@ from stepping import BODY_CLEARANCE, FALL_HEIGHT, FALL_TILT, load_text, write_ru
 
 WALKS = ["walk_forward", "turn_in_place", "walk_incline_up", "walk_incline_down", "walk_incline_across"]
 WALK_DISTANCE = 2.0      # m, as runtime/src/reproduce_walking.rs
+HAND_NOTES = "## Notes by hand"   # --doc keeps the doc's text from this heading on
 SLIDE_LIMIT = 0.005      # m per step, the issue's
 
 
@@ -354,7 +356,12 @@ def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> 
              f"Slide: largest move of a stance foot in the ground plane between its touch-down and its next "
              f"lift-off (the issue's limit: 5 mm per step). Body contact: any non-foot MuJoCo contact (none "
              f"possible: the feet are the only collision geometry) or the base origin / a hip / a knee closer "
-             f"than {BODY_CLEARANCE * 1e3:.0f} mm to the ground. Fall: base 0.15 m low or 0.6 rad of roll/pitch.",
+             f"than {BODY_CLEARANCE * 1e3:.0f} mm to the ground. Fall: base 0.15 m lower along the ground normal or "
+             f"0.6 rad of roll/pitch from the start. Stance-foot lift-off ticks: ticks a stance foot, after its "
+             f"touch-down, has no MuJoCo contact force (with the longest run of them for one foot). Incline: "
+             f"scene.py's plane rotated about y (it rises along +x), the base starting pitched with it. Replay "
+             f"pages and CSVs: `{args.out.relative_to(common.REPO) if args.out.is_relative_to(common.REPO) else args.out}"
+             f"/<scenario>.replay.html`, `.csv`.",
              "", "| scenario | command | sim (s) | outcome | distance (m) | time to 2 m (s) | mean speed (m/s) | "
              "yaw at end (rad) | steps | first lift-offs | largest stance slide (mm) | steps ≥ 5 mm | "
              "stance-foot lift-off ticks | least body clearance (mm) | wall (s) |",
@@ -430,7 +437,11 @@ def main() -> int:
     (args.out / "walking.md").write_text(text)
     if args.doc:
         args.doc.parent.mkdir(parents=True, exist_ok=True)
-        args.doc.write_text(text)
+        keep = ""
+        if args.doc.is_file() and HAND_NOTES in args.doc.read_text():
+            old = args.doc.read_text()
+            keep = "\n" + old[old.index(HAND_NOTES):]
+        args.doc.write_text(text + keep)
     print(text)
     return 0 if all(r["failure"] is None for r in rows) else 1
 
