@@ -5,6 +5,14 @@ with MuJoCo's contacts.
     .venv/bin/python verify/mujoco/walking.py [walk_forward turn_in_place ...] [--duration S]
         [--controller package|serve] [--binary PATH] [--robot TOML] [--jobs 2] [--ours]
         [--out target/mujoco/walking] [--doc docs/walking_mujoco_starleth18.md]
+    .venv/bin/python verify/mujoco/walking.py --robot-name anymal_b [--ours] [--doc ...]
+
+`--robot-name NAME` (another verified robot: anymal_b, hyq, solo12) walks
+`scenarios/robots/NAME/walk.toml` in a MuJoCo scene of that robot on its own
+feet through `pushrec serve --stdio` of `target/robot-bins/pushrec-NAME`
+($PUSHREC_ROBOT_BINS overrides the folder, `--binary` the file; the Python
+extension is the paper's robot's), out to
+target/mujoco/walking_NAME.  Opt-in: not in the test command.
 
 Each run is a scenario of `scenarios/` (default: `walk_forward`, `turn_in_place`,
 `walk_incline_up`, `walk_incline_down`, `walk_incline_across`; a path works too),
@@ -42,6 +50,9 @@ Measured per run:
   the least height above the ground of the base origin, hips and knees (the
   bodies other than the base: thigh and shank frames), failure below
   `BODY_CLEARANCE` (2 cm, as stepping.py);
+* **least edge moment**: the smallest `min_edge_moment` of the answers (the
+  controller's edge moments of the current support, from its model at
+  MuJoCo's state), beside the scenario's m_min;
 * **step-error**: the answer's `step_error` (the gait refused, e.g. a
   scheduled command beyond its limit: `pushrec simulate` stops with it, serve
   and the Controller answer it on every line and stand);
@@ -78,12 +89,17 @@ import common  # noqa: E402
 from lift_leg import feet_in_contact  # noqa: E402
 from run_case import LEGS  # noqa: E402
 from scene import ROBOT_TOML, build_scene, initial_state, load_robot, terrain_of  # noqa: E402
+sys.path.insert(0, str(HERE.parent))
+from robot_toml import default_robot_tomls  # noqa: E402
 from state import foot_positions, to_q  # noqa: E402
 from stepping import BODY_CLEARANCE, FALL_HEIGHT, FALL_TILT, load_text, write_run  # noqa: E402
 
 WALKS = ["walk_forward", "turn_in_place", "walk_incline_up", "walk_incline_down", "walk_incline_across"]
 WALK_DISTANCE = 2.0      # m, as runtime/src/reproduce_walking.rs
 HAND_NOTES = "## Notes by hand"   # --doc keeps the doc's text from this heading on
+DEFAULT_OUT = common.REPO / "target" / "mujoco" / "walking"
+# The per-robot serve binaries (pushrec-<robot>), built with walking.
+ROBOT_BINS = Path(os.environ.get("PUSHREC_ROBOT_BINS", common.REPO / "target" / "robot-bins"))
 SLIDE_LIMIT = 0.005      # m per step, the issue's
 
 
@@ -116,6 +132,7 @@ class WalkRun:
     body_contacts: int           # MuJoCo contacts of non-foot geoms
     min_clearance: float
     not_ok: int                  # ticks the controller answered ok = false
+    least_edge_moment: float     # N·m, the answers' min_edge_moment (current support), over every tick
     ticks: int
     wall: float
     stepping: bool = True        # for stepping.write_run's label
@@ -137,7 +154,8 @@ class WalkRun:
                 f", mean {sp}), yaw {self.final[5]:+.3f} rad, {self.steps} steps, largest stance slide "
                 f"{self.max_slide * 1e3:.2f} mm ({self.max_slide_leg} at {self.max_slide_t:.2f} s), "
                 f"{self.unplanned_lift_off} lift-off ticks (longest {self.longest_gap}), clearance {self.min_clearance * 1e3:.0f} mm, "
-                f"{self.body_contacts} body contacts, {self.not_ok} not-ok ticks; {self.ticks} ticks, "
+                f"{self.body_contacts} body contacts, {self.not_ok} not-ok ticks, least edge moment "
+                f"{self.least_edge_moment:.2f} N·m; {self.ticks} ticks, "
                 f"{self.wall:.1f} s wall")
 
 
@@ -178,7 +196,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
     max_slide, max_leg, max_t = 0.0, "–", 0.0
     lifted = body_contacts = not_ok = longest_gap = 0
     gap = [0] * 4
-    min_clear = math.inf
+    min_clear = least_moment = math.inf
     failure, why = None, ""
     steps = 0
     start_xy = q0[:2].copy()
@@ -200,6 +218,8 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
             ans = ctrl.ask(t, q, qd, contact)
             d.ctrl[:] = np.array(ans["tau"], float)
             not_ok += not ans.get("ok", True)
+            if ans.get("min_edge_moment") is not None:
+                least_moment = min(least_moment, float(ans["min_edge_moment"]))
             if ans.get("base_desired") is not None:
                 target = np.array(ans["base_desired"], float)
             phase = ans.get("phase") or ["stance"] * 4
@@ -274,7 +294,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                 failure, why = broken
                 if stop_on_failure:
                     break
-            if progress and time.time() - last_print > 10.0:
+            if progress and time.time() - last_print > 5.0:
                 last_print = time.time()
                 print(f"  {scenario['name']}: t = {t:.1f} / {duration:g} s, x-y {np.hypot(*(q[:2] - start_xy)):.3f} m, "
                       f"yaw {q[5]:+.3f}, {steps} steps, slide so far {max_slide * 1e3:.2f} mm, "
@@ -293,7 +313,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
         log["joint_names"] = scene.robot.joint_names
     return WalkRun(scenario, failure, why, t, first_command, reached, float(np.hypot(*(qend[:2] - start_xy))),
                    qend[:6], steps, lift_offs, touch_downs, step_slides, max_slide, max_leg, max_t, lifted,
-                   longest_gap, body_contacts, min_clear, not_ok, k + 1, time.time() - t0, True, log)
+                   longest_gap, body_contacts, min_clear, not_ok, least_moment, k + 1, time.time() - t0, True, log)
 
 
 # ----------------------------------------------------------------------------- runs and the report
@@ -310,7 +330,8 @@ def _one(args) -> dict:
         csv_path, page = write_run(r, out, label="MuJoCo, walking")
         files = {"csv": str(csv_path), "replay": str(page) if page else None}
     return {"name": sc["name"], "path": str(path), "description": sc.get("description", ""),
-            "command": [c["v"] for c in sc.get("command", [])], "failure": r.failure, "why": r.why,
+            "command": [c["v"] for c in sc.get("command", [])],
+            "m_min": float(sc.get("control", {}).get("min_edge_moment", 0.0)), "failure": r.failure, "why": r.why,
             "t_end": r.t_end, "first_command": r.first_command, "reached": r.reached, "mean_speed": r.mean_speed,
             "travelled": r.travelled, "final": r.final.tolist(), "steps": r.steps,
             "order": "".join(LEGS[leg][0] + LEGS[leg][1] + " " for _, leg in r.lift_offs[:8]).strip(),
@@ -319,7 +340,7 @@ def _one(args) -> dict:
             "steps_over_limit": sum(s[2] >= SLIDE_LIMIT for s in r.step_slides),
             "step_slides": [[s[0], LEGS[s[1]], s[2], s[3]] for s in r.step_slides],
             "unplanned_lift_off": r.unplanned_lift_off, "longest_gap": r.longest_gap, "body_contacts": r.body_contacts,
-            "min_clearance": r.min_clearance, "not_ok": r.not_ok, "ticks": r.ticks, "wall": r.wall, **files}
+            "min_clearance": r.min_clearance, "not_ok": r.not_ok, "least_edge_moment": r.least_edge_moment, "ticks": r.ticks, "wall": r.wall, **files}
 
 
 def ours(name: str, out: Path) -> dict:
@@ -349,10 +370,13 @@ def fmt(v, spec=".3f", none="–"):
 
 def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> str:
     robot = Path(args.robot).parent.name
+    radius = max(load_robot(args.robot).foot_radii)
+    feet = (f"ball feet of r = {radius:g} m, the floor through the origin" if radius > 0 else
+            "point feet as 1 mm spheres, floor offset 1 mm")
     lines = [f"# Walking in MuJoCo: {robot} on its own feet", "",
              f"`verify/mujoco/walking.py` ({args.controller} controller): each scenario's `[[command]]` schedule "
              f"walked by the crawl gait inside the controller, fed MuJoCo's contacts every 1 ms tick. Scene: "
-             f"scene.py's (point feet as 1 mm spheres, floor offset 1 mm; rigid ground, μ of the scenario). "
+             f"scene.py's ({feet}; rigid ground, μ of the scenario). "
              f"Slide: largest move of a stance foot in the ground plane between its touch-down and its next "
              f"lift-off (the issue's limit: 5 mm per step). Body contact: any non-foot MuJoCo contact (none "
              f"possible: the feet are the only collision geometry) or the base origin / a hip / a knee closer "
@@ -364,15 +388,16 @@ def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> 
              f"/<scenario>.replay.html`, `.csv`.",
              "", "| scenario | command | sim (s) | outcome | distance (m) | time to 2 m (s) | mean speed (m/s) | "
              "yaw at end (rad) | steps | first lift-offs | largest stance slide (mm) | steps ≥ 5 mm | "
-             "stance-foot lift-off ticks | least body clearance (mm) | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "stance-foot lift-off ticks | least body clearance (mm) | least edge moment (N·m; m_min) | wall (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cmd = "; ".join("(" + ", ".join(f"{x:g}" for x in c) + ")" for c in r["command"])
         lines.append(f"| {r['name']} | {cmd} | {r['t_end']:.1f} | {r['failure'] or 'walked'} | "
                      f"{r['travelled']:.3f} | {fmt(r['reached'], '.2f')} | {fmt(r['mean_speed'], '.4f')} | "
                      f"{r['final'][5]:+.3f} | {r['steps']} | {r['order']} | {r['max_slide'] * 1e3:.2f} "
                      f"({r['max_slide_leg']}) | {r['steps_over_limit']} of {len(r['step_slides'])} | "
-                     f"{r['unplanned_lift_off']} (longest {r['longest_gap']}) | {r['min_clearance'] * 1e3:.0f} | {r['wall']:.0f} |")
+                     f"{r['unplanned_lift_off']} (longest {r['longest_gap']}) | {r['min_clearance'] * 1e3:.0f} | "
+                     f"{r['least_edge_moment']:.3f} ({r['m_min']:g}) | {r['wall']:.0f} |")
     if ours_rows:
         lines += ["", "Our simulator (`pushrec simulate`, the same scenarios, the same measures from its log; "
                   "cone violations from its summary.json):", "",
@@ -412,9 +437,26 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--ours", action="store_true", help="also run our simulator (pushrec simulate) for the table")
     ap.add_argument("--no-record", action="store_true", help="no CSV / replay page")
-    ap.add_argument("--out", type=Path, default=common.REPO / "target" / "mujoco" / "walking")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--doc", type=Path, help="write the markdown report here too")
+    ap.add_argument("--robot-name", help="another verified robot: its walk.toml, scene and serve binary")
     args = ap.parse_args()
+    if args.robot_name:
+        name = args.robot_name
+        toml = next((t for t in default_robot_tomls() if t.parent.name == name), None)
+        if toml is None:
+            ap.error(f"no robot {name!r} in robots/ or verify/robots/")
+        args.robot = toml
+        if args.scenarios == WALKS:
+            args.scenarios = [str(common.SCENARIOS / "robots" / name / "walk.toml")]
+        args.controller = "serve"
+        args.binary = args.binary or ROBOT_BINS / f"pushrec-{name}"
+        if args.out == DEFAULT_OUT:
+            args.out = common.REPO / "target" / "mujoco" / f"walking_{name}"
+    if args.controller == "serve" and args.binary is not None:
+        if not (args.binary.is_file() and os.access(args.binary, os.X_OK)):
+            ap.error(f"{args.binary} is missing (the per-robot binaries are built into target/robot-bins/)")
+        common.PUSHREC = args.binary      # also for --ours (ours.py runs common.PUSHREC)
     args.out.mkdir(parents=True, exist_ok=True)
     tasks = [(n, args.duration, args.controller, args.binary, args.robot, args.out, not args.no_record)
              for n in args.scenarios]
