@@ -31,3 +31,5 @@ def test_the_first_steps_of_the_forward_walk_hold_their_feet():
     assert r.step_slides and len(r.step_slides) >= 4
     worst = max(r.step_slides, key=lambda s: s[2])
     assert r.max_slide < walking.SLIDE_LIMIT, f"{worst[3]} slid {worst[2] * 1e3:.2f} mm in the step at {worst[0]:.2f} s"
+    # and its material contact point slips less than that (the 1 mm spheres roll a little besides).
+    assert r.max_slip < walking.SLIDE_LIMIT, f"slip {r.max_slip * 1e3:.2f} mm"

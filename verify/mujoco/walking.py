@@ -41,7 +41,13 @@ Measured per run:
   touched down.  Reported: the largest over the run, and per step (a step runs
   from one lift-off to the next) the largest slide reached by a foot that is
   in stance during it (its slide since *its own* touch-down, so a foot that
-  creeps over three steps counts the sum);
+  creeps over three steps counts the sum); and, to tell a touch-down skid from
+  creep, the same measured from `SETTLE` (50 ms) after each touch-down;
+* **slip**: the in-plane velocity of the foot's *material* point at the
+  contact (p - r n, fixed to the shank; MuJoCo's `mj_jac`) integrated from
+  touch-down to lift-off: a ball foot that rolls moves its centre (the slide
+  above counts r dθ) but does not slip.  For 1 mm spheres the two agree;
+  for HyQ's ball feet the slip is the sliding measure;
 * **lift-off**: ticks where a stance foot (after its touch-down) has no MuJoCo
   contact, and the longest run of such ticks of one foot;
 * **body contact**: MuJoCo contacts of any geom that is not a foot sphere
@@ -101,6 +107,7 @@ DEFAULT_OUT = common.REPO / "target" / "mujoco" / "walking"
 # The per-robot serve binaries (pushrec-<robot>), built with walking.
 ROBOT_BINS = Path(os.environ.get("PUSHREC_ROBOT_BINS", common.REPO / "target" / "robot-bins"))
 SLIDE_LIMIT = 0.005      # m per step, the issue's
+SETTLE = 0.05            # s after touch-down: the anchor of the "settled" slide (touch-down skid left out)
 
 
 def scenario_path(name: str) -> Path:
@@ -123,8 +130,10 @@ class WalkRun:
     steps: int
     lift_offs: list              # (t, leg) of every swing start
     touch_downs: list            # (t, leg) of every stance start after a swing
-    step_slides: list            # per step: (t_lift_off, swinging leg, largest stance slide, its leg)
+    step_slides: list            # per step: (t_lift_off, swinging leg, largest stance slide, its leg, largest slip)
     max_slide: float
+    settled_slide: float         # m, the same from SETTLE after each touch-down (the skid left out)
+    max_slip: float              # m, the material contact point's integrated in-plane velocity (rolling left out)
     max_slide_leg: str
     max_slide_t: float
     unplanned_lift_off: int      # ticks
@@ -152,7 +161,9 @@ class WalkRun:
                 f"{'' if self.failure is None else ' (' + self.why + ')'}; {self.t_end:.2f} s, "
                 f"travelled {self.travelled:.3f} m (2 m at {'–' if self.reached is None else f'{self.reached:.2f} s'}"
                 f", mean {sp}), yaw {self.final[5]:+.3f} rad, {self.steps} steps, largest stance slide "
-                f"{self.max_slide * 1e3:.2f} mm ({self.max_slide_leg} at {self.max_slide_t:.2f} s), "
+                f"{self.max_slide * 1e3:.2f} mm ({self.max_slide_leg} at {self.max_slide_t:.2f} s; "
+                f"{self.settled_slide * 1e3:.2f} mm from {SETTLE * 1e3:.0f} ms after touch-down; slip "
+                f"{self.max_slip * 1e3:.2f} mm), "
                 f"{self.unplanned_lift_off} lift-off ticks (longest {self.longest_gap}), clearance {self.min_clearance * 1e3:.0f} mm, "
                 f"{self.body_contacts} body contacts, {self.not_ok} not-ok ticks, least edge moment "
                 f"{self.least_edge_moment:.2f} N·m; {self.ticks} ticks, "
@@ -189,6 +200,16 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
     # Stance bookkeeping: anchor = the foot point at touch-down (None: not a stance foot yet).
     mujoco.mj_kinematics(m, d)
     anchor: list[np.ndarray | None] = list(foot_positions(m, d, scene.foot_sites).reshape(4, 3).copy())
+    settled: list[np.ndarray | None] = list(a.copy() for a in anchor)
+    touched = [0.0] * 4
+    settled_max = 0.0
+    # Slip: the in-plane velocity of the foot's material point at the contact (p - r n, fixed to the
+    # shank), integrated over the stance; a ball foot that rolls moves its centre but does not slip.
+    radii = [float(m.geom_size[g, 0]) for g in scene.foot_geoms]
+    shanks = [int(m.geom_bodyid[g]) for g in scene.foot_geoms]
+    jacp = np.zeros((3, m.nv))
+    slip = np.zeros((4, 3))
+    slip_max = 0.0
     swinging = [False] * 4
     slide_now = np.zeros(4)
     lift_offs, touch_downs, step_slides = [], [], []
@@ -224,6 +245,8 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                 target = np.array(ans["base_desired"], float)
             phase = ans.get("phase") or ["stance"] * 4
             steps = int(ans.get("steps") or 0)
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
             feet = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
             for leg in range(4):
                 up = phase[leg] == "swing"
@@ -231,7 +254,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                     lift_offs.append((t, leg))
                     if cur_step is not None:
                         step_slides.append(tuple(cur_step))
-                    cur_step = [t, leg, 0.0, "–"]
+                    cur_step = [t, leg, 0.0, "–", 0.0]
                     anchor[leg] = None
                 elif not up and swinging[leg]:
                     anchor[leg] = None                  # swing over: touch-down when MuJoCo has it
@@ -244,6 +267,8 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                         slide_now[leg] = 0.0
                         continue
                     anchor[leg] = feet[leg].copy()
+                    settled[leg], touched[leg] = None, t
+                    slip[leg] = 0.0
                     touch_downs.append((t, leg))
                 elif not contact[leg]:
                     lifted += 1
@@ -253,6 +278,17 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                     gap[leg] = 0
                 disp = feet[leg] - anchor[leg]
                 slide_now[leg] = float(np.linalg.norm(disp - (disp @ nrm) * nrm))
+                mujoco.mj_jac(m, d, jacp, None, feet[leg] - radii[leg] * nrm, shanks[leg])
+                v = jacp @ d.qvel
+                slip[leg] += (v - (v @ nrm) * nrm) * dt
+                slip_max = max(slip_max, float(np.linalg.norm(slip[leg])))
+                if cur_step is not None:
+                    cur_step[4] = max(cur_step[4], float(np.linalg.norm(slip[leg])))
+                if settled[leg] is None and t >= touched[leg] + SETTLE - 1e-9:
+                    settled[leg] = feet[leg].copy()
+                if settled[leg] is not None:
+                    disp = feet[leg] - settled[leg]
+                    settled_max = max(settled_max, float(np.linalg.norm(disp - (disp @ nrm) * nrm)))
                 if slide_now[leg] > max_slide:
                     max_slide, max_leg, max_t = slide_now[leg], LEGS[leg], t
                 if cur_step is not None and slide_now[leg] > cur_step[2]:
@@ -312,7 +348,8 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                for key in rows[0]}
         log["joint_names"] = scene.robot.joint_names
     return WalkRun(scenario, failure, why, t, first_command, reached, float(np.hypot(*(qend[:2] - start_xy))),
-                   qend[:6], steps, lift_offs, touch_downs, step_slides, max_slide, max_leg, max_t, lifted,
+                   qend[:6], steps, lift_offs, touch_downs, step_slides, max_slide, settled_max, slip_max, max_leg,
+                   max_t, lifted,
                    longest_gap, body_contacts, min_clear, not_ok, least_moment, k + 1, time.time() - t0, True, log)
 
 
@@ -336,9 +373,10 @@ def _one(args) -> dict:
             "travelled": r.travelled, "final": r.final.tolist(), "steps": r.steps,
             "order": "".join(LEGS[leg][0] + LEGS[leg][1] + " " for _, leg in r.lift_offs[:8]).strip(),
             "max_slide": r.max_slide, "max_slide_leg": r.max_slide_leg, "max_slide_t": r.max_slide_t,
-            "max_step_slide": r.max_step_slide,
+            "max_step_slide": r.max_step_slide, "settled_slide": r.settled_slide, "max_slip": r.max_slip,
             "steps_over_limit": sum(s[2] >= SLIDE_LIMIT for s in r.step_slides),
-            "step_slides": [[s[0], LEGS[s[1]], s[2], s[3]] for s in r.step_slides],
+            "steps_over_limit_slip": sum(s[4] >= SLIDE_LIMIT for s in r.step_slides),
+            "step_slides": [[s[0], LEGS[s[1]], s[2], s[3], s[4]] for s in r.step_slides],
             "unplanned_lift_off": r.unplanned_lift_off, "longest_gap": r.longest_gap, "body_contacts": r.body_contacts,
             "min_clearance": r.min_clearance, "not_ok": r.not_ok, "least_edge_moment": r.least_edge_moment, "ticks": r.ticks, "wall": r.wall, **files}
 
@@ -387,15 +425,18 @@ def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> 
              f"pages and CSVs: `{args.out.relative_to(common.REPO) if args.out.is_relative_to(common.REPO) else args.out}"
              f"/<scenario>.replay.html`, `.csv`.",
              "", "| scenario | command | sim (s) | outcome | distance (m) | time to 2 m (s) | mean speed (m/s) | "
-             "yaw at end (rad) | steps | first lift-offs | largest stance slide (mm) | steps ≥ 5 mm | "
+             "yaw at end (rad) | steps | first lift-offs | largest stance slide (mm) | the same from 50 ms after "
+             "touch-down (mm) | largest slip (mm) | steps ≥ 5 mm (slide; slip) | "
              "stance-foot lift-off ticks | least body clearance (mm) | least edge moment (N·m; m_min) | wall (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cmd = "; ".join("(" + ", ".join(f"{x:g}" for x in c) + ")" for c in r["command"])
         lines.append(f"| {r['name']} | {cmd} | {r['t_end']:.1f} | {r['failure'] or 'walked'} | "
                      f"{r['travelled']:.3f} | {fmt(r['reached'], '.2f')} | {fmt(r['mean_speed'], '.4f')} | "
                      f"{r['final'][5]:+.3f} | {r['steps']} | {r['order']} | {r['max_slide'] * 1e3:.2f} "
-                     f"({r['max_slide_leg']}) | {r['steps_over_limit']} of {len(r['step_slides'])} | "
+                     f"({r['max_slide_leg']}) | {r['settled_slide'] * 1e3:.2f} | "
+                     f"{r['max_slip'] * 1e3:.2f} | {r['steps_over_limit']}; {r['steps_over_limit_slip']} of "
+                     f"{len(r['step_slides'])} | "
                      f"{r['unplanned_lift_off']} (longest {r['longest_gap']}) | {r['min_clearance'] * 1e3:.0f} | "
                      f"{r['least_edge_moment']:.3f} ({r['m_min']:g}) | {r['wall']:.0f} |")
     if ours_rows:
