@@ -164,7 +164,8 @@ class WalkRun:
                 f"{self.max_slide * 1e3:.2f} mm ({self.max_slide_leg} at {self.max_slide_t:.2f} s; "
                 f"{self.settled_slide * 1e3:.2f} mm from {SETTLE * 1e3:.0f} ms after touch-down; slip "
                 f"{self.max_slip * 1e3:.2f} mm), "
-                f"{self.unplanned_lift_off} lift-off ticks (longest {self.longest_gap}), clearance {self.min_clearance * 1e3:.0f} mm, "
+                f"{self.unplanned_lift_off} lift-off ticks (longest {self.longest_gap}), clearance "
+                f"{self.min_clearance * 1e3:.0f} mm, "
                 f"{self.body_contacts} body contacts, {self.not_ok} not-ok ticks, least edge moment "
                 f"{self.least_edge_moment:.2f} N·m; {self.ticks} ticks, "
                 f"{self.wall:.1f} s wall")
@@ -378,7 +379,8 @@ def _one(args) -> dict:
             "steps_over_limit_slip": sum(s[4] >= SLIDE_LIMIT for s in r.step_slides),
             "step_slides": [[s[0], LEGS[s[1]], s[2], s[3], s[4]] for s in r.step_slides],
             "unplanned_lift_off": r.unplanned_lift_off, "longest_gap": r.longest_gap, "body_contacts": r.body_contacts,
-            "min_clearance": r.min_clearance, "not_ok": r.not_ok, "least_edge_moment": r.least_edge_moment, "ticks": r.ticks, "wall": r.wall, **files}
+            "min_clearance": r.min_clearance, "not_ok": r.not_ok, "least_edge_moment": r.least_edge_moment,
+            "ticks": r.ticks, "wall": r.wall, **files}
 
 
 def ours(name: str, out: Path) -> dict:
@@ -408,6 +410,7 @@ def fmt(v, spec=".3f", none="–"):
 
 def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> str:
     robot = Path(args.robot).parent.name
+    out_name = args.out.relative_to(common.REPO) if args.out.is_relative_to(common.REPO) else args.out
     radius = max(load_robot(args.robot).foot_radii)
     feet = (f"ball feet of r = {radius:g} m, the floor through the origin" if radius > 0 else
             "point feet as 1 mm spheres, floor offset 1 mm")
@@ -422,7 +425,7 @@ def report(rows: list[dict], ours_rows: dict, args, wall: float, load0: str) -> 
              f"0.6 rad of roll/pitch from the start. Stance-foot lift-off ticks: ticks a stance foot, after its "
              f"touch-down, has no MuJoCo contact force (with the longest run of them for one foot). Incline: "
              f"scene.py's plane rotated about y (it rises along +x), the base starting pitched with it. Replay "
-             f"pages and CSVs: `{args.out.relative_to(common.REPO) if args.out.is_relative_to(common.REPO) else args.out}"
+             f"pages and CSVs: `{out_name}"
              f"/<scenario>.replay.html`, `.csv`.",
              "", "| scenario | command | sim (s) | outcome | distance (m) | time to 2 m (s) | mean speed (m/s) | "
              "yaw at end (rad) | steps | first lift-offs | largest stance slide (mm) | the same from 50 ms after "
