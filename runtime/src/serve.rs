@@ -403,7 +403,14 @@ impl ServeStepping {
     pub fn new(plan: GaitPlan, robot: &Robot, ground: Ground, dt: f64) -> Result<ServeStepping, String> {
         match &plan {
             GaitPlan::Step(s) => s.validate().map_err(|e| format!("stepping: {e}"))?,
-            GaitPlan::Walk(s, _) => s.validate().map_err(|e| format!("walking: {e}"))?,
+            GaitPlan::Walk(settings, commands) => {
+                // The schedule against the gait's speed limit, on the robot's standing pose.
+                let q = pushrec_sim::standing_state(robot, &ground);
+                let geometry =
+                    crate::footwork::step_geometry(robot, &ground, &q, &contact_points(&q, &ground));
+                let target = std::array::from_fn(|k| q[k]);
+                Walker::new(*settings, geometry, &target, commands).map_err(|e| e.to_string())?;
+            }
         }
         Ok(ServeStepping {
             plan,

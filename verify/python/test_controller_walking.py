@@ -55,3 +55,15 @@ def test_a_command_beyond_the_gait_raises_with_its_limit(tmp_path):
         pushrec.Controller(FLAT).tick(q, np.zeros(18), command=[0.1, 0.0, 0.0])
     with pytest.raises(ValueError, match="command"):
         c.tick(q, np.zeros(18), command=[0.1, 0.0])
+
+
+def test_a_schedule_beyond_the_gait_is_refused_up_front(tmp_path):
+    """As `pushrec simulate` and `serve` refuse it: before any tick, naming the limit."""
+    path = tmp_path / "fast.toml"
+    text = (SCENARIOS / "walk_forward.toml").read_text().replace("v = [0.11, 0.0, 0.0]", "v = [0.5, 0.0, 0.0]")
+    path.write_text(text)
+    with pytest.raises(ValueError, match=r"command\[0\] at 0.5 s: .* at most \(0.150"):
+        pushrec.Controller(path)
+    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(path)], text=True,
+                         input="", capture_output=True)
+    assert out.returncode != 0 and "at most (0.150" in out.stderr
