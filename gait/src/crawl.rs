@@ -64,6 +64,10 @@ pub struct WalkSettings {
     pub apex_height: f64,
     /// How far below its foothold a swing foot aims, so it meets the ground moving down, m.
     pub touch_down_depth: f64,
+    /// The share of the swing over which the foot travels across (0–1): it
+    /// touches down about 0.84 of the way through (aiming `touch_down_depth`
+    /// below its foothold), so with 1 it would still move across the ground.
+    pub swing_travel: f64,
     /// How far inside the support triangle the base's target lies during a swing, m.
     pub stability_margin: f64,
     /// How far short of the leg's longest reach (hip to foot centre) a foothold stays, m.
@@ -87,6 +91,7 @@ impl Default for WalkSettings {
             swing_duration: 0.25,
             apex_height: 0.05,
             touch_down_depth: 0.01,
+            swing_travel: 0.75,
             stability_margin: 0.03,
             reach_margin: 0.03,
             keep_out: 0.1,
@@ -118,6 +123,7 @@ impl WalkSettings {
             ("swing_duration", self.swing_duration, 0.1, 2.0),
             ("apex_height", self.apex_height, 0.005, 0.3),
             ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
+            ("swing_travel", self.swing_travel, 0.05, 1.0),
             ("stability_margin", self.stability_margin, 0.0, 0.3),
             ("reach_margin", self.reach_margin, 0.0, 0.5),
             ("keep_out", self.keep_out, 0.0, 1.0),
@@ -408,12 +414,13 @@ impl Crawler {
             return CrawlPhase::Shifting { leg, foothold, lift_at };
         }
         let s = &self.settings;
-        let path = SwingPath::new(
+        let path = SwingPath::with_travel(
             input.t,
             s.swing_duration,
             (input.feet[leg], foothold),
             s.apex_height,
             s.touch_down_depth,
+            s.swing_travel,
         );
         CrawlPhase::Swinging { leg, foothold, path, left_ground: false }
     }

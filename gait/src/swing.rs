@@ -57,7 +57,22 @@ impl SwingPath {
         apex_height: f64,
         depth: f64,
     ) -> SwingPath {
-        let quintic = |k: usize| Quintic { start, duration, from: from[k], to: to[k] };
+        SwingPath::with_travel(start, duration, (from, to), apex_height, depth, 1.0)
+    }
+
+    /// [`SwingPath::new`] with the x–y quintic done after `travel` (0–1) of
+    /// the swing, so a foot that touches down before the swing's end (it aims
+    /// below its foothold) comes down on it without moving across the ground.
+    pub fn with_travel(
+        start: f64,
+        duration: f64,
+        (from, to): ([f64; 3], [f64; 3]),
+        apex_height: f64,
+        depth: f64,
+        travel: f64,
+    ) -> SwingPath {
+        let across = duration * travel.clamp(0.05, 1.0);
+        let quintic = |k: usize| Quintic { start, duration: across, from: from[k], to: to[k] };
         let apex = from[2].max(to[2]) + apex_height;
         let half = 0.5 * duration;
         let rise = Quintic { start, duration: half, from: from[2], to: apex };
