@@ -313,7 +313,8 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                              "force_predicted": np.array(ans.get("forces_predicted") or [np.nan] * 12).reshape(4, 3),
                              "edge_moments": np.array((list(ans.get("edge_moments") or []) + [np.nan] * 4)[:4],
                                                       float),
-                             "push": pforce.copy() if p_start <= t < p_end else np.zeros(3), "base_desired": target.copy(), "contact": list(contact),
+                             "push": pforce.copy() if p_start <= t < p_end else np.zeros(3),
+                             "base_desired": target.copy(), "contact": list(contact),
                              "stance": str(ans.get("stance", "")), "phase": list(phase), "steps": steps,
                              "capture_point": ans.get("capture_point"),
                              "swing_target": np.array([x if x is not None else [0.0] * 3
