@@ -143,3 +143,35 @@ class ScenarioServe:
 
     def close(self):
         self.s.close()
+
+
+class BasePush:
+    """A scenario's ``[push]`` on the base body (``None``: no push): the force
+    (world, N) along ``direction`` through ``point`` (base frame, m) from
+    ``start`` for ``duration`` s, as ``xfrc_applied`` of the base body (the
+    force and its moment about the base's centre of mass)."""
+
+    def __init__(self, push: dict | None):
+        push = push or {"force": 0.0, "direction": [1.0, 0.0, 0.0], "start": 0.0, "duration": 0.0}
+        direction = np.array(push["direction"], float)
+        self.force = float(push["force"]) * direction / np.linalg.norm(direction)
+        self.point = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
+        self.start, self.end = float(push["start"]), float(push["start"]) + float(push["duration"])
+
+    def force_at(self, t: float) -> np.ndarray:
+        """The force acting at time ``t`` (s), world, N."""
+        return self.force.copy() if self.start <= t < self.end else np.zeros(3)
+
+    def apply(self, scene, d, t: float) -> np.ndarray:
+        """Sets ``d.xfrc_applied`` of the scene's base body for time ``t``; the force applied."""
+        from state import rot_zyx, to_q
+        base = scene.base_body
+        force = self.force_at(t)
+        if not force.any():
+            d.xfrc_applied[base] = 0.0
+            return force
+        R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
+        arm = R @ (self.point - scene.model.body_ipos[base])   # push point - base CoM, world
+        d.xfrc_applied[base, :3] = force
+        d.xfrc_applied[base, 3:] = np.cross(arm, force)
+        return force

@@ -67,7 +67,7 @@ import common
 from common import Server
 from run_case import LEGS, foot_contact_forces, modified_scenario
 from scene import SceneSettings, build_scene, initial_state, terrain_of
-from state import foot_positions, rot_zyx, to_q
+from state import foot_positions, to_q
 
 LAWS = ("paper", "consistent", "optimal")
 PRESS_DEPTH = 0.02        # gait/src/lift.rs
@@ -185,14 +185,8 @@ def run_lift(scenario_path: Path, law: str = "paper", duration: float | None = N
     dt = 1.0 / float(scenario["control"].get("rate_hz", 1000.0))
     sub = max(1, round(dt / m.opt.timestep))
     ticks = round(float(scenario["duration"]) / dt)
-    push = scenario.get("push")
-    if push:
-        pdir = np.array(push["direction"], float)
-        pforce = float(push["force"]) * pdir / np.linalg.norm(pdir)
-        ppoint = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
-        p_start, p_end = float(push["start"]), float(push["start"]) + float(push["duration"])
+    push = common.BasePush(scenario.get("push"))
     nrm = terrain.normal
-    base_id = scene.base_body
     feet0 = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
     q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
     plan = Plan(lift, q[:6].copy(), feet0)
@@ -250,14 +244,7 @@ def run_lift(scenario_path: Path, law: str = "paper", duration: float | None = N
             row += list(forces.reshape(12)) + list(fric)
             row += list(ans.get("forces_predicted") or [math.nan] * 12)
             for s in range(sub):
-                ts = t + s * m.opt.timestep
-                if push and p_start <= ts < p_end:
-                    R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
-                    arm = R @ (ppoint - m.body_ipos[base_id])
-                    d.xfrc_applied[base_id, :3] = pforce
-                    d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
-                else:
-                    d.xfrc_applied[base_id] = 0.0
+                push.apply(scene, d, t + s * m.opt.timestep)
                 mujoco.mj_step(m, d)
             rows.append(row)
             stances.append(stance)

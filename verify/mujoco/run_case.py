@@ -55,7 +55,7 @@ import numpy as np
 import common
 from common import PackageController, Server
 from scene import SceneSettings, build_scene, initial_state, load_robot, load_scenario, terrain_of
-from state import rot_zyx, to_q, foot_positions
+from state import to_q, foot_positions
 
 FALL_HEIGHT = 0.15
 FALL_TILT = 0.6
@@ -247,13 +247,7 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
     dt_ctrl = 1.0 / rate
     sub = max(1, round(dt_ctrl / m.opt.timestep))
     ticks = round(float(scenario["duration"]) / dt_ctrl)
-    push = scenario.get("push")
-    if push:
-        pdir = np.array(push["direction"], float)
-        pdir /= np.linalg.norm(pdir)
-        pforce = float(push["force"]) * pdir
-        ppoint = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
-        p_start, p_end = float(push["start"]), float(push["start"]) + float(push["duration"])
+    push = common.BasePush(scenario.get("push"))
     n = terrain.normal
     feet0 = foot_positions(m, d, scene.foot_sites).reshape(4, 3)
     joint_names = scene.robot.joint_names
@@ -269,7 +263,6 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
     fell = None
     not_ok = 0
     max_slide_foot = np.zeros(4)
-    base_id = scene.base_body
     t0 = time.time()
     connect = {"package": PackageController, "serve": Server}[controller]
     with connect(path) as server:
@@ -296,15 +289,9 @@ def run_case(scenario_path: Path, law: str | None = None, force: float | None = 
                 row += [*disp[l], slide[l]]
             # Step (torques held), push per substep.
             for s in range(sub):
-                ts = t + s * m.opt.timestep
-                if push and p_start <= ts < p_end:
-                    R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
-                    arm = R @ (ppoint - m.body_ipos[base_id])   # push point - base CoM, world
-                    d.xfrc_applied[base_id, :3] = pforce
-                    d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
-                    applied = pforce
-                else:
-                    d.xfrc_applied[base_id] = 0.0
+                force = push.apply(scene, d, t + s * m.opt.timestep)
+                if force.any():
+                    applied = force
                 mujoco.mj_step(m, d)
             # Contact forces of the last substep (computed with this tick's torques).
             row += list(foot_contact_forces(scene, d).reshape(12))

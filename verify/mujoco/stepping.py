@@ -70,7 +70,7 @@ import common  # noqa: E402
 from lift_leg import feet_in_contact  # noqa: E402
 from run_case import LEGS  # noqa: E402
 from scene import build_scene, initial_state, terrain_of  # noqa: E402
-from state import foot_positions, rot_zyx, to_q  # noqa: E402
+from state import foot_positions, to_q  # noqa: E402
 
 FLAT = common.SCENARIOS / "robots" / "starleth18" / "flat.toml"
 DIRECTIONS = [45.0 * k for k in range(8)]
@@ -143,11 +143,7 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
     dt = 1.0 / float(scenario["control"].get("rate_hz", 1000.0))
     sub = max(1, round(dt / m.opt.timestep))
     ticks = round(float(scenario["duration"]) / dt)
-    push = scenario["push"]
-    pdir = np.array(push["direction"], float)
-    pforce = float(push["force"]) * pdir / np.linalg.norm(pdir)
-    ppoint = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
-    p_start, p_end = float(push["start"]), float(push["start"]) + float(push["duration"])
+    push = common.BasePush(scenario["push"])
     nrm = terrain.normal
     base_id = scene.base_body
     limbs = [b for b in range(1, m.nbody) if b != base_id and not m.body(b).name.endswith("_pad")]
@@ -200,7 +196,7 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
                 rows.append({"t": t, "q": q.copy(), "qd": qd.copy(), "force_true": forces.copy(),
                              "force_predicted": np.array(ans.get("forces_predicted") or [np.nan] * 12).reshape(4, 3),
                              "edge_moments": np.array(ans.get("edge_moments") or [np.nan] * 4, float),
-                             "push": pforce.copy() if p_start <= t < p_end else np.zeros(3),
+                             "push": push.force_at(t),
                              "base_desired": target.copy(), "contact": list(contact), "stance": stance,
                              "phase": list(phase), "steps": steps, "capture_point": ans.get("capture_point"),
                              "swing_target": np.array([x if x is not None else [0.0] * 3
@@ -230,14 +226,7 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
                 elif err[:3].max() > STILL_POSITION or err[3:].max() > STILL_ANGLE:
                     still_bad = f"t = {t:.3f} s: {err[:3].max() * 1e3:.1f} mm / {err[3:].max():.4f} rad from the target"
             for s in range(sub):
-                ts = t + s * m.opt.timestep
-                if p_start <= ts < p_end:
-                    R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
-                    arm = R @ (ppoint - m.body_ipos[base_id])
-                    d.xfrc_applied[base_id, :3] = pforce
-                    d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
-                else:
-                    d.xfrc_applied[base_id] = 0.0
+                push.apply(scene, d, t + s * m.opt.timestep)
                 mujoco.mj_step(m, d)
     finally:
         ctrl.close()

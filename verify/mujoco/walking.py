@@ -97,7 +97,7 @@ from run_case import LEGS  # noqa: E402
 from scene import ROBOT_TOML, build_scene, initial_state, load_robot, terrain_of  # noqa: E402
 sys.path.insert(0, str(HERE.parent))
 from robot_toml import default_robot_tomls  # noqa: E402
-from state import foot_positions, rot_zyx, to_q  # noqa: E402
+from state import foot_positions, to_q  # noqa: E402
 from stepping import BODY_CLEARANCE, FALL_HEIGHT, FALL_TILT, load_text, write_run  # noqa: E402
 
 WALKS = ["walk_forward", "turn_in_place", "walk_incline_up", "walk_incline_down", "walk_incline_across"]
@@ -190,12 +190,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
     ticks = round(duration / dt)
     commands = scenario.get("command", [])
     first_command = min((float(c["t"]) for c in commands), default=0.0)
-    # The scenario's [push] (if any) on the base, as stepping.py applies it (verify/pushed_walk.py's grid).
-    push = scenario.get("push") or {"force": 0.0, "direction": [1.0, 0.0, 0.0], "start": 0.0, "duration": 0.0}
-    pdir = np.array(push["direction"], float)
-    pforce = float(push["force"]) * pdir / np.linalg.norm(pdir)
-    ppoint = np.array(push.get("point", [0.0, 0.0, 0.0]), float)
-    p_start, p_end = float(push["start"]), float(push["start"]) + float(push["duration"])
+    push = common.BasePush(scenario.get("push"))   # verify/pushed_walk.py's grid pushes
     nrm = terrain.normal
     base_id = scene.base_body
     limbs = [b for b in range(1, m.nbody) if b != base_id and not m.body(b).name.endswith("_pad")]
@@ -313,7 +308,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                              "force_predicted": np.array(ans.get("forces_predicted") or [np.nan] * 12).reshape(4, 3),
                              "edge_moments": np.array((list(ans.get("edge_moments") or []) + [np.nan] * 4)[:4],
                                                       float),
-                             "push": pforce.copy() if p_start <= t < p_end else np.zeros(3),
+                             "push": push.force_at(t),
                              "base_desired": target.copy(), "contact": list(contact),
                              "stance": str(ans.get("stance", "")), "phase": list(phase), "steps": steps,
                              "capture_point": ans.get("capture_point"),
@@ -344,13 +339,7 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
                       f"yaw {q[5]:+.3f}, {steps} steps, slide so far {max_slide * 1e3:.2f} mm, "
                       f"{time.time() - t0:.0f} s wall", file=sys.stderr, flush=True)
             for s in range(sub):
-                if p_start <= t + s * m.opt.timestep < p_end:
-                    R = rot_zyx(*to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)[0][3:6])
-                    arm = R @ (ppoint - m.body_ipos[base_id])
-                    d.xfrc_applied[base_id, :3] = pforce
-                    d.xfrc_applied[base_id, 3:] = np.cross(arm, pforce)
-                else:
-                    d.xfrc_applied[base_id] = 0.0
+                push.apply(scene, d, t + s * m.opt.timestep)
                 mujoco.mj_step(m, d)
     finally:
         ctrl.close()
