@@ -118,24 +118,23 @@ impl std::error::Error for WalkError {}
 impl WalkSettings {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), WalkError> {
-        for (name, value, lo, hi) in [
-            ("shift_duration", self.shift_duration, 0.05, 5.0),
-            ("swing_duration", self.swing_duration, 0.1, 2.0),
-            ("apex_height", self.apex_height, 0.005, 0.3),
-            ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
-            ("swing_travel", self.swing_travel, 0.05, 1.0),
-            ("stability_margin", self.stability_margin, 0.0, 0.3),
-            ("reach_margin", self.reach_margin, 0.0, 0.5),
-            ("keep_out", self.keep_out, 0.0, 1.0),
-            ("max_lead", self.max_lead, 0.0, 1.0),
-            ("unload_fraction", self.unload_fraction, 0.0, 1.0),
-            ("stand_tolerance", self.stand_tolerance, 0.001, 0.5),
-        ] {
-            if !(value.is_finite() && (lo..=hi).contains(&value)) {
-                return Err(WalkError(format!("walking.{name} = {value} is out of range [{lo}, {hi}]")));
-            }
-        }
-        Ok(())
+        crate::check_ranges(
+            "walking",
+            &[
+                ("shift_duration", self.shift_duration, 0.05, 5.0),
+                ("swing_duration", self.swing_duration, 0.1, 2.0),
+                ("apex_height", self.apex_height, 0.005, 0.3),
+                ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
+                ("swing_travel", self.swing_travel, 0.05, 1.0),
+                ("stability_margin", self.stability_margin, 0.0, 0.3),
+                ("reach_margin", self.reach_margin, 0.0, 0.5),
+                ("keep_out", self.keep_out, 0.0, 1.0),
+                ("max_lead", self.max_lead, 0.0, 1.0),
+                ("unload_fraction", self.unload_fraction, 0.0, 1.0),
+                ("stand_tolerance", self.stand_tolerance, 0.001, 0.5),
+            ],
+        )
+        .map_err(WalkError)
     }
 
     /// One beat (a shift and a swing), s.

@@ -43,3 +43,12 @@ pub struct FootCommand {
     /// Desired base rates `β̇_d`, m/s and rad/s.
     pub base_rate_desired: [f64; 6],
 }
+
+/// The first of `fields` (`(name, value, lo, hi)`) outside `[lo, hi]` or not
+/// finite, as "`table`.`name` = value is out of range [lo, hi]".
+pub(crate) fn check_ranges(table: &str, fields: &[(&str, f64, f64, f64)]) -> Result<(), String> {
+    match fields.iter().find(|(_, value, lo, hi)| !(value.is_finite() && (*lo..=*hi).contains(value))) {
+        Some((name, value, lo, hi)) => Err(format!("{table}.{name} = {value} is out of range [{lo}, {hi}]")),
+        None => Ok(()),
+    }
+}

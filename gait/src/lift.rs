@@ -59,18 +59,18 @@ impl LiftPlan {
         if self.leg >= 4 {
             return err(format!("lift.leg = {} must be a leg number 1-4", self.leg + 1));
         }
-        for (name, value, lo, hi) in [
-            ("shift_start", self.shift_start, 0.0, 1e4),
-            ("shift_duration", self.shift_duration, 1e-3, 1e3),
-            ("shift_fraction", self.shift_fraction, 0.0, 1.0),
-            ("lift_duration", self.lift_duration, 1e-3, 1e3),
-            ("height", self.height, 1e-3, 0.5),
-            ("lower_duration", self.lower_duration, 1e-3, 1e3),
-        ] {
-            if !(value.is_finite() && (lo..=hi).contains(&value)) {
-                return err(format!("lift.{name} = {value} is out of range [{lo}, {hi}]"));
-            }
-        }
+        crate::check_ranges(
+            "lift",
+            &[
+                ("shift_start", self.shift_start, 0.0, 1e4),
+                ("shift_duration", self.shift_duration, 1e-3, 1e3),
+                ("shift_fraction", self.shift_fraction, 0.0, 1.0),
+                ("lift_duration", self.lift_duration, 1e-3, 1e3),
+                ("height", self.height, 1e-3, 0.5),
+                ("lower_duration", self.lower_duration, 1e-3, 1e3),
+            ],
+        )
+        .map_err(LiftPlanError)?;
         for (before, after, earlier, later) in [
             (
                 "shift_start + shift_duration",

@@ -134,29 +134,27 @@ impl std::error::Error for StepSettingsError {}
 impl StepSettings {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), StepSettingsError> {
-        for (name, value, lo, hi) in [
-            ("swing_duration", self.swing_duration, 0.1, 1.0),
-            ("apex_height", self.apex_height, 0.005, 0.3),
-            ("unload_fraction", self.unload_fraction, 0.0, 1.0),
-            ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
-            ("others_fraction", self.others_fraction, 0.0, 1.0),
-            ("capture_margin", self.capture_margin, -0.5, 0.5),
-            ("support_margin", self.support_margin, 0.0, 0.5),
-            ("keep_out", self.keep_out, 0.0, 1.0),
-            ("reach_margin", self.reach_margin, 0.0, 0.5),
-            ("min_stance_time", self.min_stance_time, 0.0, 10.0),
-            ("settle_speed", self.settle_speed, 0.0, 10.0),
-            ("settle_time", self.settle_time, 0.0, 100.0),
-            ("restore_tolerance", self.restore_tolerance, 0.0, 1.0),
-            ("shift_duration", self.shift_duration, 0.01, 10.0),
-            ("shift_fraction", self.shift_fraction, 0.0, 1.0),
-        ] {
-            if !(value.is_finite() && (lo..=hi).contains(&value)) {
-                return Err(StepSettingsError(format!(
-                    "stepping.{name} = {value} is out of range [{lo}, {hi}]"
-                )));
-            }
-        }
+        crate::check_ranges(
+            "stepping",
+            &[
+                ("swing_duration", self.swing_duration, 0.1, 1.0),
+                ("apex_height", self.apex_height, 0.005, 0.3),
+                ("unload_fraction", self.unload_fraction, 0.0, 1.0),
+                ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
+                ("others_fraction", self.others_fraction, 0.0, 1.0),
+                ("capture_margin", self.capture_margin, -0.5, 0.5),
+                ("support_margin", self.support_margin, 0.0, 0.5),
+                ("keep_out", self.keep_out, 0.0, 1.0),
+                ("reach_margin", self.reach_margin, 0.0, 0.5),
+                ("min_stance_time", self.min_stance_time, 0.0, 10.0),
+                ("settle_speed", self.settle_speed, 0.0, 10.0),
+                ("settle_time", self.settle_time, 0.0, 100.0),
+                ("restore_tolerance", self.restore_tolerance, 0.0, 1.0),
+                ("shift_duration", self.shift_duration, 0.01, 10.0),
+                ("shift_fraction", self.shift_fraction, 0.0, 1.0),
+            ],
+        )
+        .map_err(StepSettingsError)?;
         if self.max_steps > 1000 {
             return Err(StepSettingsError(format!("stepping.max_steps = {} is above 1000", self.max_steps)));
         }
