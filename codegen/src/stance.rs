@@ -10,6 +10,7 @@
 //! four-foot kernel's outputs themselves, bit for bit.
 
 use crate::kernels::KernelOutputs;
+use crate::linalg::Mat3;
 use crate::model::{EDGES, LEGS, NV};
 use std::fmt;
 
@@ -204,6 +205,26 @@ impl StanceRows {
                 }
             }
         }
+    }
+
+    /// Damps the stance feet's motion: `c_P` then keeps each stance foot's
+    /// acceleration at `−damping · v_foot` (`v_foot = J q̇`, world, m/s;
+    /// `damping` 1/s) instead of 0, and the edge rows follow. A held foot
+    /// (`v_foot = 0`) is unchanged; a foot on a compliant ground gets a damper
+    /// against its spring. Call after [`StanceRows::update`].
+    pub fn damp_feet(&mut self, k: &KernelOutputs, qd: &[f64; NV], damping: f64) {
+        for leg in (0..LEGS).filter(|&l| self.set.in_stance(l)) {
+            let rows = &k.foot_jacobian[3 * leg..3 * leg + 3];
+            let velocity: [f64; 3] =
+                std::array::from_fn(|r| rows[r].iter().zip(qd).map(|(j, v)| j * v).sum());
+            let block = Mat3(std::array::from_fn(|r| std::array::from_fn(|c| rows[r][6 + 3 * leg + c])));
+            let inverse = block.inverse().0;
+            for (i, row) in inverse.iter().enumerate() {
+                let change: f64 = row.iter().zip(&velocity).map(|(a, v)| -damping * a * v).sum();
+                self.stance_offset[6 + 3 * leg + i] += change;
+            }
+        }
+        self.write_edge_rows(k);
     }
 
     /// `L¹_P`, `L²_P` from the wrench map: `W = W_q (S_P β̈ + c_P) + W_0`, then

@@ -23,9 +23,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         stability: StabilityModel::Full,
         friction_rows: true,
         backend: Backend::Dense,
-        min_edge_moment: 5.0,   // N·m
-        min_normal_force: 10.0, // N
+        min_edge_moment: 5.0,                 // N·m
+        min_normal_force: 10.0,               // N
+        max_normal_force_step: f64::INFINITY, // N per tick: no limit
         force_regularization: 1e-6,
+        foot_damping: 0.0, // 1/s: held feet
         mu: 0.6,
         torque_limits: torque_limits(&robot)?, // from the URDF's <limit effort>
         total_mass: robot.model.total_mass(),

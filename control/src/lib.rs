@@ -289,6 +289,8 @@ pub struct Controller<K: Kernels> {
     safe_tau: [f64; 12],
     /// `β̈` applied on the last tick that was not refused, for the elastic QP's continuity term.
     last_acc: [f64; 6],
+    /// Each foot's predicted normal force on that tick, N (0 in the air; `None` before it).
+    last_normals: Option<[f64; 4]>,
 }
 
 impl<K: Kernels> Controller<K> {
@@ -311,6 +313,7 @@ impl<K: Kernels> Controller<K> {
             limit_rows: Box::new(LimitRowData::off()),
             safe_tau,
             last_acc: [0.0; 6],
+            last_normals: None,
         }
     }
 
@@ -382,6 +385,9 @@ impl<K: Kernels> Controller<K> {
         let singular_values = leg_singular_values(&self.outputs);
         check_conditioning(&singular_values, self.settings.max_leg_condition)?;
         self.stance_rows.update(&self.outputs, input.stance);
+        if self.settings.foot_damping > 0.0 {
+            self.stance_rows.damp_feet(&self.outputs, &input.qd, self.settings.foot_damping);
+        }
         self.settings.limits.write(&self.stance_rows, &input.q, &input.qd, &mut self.limit_rows);
         let acc_desired = pd_law(&self.settings, input);
         let edges = self.edge_rows(input);
@@ -394,6 +400,7 @@ impl<K: Kernels> Controller<K> {
             edges: &edges,
             limits: &self.limit_rows,
             last_acc: &self.last_acc,
+            last_normals: self.last_normals.as_ref(),
         };
         let law = self.settings.torque_law;
         let (solved, qp_time_ns) = match (&mut self.solvers, input.stance.is_all()) {
@@ -408,6 +415,9 @@ impl<K: Kernels> Controller<K> {
         };
         let acc = solved.acc;
         self.last_acc = acc;
+        self.last_normals = Some(std::array::from_fn(|f| {
+            (0..3).map(|k| input.contact_frames[f][(k, 2)] * solved.forces[3 * f + k]).sum()
+        }));
         let beta = input.stance.dim();
         let edge_moments = std::array::from_fn(|e| match e < edges.2 {
             true => {
@@ -645,6 +655,8 @@ struct QpContext<'a> {
     limits: &'a LimitRowData,
     /// `β̈` applied on the previous tick (zero before the first).
     last_acc: &'a [f64; 6],
+    /// Each foot's predicted normal force on the previous tick, N (`None` before the first).
+    last_normals: Option<&'a [f64; 4]>,
 }
 
 /// Relative tolerance on `|τ| ≤ τ_max` for a solver's answer to count as
@@ -686,6 +698,23 @@ fn write_swing_tracking<const N: usize>(problem: &mut QpProblem<N, ROWS>, contex
     }
 }
 
+/// Each foot's normal-force range `[lower, upper]` this tick, N: at least
+/// `f_min`; with internal forces (`optimal`), also within
+/// `max_normal_force_step` of the last tick's (0 for a foot that was in the
+/// air), and never below `f_min`. Without internal forces the forces follow
+/// from β̈, and a bound on them would bend β̈ instead.
+fn normal_force_range(context: &QpContext, internal_forces: bool) -> [[f64; 2]; 4] {
+    let QpContext { settings: s, last_normals, .. } = *context;
+    let step = s.max_normal_force_step;
+    std::array::from_fn(|f| match (internal_forces, last_normals) {
+        (true, Some(last)) if step.is_finite() => {
+            let upper = (last[f] + step).max(s.min_normal_force);
+            [(last[f] - step).clamp(s.min_normal_force, upper), upper]
+        }
+        _ => [s.min_normal_force, f64::INFINITY],
+    })
+}
+
 /// Builds and solves the QP and maps x back to β̈, F and τ. If the full QP
 /// has no usable answer, the elastic QP is solved instead (stability and
 /// friction rows soft, torque rows hard, β̈ kept near the last tick's); if
@@ -707,7 +736,7 @@ fn solve_law<const N: usize, const NE: usize>(
         forces,
         frames: &input.contact_frames,
         mu_pyramid: s.mu / std::f64::consts::SQRT_2,
-        min_normal_force: s.min_normal_force,
+        normal_force_range: normal_force_range(context, N > beta),
         limits,
         torques,
         torque_limits: &s.torque_limits,

@@ -7,7 +7,9 @@
 //! friction rows (5 per foot: ±t1, ±t2 against `μ_n f_n`, and `f_n ≥ f_min`;
 //! a swing foot's off),
 //! 28 position-limit rows ([`crate::limits`]: 4 knees, then 12 joints' upper
-//! and 12 lower range bounds), 24 torque rows (`τ ≤ τ_max`, then `τ ≥ τ_min`).
+//! and 12 lower range bounds), 24 torque rows (`τ ≤ τ_max`, then `τ ≥ τ_min`),
+//! 4 normal-force rows (`f_n ≤ upper` per foot, leg order: the load moves
+//! gradually; off without a bound).
 //! A disabled row has the bound `−∞`.
 
 use super::limits::{LimitRowData, LIMIT_ROWS};
@@ -17,7 +19,7 @@ use pushrec_codegen::stance::MAX_BETA;
 use pushrec_qp::QpProblem;
 
 /// Rows of the QP.
-pub const ROWS: usize = 76;
+pub const ROWS: usize = NORMAL_UPPER + 4;
 /// First stability row.
 pub const STABILITY: usize = 0;
 /// First friction row.
@@ -26,11 +28,14 @@ pub const FRICTION: usize = 4;
 pub const LIMITS: usize = 24;
 /// First torque row.
 pub const TORQUE: usize = LIMITS + LIMIT_ROWS;
+/// First upper normal-force row (one per foot, leg order).
+pub const NORMAL_UPPER: usize = TORQUE + 24;
 /// Slack variables of the elastic QP, whose soft rows are the stability,
-/// friction and position-limit rows: one for each stability and friction
-/// row, and one shared by all position-limit rows.
+/// friction, position-limit and upper normal-force rows: one for each
+/// stability and friction row, one shared by all position-limit rows; a
+/// foot's upper normal-force row shares the slack of its `f_n ≥ f_min` row.
 pub const SLACKS: usize = LIMITS - STABILITY + 1;
-/// Rows of the elastic QP: the 76 rows, then `s ≥ 0` for each slack.
+/// Rows of the elastic QP: the [`ROWS`] rows, then `s ≥ 0` for each slack.
 pub const ELASTIC_ROWS: usize = ROWS + SLACKS;
 
 /// Elastic QP: cost per N·m of slack on a stability row (a linear, exact
@@ -93,8 +98,9 @@ pub struct RowData<'a, const N: usize> {
     pub frames: &'a [Matrix3<f64>; 4],
     /// Pyramid coefficient `μ_n = μ/√2`.
     pub mu_pyramid: f64,
-    /// `f_min`, N.
-    pub min_normal_force: f64,
+    /// Each foot's normal-force range `[lower, upper]`, N: `f_min` (or more)
+    /// and its upper bound (`+∞`: none). A swing foot's rows are off.
+    pub normal_force_range: [[f64; 2]; 4],
     /// Position-limit rows over `β̈`.
     pub limits: &'a LimitRowData,
     /// Torques as a map of x.
@@ -137,21 +143,23 @@ pub fn add_tracking<const N: usize>(p: &mut QpProblem<N, ROWS>, gain: &[f64], ta
     }
 }
 
-/// Writes all 76 rows.
+/// Writes all [`ROWS`] rows.
 pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, groups: RowGroups) {
     p.n_eq = 0;
     write_stability(p, d, groups.stability);
     write_friction(p, d, groups.friction);
     write_limits(p, d.limits, d.beta);
     write_torque(p, d, groups.torque);
+    write_normal_upper(p, d);
 }
 
 /// Writes the elastic form of `plain` into `elastic` (`NE = N + 25`): the same
 /// cost and rows over `x`, plus one slack `s ≥ 0` (variable `N + k`) added to
 /// each stability row (N·m) and each friction row (N), and one shared by the
-/// 28 position-limit rows (rad/s²), penalised by the constants above. The
-/// torque rows stay hard. A disabled row stays disabled; with every
-/// position-limit row off, their slack costs nothing (`H` entry 1, no linear
+/// 28 position-limit rows (rad/s²), penalised by the constants above; a
+/// foot's normal-force upper bound takes its `f_min` row's slack. The torque
+/// rows stay hard. A disabled row stays disabled; with every position-limit
+/// row off, their slack costs nothing (`H` entry 1, no linear
 /// term), so it stays 0 and never enters the active set, and the elastic QP
 /// takes the steps it took before the limit rows existed.
 pub fn write_elastic<const N: usize, const NE: usize>(
@@ -171,7 +179,7 @@ pub fn write_elastic<const N: usize, const NE: usize>(
         elastic.rows[r][..N].copy_from_slice(&plain.rows[r]);
         elastic.bounds[r] = plain.bounds[r];
     }
-    for r in STABILITY..TORQUE {
+    for r in (STABILITY..TORQUE).chain(NORMAL_UPPER..ROWS) {
         elastic.rows[r][N + slack_of(r)] = 1.0;
     }
     let limits_on = (LIMITS..TORQUE).any(|r| plain.is_row_enabled(r));
@@ -184,9 +192,13 @@ pub fn write_elastic<const N: usize, const NE: usize>(
     }
 }
 
-/// The slack (`0..SLACKS`) of soft row `r`: its own, or the position-limit rows' shared one.
+/// The slack (`0..SLACKS`) of soft row `r`: its own, the position-limit
+/// rows' shared one, or for an upper normal-force row its foot's `f_n ≥ f_min` row's.
 pub fn slack_of(r: usize) -> usize {
-    r.min(LIMITS) - STABILITY
+    match r >= NORMAL_UPPER {
+        true => FRICTION + 5 * (r - NORMAL_UPPER) + 4 - STABILITY,
+        false => r.min(LIMITS) - STABILITY,
+    }
 }
 
 /// The `H` entry and the linear cost of soft row `r`'s slack (`limits_on`:
@@ -227,28 +239,42 @@ fn write_stability<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, e
 
 fn write_friction<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, enabled: bool) {
     let mu = d.mu_pyramid;
-    // Each row c gives c·f_local ≥ bound_extra, f_local = Rᵀ F.
-    let pyramid: [([f64; 3], f64); 5] = [
-        ([-1.0, 0.0, mu], 0.0),
-        ([1.0, 0.0, mu], 0.0),
-        ([0.0, -1.0, mu], 0.0),
-        ([0.0, 1.0, mu], 0.0),
-        ([0.0, 0.0, 1.0], d.min_normal_force),
-    ];
+    // Each row c gives c·f_local ≥ its bound, f_local = Rᵀ F: the four pyramid
+    // faces (bound 0), then the normal force's lower bound.
+    let pyramid: [[f64; 3]; 5] =
+        [[-1.0, 0.0, mu], [1.0, 0.0, mu], [0.0, -1.0, mu], [0.0, 1.0, mu], [0.0, 0.0, 1.0]];
     for foot in 0..4 {
         let frame = &d.frames[foot];
         let gain = d.forces.gain.fixed_rows::<3>(3 * foot);
         let offset = d.forces.offset.fixed_rows::<3>(3 * foot);
-        for (k, (c_local, least)) in pyramid.iter().enumerate() {
+        for (k, c_local) in pyramid.iter().enumerate() {
             let r = FRICTION + 5 * foot + k;
             let c_world = frame * nalgebra::Vector3::from(*c_local);
             let row = c_world.transpose() * gain;
             for (j, value) in p.rows[r].iter_mut().enumerate() {
                 *value = row[j];
             }
+            let least = if k == 4 { d.normal_force_range[foot][0] } else { 0.0 };
             let on = enabled && d.stance[foot];
             p.bounds[r] = if on { least - c_world.dot(&offset) } else { f64::NEG_INFINITY };
         }
+    }
+}
+
+/// `f_n ≤ upper` per foot in stance with a finite bound: `−n·(A x + b) ≥ −upper`.
+fn write_normal_upper<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>) {
+    for foot in 0..4 {
+        let normal = d.frames[foot].column(2);
+        let gain = d.forces.gain.fixed_rows::<3>(3 * foot);
+        let offset = d.forces.offset.fixed_rows::<3>(3 * foot);
+        let row = -(normal.transpose() * gain);
+        let r = NORMAL_UPPER + foot;
+        for (j, value) in p.rows[r].iter_mut().enumerate() {
+            *value = row[j];
+        }
+        let upper = d.normal_force_range[foot][1];
+        let on = d.stance[foot] && upper.is_finite();
+        p.bounds[r] = if on { normal.dot(&offset) - upper } else { f64::NEG_INFINITY };
     }
 }
 

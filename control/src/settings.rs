@@ -60,6 +60,18 @@ pub struct ControllerSettings {
     pub min_edge_moment: f64,
     /// `f_min`, N.
     pub min_normal_force: f64,
+    /// The largest change of a stance foot's normal force from one tick to
+    /// the next, N (`optimal` law; `∞`: no limit). A foot that has just
+    /// touched down starts from 0, so its load ramps in over
+    /// `share / max_normal_force_step` ticks, and the other feet's loads move
+    /// as gradually: on a compliant ground a load step makes its springs ring.
+    pub max_normal_force_step: f64,
+    /// Damping of the stance feet's motion, 1/s (0: none, the paper's held
+    /// feet): the stance map keeps each stance foot's acceleration at
+    /// `−foot_damping · v_foot` instead of 0. A held foot does not move, so
+    /// this changes nothing on rigid ground; on a compliant ground it damps
+    /// the foot against its spring.
+    pub foot_damping: f64,
     /// Regularisation of the internal forces (`optimal` law), per N².
     pub force_regularization: f64,
     /// Friction coefficient μ (the pyramid uses μ/√2).

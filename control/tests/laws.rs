@@ -31,6 +31,8 @@ fn settings(robot: &Robot, law: TorqueLaw) -> ControllerSettings {
         backend: Backend::Dense,
         min_edge_moment: 0.0,
         min_normal_force: 0.0,
+        max_normal_force_step: f64::INFINITY,
+        foot_damping: 0.0,
         force_regularization: 1e-4,
         mu: 0.25,
         torque_limits: robot.torque_limits.map(|l| l.unwrap_or(30.0)),

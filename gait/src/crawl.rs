@@ -64,6 +64,14 @@ pub struct WalkSettings {
     pub apex_height: f64,
     /// How far below its foothold a swing foot aims, so it meets the ground moving down, m.
     pub touch_down_depth: f64,
+    /// How high above its foothold (less `touch_down_depth`) the swing's
+    /// lowering ends, m; from there the foot goes on down at `approach_speed`
+    /// until it touches down, so it lands at about that speed. 0: no
+    /// approach, the lowering ends at the depth (fine on rigid ground, whose
+    /// impact is plastic; a compliant ground bounces a fast foot back).
+    pub approach_height: f64,
+    /// How fast the foot approaches the ground after the lowering, m/s.
+    pub approach_speed: f64,
     /// The share of the swing over which the foot travels across (0–1): it
     /// touches down about 0.84 of the way through (aiming `touch_down_depth`
     /// below its foothold), so with 1 it would still move across the ground.
@@ -91,6 +99,8 @@ impl Default for WalkSettings {
             swing_duration: 0.25,
             apex_height: 0.05,
             touch_down_depth: 0.01,
+            approach_height: 0.0,
+            approach_speed: 0.05,
             swing_travel: 0.75,
             stability_margin: 0.03,
             reach_margin: 0.03,
@@ -125,6 +135,8 @@ impl WalkSettings {
                 ("swing_duration", self.swing_duration, 0.1, 2.0),
                 ("apex_height", self.apex_height, 0.005, 0.3),
                 ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
+                ("approach_height", self.approach_height, 0.0, 0.1),
+                ("approach_speed", self.approach_speed, 0.001, 2.0),
                 ("swing_travel", self.swing_travel, 0.05, 1.0),
                 ("stability_margin", self.stability_margin, 0.0, 0.3),
                 ("reach_margin", self.reach_margin, 0.0, 0.5),
@@ -420,7 +432,8 @@ impl Crawler {
             s.apex_height,
             s.touch_down_depth,
             s.swing_travel,
-        );
+        )
+        .with_approach(s.approach_height, s.approach_speed);
         CrawlPhase::Swinging { leg, foothold, path, left_ground: false }
     }
 

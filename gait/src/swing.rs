@@ -45,6 +45,8 @@ pub struct SwingPath {
     xy: [Quintic; 2],
     rise: Quintic,
     lower: Quintic,
+    /// After the lowering, the target keeps going down at this speed, m/s.
+    approach_speed: f64,
 }
 
 impl SwingPath {
@@ -77,21 +79,61 @@ impl SwingPath {
         let half = 0.5 * duration;
         let rise = Quintic { start, duration: half, from: from[2], to: apex };
         let lower = Quintic { start: start + half, duration: half, from: apex, to: to[2] - depth };
-        SwingPath { xy: [quintic(0), quintic(1)], rise, lower }
+        SwingPath { xy: [quintic(0), quintic(1)], rise, lower, approach_speed: 0.0 }
+    }
+
+    /// This path with its lowering ending `height` (m) above the foothold
+    /// (less the depth) and the target then going on down at `speed` (m/s)
+    /// until the foot touches down: the foot meets the ground at about that
+    /// speed, however its tracking lags.
+    pub fn with_approach(mut self, height: f64, speed: f64) -> SwingPath {
+        if height > 0.0 && speed > 0.0 {
+            self.lower.to += height;
+            self.approach_speed = speed;
+        }
+        self
     }
 
     /// The foot's target at time `t` (s).
     pub fn target(&self, t: f64) -> SwingTarget {
         let [x, vx, ax] = self.xy[0].at(t);
         let [y, vy, ay] = self.xy[1].at(t);
-        let [z, vz, az] = if t < self.lower.start { self.rise.at(t) } else { self.lower.at(t) };
+        let end = self.lower.start + self.lower.duration;
+        let [z, vz, az] = match t {
+            _ if t < self.lower.start => self.rise.at(t),
+            _ if t > end && self.approach_speed > 0.0 => {
+                [self.lower.to - self.approach_speed * (t - end), -self.approach_speed, 0.0]
+            }
+            _ => self.lower.at(t),
+        };
         SwingTarget { position: [x, y, z], velocity: [vx, vy, vz], acceleration: [ax, ay, az] }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::Quintic;
+    use super::{Quintic, SwingPath};
+
+    #[test]
+    fn after_its_lowering_an_approaching_foot_goes_on_down_at_the_approach_speed() {
+        let (from, to) = ([0.0, 0.0, 0.0], [0.1, 0.0, 0.0]);
+        let plain = SwingPath::new(1.0, 0.2, (from, to), 0.05, 0.001);
+        let path = plain.with_approach(0.003, 0.05);
+        let end = 1.2;
+        for t in [1.0, 1.05, 1.099] {
+            assert_eq!(path.target(t), plain.target(t), "the rise is unchanged at {t}");
+        }
+        let at_end = path.target(end);
+        assert!((at_end.position[2] - 0.002).abs() < 1e-12, "ends 3 mm above the aim: {:?}", at_end.position);
+        for dt in [0.01, 0.04, 0.1] {
+            let z = path.target(end + dt);
+            assert!((z.position[2] - (0.002 - 0.05 * dt)).abs() < 1e-12, "{dt}: {:?}", z.position);
+            assert_eq!((z.velocity[2], z.acceleration[2]), (-0.05, 0.0));
+            assert_eq!(z.position[..2], to[..2]);
+        }
+        assert_eq!(plain.target(end + 0.05).position[2], -0.001, "without an approach the target holds");
+        assert_eq!(SwingPath::new(1.0, 0.2, (from, to), 0.05, 0.001).with_approach(0.0, 0.05), plain);
+    }
 
     #[test]
     fn rate_and_acceleration_are_the_derivatives() {

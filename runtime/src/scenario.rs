@@ -149,6 +149,15 @@ pub struct ControlSettings {
     /// Least normal force `f_min`, N (≥ 0).
     #[serde(default)]
     pub min_normal_force: f64,
+    /// The fastest a stance foot's normal force may change, N/s (`optimal`
+    /// law; default: no limit). The controller gets it per tick
+    /// (`rate / rate_hz`); see `ControllerSettings::max_normal_force_step`.
+    #[serde(default)]
+    pub max_normal_force_rate: Option<f64>,
+    /// Damping of the stance feet's motion, 1/s (default 0: the paper's held
+    /// feet); see `ControllerSettings::foot_damping`.
+    #[serde(default)]
+    pub foot_damping: f64,
     /// Weight of the force-change regularisation of the `optimal` law, 1/N² relative to W.
     #[serde(default = "default_regularization")]
     pub force_regularization: f64,
@@ -299,7 +308,9 @@ impl Scenario {
             backend: c.backend,
             min_edge_moment: c.min_edge_moment,
             min_normal_force: c.min_normal_force,
+            max_normal_force_step: c.max_normal_force_rate.map_or(f64::INFINITY, |rate| rate / c.rate_hz),
             force_regularization: c.force_regularization,
+            foot_damping: c.foot_damping,
             mu: self.controller_mu(),
             torque_limits: torque_limits(robot)?,
             total_mass: robot.model.total_mass(),
@@ -340,6 +351,10 @@ impl Scenario {
         check("control.min_edge_moment", c.min_edge_moment, 0.0, 1e4)?;
         check("control.min_normal_force", c.min_normal_force, 0.0, 1e4)?;
         check("control.force_regularization", c.force_regularization, 0.0, 1e3)?;
+        check("control.foot_damping", c.foot_damping, 0.0, 1e4)?;
+        if let Some(rate) = c.max_normal_force_rate {
+            check("control.max_normal_force_rate", rate, 1.0, 1e9)?;
+        }
         check("control.pyramid_rotation_deg", c.pyramid_rotation_deg, -90.0, 90.0)?;
         check("control.reach_margin", c.reach_margin, 0.0, 1.0)?;
         check("control.joint_limit_margin", c.joint_limit_margin, 0.0, 1.0)?;

@@ -267,3 +267,13 @@ fn walking_ticks_allocate_nothing() {
     assert!(swinging > 1000, "only {swinging} ticks with a foot in the air");
     assert_eq!(n, 0, "{n} allocations over {ticks} ticks, {swinging} swinging");
 }
+
+/// The crawl on soft ground (`scenarios/walk_soft.toml`, its first 3 s), whose
+/// controller bounds each foot's load rate and damps the stance feet, and
+/// whose swings end in a slow approach, allocates nothing either.
+#[test]
+fn soft_ground_walking_ticks_allocate_nothing() {
+    let (n, swinging, ticks) = footwork_allocations("scenarios/walk_soft.toml", 3.0);
+    assert!(swinging > 500, "only {swinging} ticks with a foot in the air");
+    assert_eq!(n, 0, "{n} allocations over {ticks} ticks, {swinging} swinging");
+}

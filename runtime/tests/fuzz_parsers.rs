@@ -330,6 +330,8 @@ fn every_scenario_range() -> Vec<(String, f64, f64)> {
         ("control.min_edge_moment", 0.0, 1e4),
         ("control.min_normal_force", 0.0, 1e4),
         ("control.force_regularization", 0.0, 1e3),
+        ("control.max_normal_force_rate", 1.0, 1e9),
+        ("control.foot_damping", 0.0, 1e4),
         ("control.pyramid_rotation_deg", -90.0, 90.0),
         ("control.mu", 0.0, 10.0),
         ("terrain.mu", 0.0, 10.0),

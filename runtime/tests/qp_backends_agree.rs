@@ -67,7 +67,7 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         forces: &forces,
         frames: &input.contact_frames,
         mu_pyramid: settings.mu / std::f64::consts::SQRT_2,
-        min_normal_force: settings.min_normal_force,
+        normal_force_range: [[settings.min_normal_force, f64::INFINITY]; 4],
         limits: &limit_rows,
         torques: &torques,
         torque_limits: &settings.torque_limits,

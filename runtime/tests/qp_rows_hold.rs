@@ -242,9 +242,10 @@ proptest! {
         angles in prop::array::uniform12(-1.0..1.0f64),
         (mu_n, f_min, m_min) in (0.05..1.0f64, 0.0..5.0f64, 0.0..5.0f64),
         limits in prop::array::uniform12(1.0..40.0f64),
+        headroom in prop::array::uniform4(0.0..200.0f64),
     ) {
         use pushrec_control::limits::{LimitRowData, LIMIT_ROWS};
-        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, LIMITS, ROWS, TORQUE};
+        use pushrec_control::qp_rows::{write_rows, RowData, RowGroups, FRICTION, LIMITS, NORMAL_UPPER, ROWS, TORQUE};
         use pushrec_control::reduced::Affine12;
         let mut it = v.iter().copied();
         let mut next = || it.next().expect("enough values");
@@ -268,7 +269,7 @@ proptest! {
             forces: &forces,
             frames: &frames,
             mu_pyramid: mu_n,
-            min_normal_force: f_min,
+            normal_force_range: headroom.map(|h| [f_min, f_min + h]),
             limits: &limit_rows,
             torques: &torques,
             torque_limits: &limits,
@@ -286,6 +287,7 @@ proptest! {
             let (t1, t2, n) = (local.x, local.y, local.z);
             let faces = [mu_n * n - t1, mu_n * n + t1, mu_n * n - t2, mu_n * n + t2, n - f_min];
             expected[FRICTION + 5 * foot..FRICTION + 5 * foot + 5].copy_from_slice(&faces);
+            expected[NORMAL_UPPER + foot] = f_min + headroom[foot] - n;
         }
         for j in 0..12 {
             (expected[TORQUE + j], expected[TORQUE + 12 + j]) = (limits[j] - tau[j], tau[j] + limits[j]);
@@ -300,6 +302,7 @@ proptest! {
         }
         let off = LimitRowData::off();
         data.limits = &off;
+        data.normal_force_range = [[f_min, f64::INFINITY]; 4];
         write_rows(&mut p, &data, RowGroups { stability: false, friction: false, torque: false });
         prop_assert!((0..ROWS).all(|r| !p.is_row_enabled(r)), "a group off disables its rows");
     }
@@ -330,10 +333,13 @@ proptest! {
 /// stability weights, every friction row (4–23) one with the friction weights,
 /// the position-limit rows (24–51) share one with the limit weights while any
 /// of them is enabled and a free one (`H` 1, no linear cost) while all are
-/// off, each slack is bounded below by 0, and the torque rows get none.
+/// off, each slack is bounded below by 0, the torque rows get none, and a
+/// foot's upper normal-force row (76–79) shares its `f_n ≥ f_min` row's slack.
 #[test]
 fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
-    use pushrec_control::qp_rows::{write_elastic, ELASTIC_ROWS, LIMITS, ROWS, SLACKS, TORQUE};
+    use pushrec_control::qp_rows::{
+        write_elastic, ELASTIC_ROWS, FRICTION, LIMITS, NORMAL_UPPER, ROWS, SLACKS, TORQUE,
+    };
     use pushrec_control::qp_rows::{FRICTION_SLACK_LINEAR, FRICTION_SLACK_QUADRATIC};
     use pushrec_control::qp_rows::{LIMIT_SLACK_LINEAR, LIMIT_SLACK_QUADRATIC};
     use pushrec_control::qp_rows::{STABILITY_SLACK_LINEAR, STABILITY_SLACK_QUADRATIC};
@@ -354,7 +360,12 @@ fn the_elastic_rows_give_each_soft_row_its_slack_and_weights() {
             match r {
                 0..LIMITS => assert_eq!(slacks, vec![6 + r], "row {r}"),
                 LIMITS..TORQUE => assert_eq!(slacks, vec![6 + LIMITS], "row {r}"),
-                _ => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+                TORQUE..NORMAL_UPPER => assert!(slacks.is_empty(), "torque row {r} got a slack"),
+                _ => assert_eq!(
+                    slacks,
+                    vec![6 + FRICTION + 5 * (r - NORMAL_UPPER) + 4],
+                    "upper normal-force row {r}"
+                ),
             }
         }
         for s in 0..SLACKS {

@@ -102,3 +102,39 @@ fn a_command_beyond_the_gait_is_refused_with_its_limit() {
     let run = simulate(&s, &robot, &mut |_| {}).expect("clipped command runs");
     assert!(run.ended_early.is_none());
 }
+
+/// On soft ground (`walk_soft`) the `optimal` law moves load gradually: in
+/// every tick it solved, each stance foot's predicted normal force is within
+/// `max_normal_force_rate / rate_hz` of the last tick's (a foot that has just
+/// touched down starting from 0), and never below `f_min`. The first 3 s:
+/// four shifts, three swings.
+#[test]
+fn on_soft_ground_the_load_moves_no_faster_than_the_rate_limit() {
+    let Some(robot) = paper_robot() else { return };
+    let mut s = scenario(include_str!("../../scenarios/walk_soft.toml"));
+    s.duration = 3.0;
+    let step = s.control.max_normal_force_rate.expect("walk_soft sets a rate") / s.control.rate_hz;
+    let f_min = s.control.min_normal_force;
+    let run = simulate(&s, &robot, &mut |_| {}).expect("run");
+    assert!(run.ended_early.is_none(), "{:?}", run.ended_early);
+    let normal = |x: &pushrec::record::Sample, f: usize| x.force_predicted[f][2];
+    let (mut landed, mut lifted) = (0, 0);
+    for pair in run.samples.windows(2) {
+        let (last, now) = (&pair[0], &pair[1]);
+        assert!(!now.fallback, "t {:.3}: a fallback", now.t);
+        for f in (0..4).filter(|&f| now.stance[f]) {
+            let before = if last.stance[f] { normal(last, f) } else { 0.0 };
+            let change = normal(now, f) - before;
+            let up = step.max(f_min - before);
+            assert!(
+                change <= up + 1e-6 && change >= -step - 1e-6 && normal(now, f) >= f_min - 1e-6,
+                "t {:.3}: foot {f}'s normal force moved by {change:.3} N to {:.3} (limit {step} N per tick)",
+                now.t,
+                normal(now, f)
+            );
+            landed += !last.stance[f] as usize;
+        }
+        lifted += (0..4).filter(|&f| last.stance[f] && !now.stance[f]).count();
+    }
+    assert!(landed >= 2 && lifted >= 3, "{landed} touch-downs, {lifted} lift-offs");
+}

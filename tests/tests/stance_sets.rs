@@ -154,6 +154,47 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// `damp_feet`: each stance foot's acceleration `J q̈ + J̇ q̇` with
+    /// `q̈ = S β̈ + c` is `−D · J q̇`, the swing joints still follow β, and
+    /// the edge rows still equal the moment sum of that q̈.
+    #[test]
+    fn damped_stance_feet_decelerate_at_the_damping_rate(
+        (q, qd) in state(),
+        acc in prop::array::uniform12(-5.0..5.0f64),
+        damping in 1.0..400.0f64,
+    ) {
+        let o = outputs(&q, &qd);
+        prop_assume!(well_conditioned(&o));
+        for set in sets() {
+            let mut rows = StanceRows::new(&o, set);
+            rows.damp_feet(&o, &qd, damping);
+            let qdd = qdd_of(&rows, &acc);
+            let scale = 1.0 + qdd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for leg in (0..4).filter(|&l| set.in_stance(l)) {
+                for r in 3 * leg..3 * leg + 3 {
+                    let foot_acc: f64 = (0..18).map(|c| o.foot_jacobian[r][c] * qdd[c]).sum::<f64>() + o.foot_bias[r];
+                    let velocity: f64 = (0..18).map(|c| o.foot_jacobian[r][c] * qd[c]).sum();
+                    prop_assert!((foot_acc + damping * velocity).abs() <= 1e-9 * scale * (1.0 + damping),
+                        "set {} foot {}: {} vs {}", set, leg + 1, foot_acc, -damping * velocity);
+                }
+            }
+            for leg in (0..4).filter(|&l| !set.in_stance(l)) {
+                let first = set.beta_column(leg).expect("a swing leg's β columns");
+                prop_assert_eq!(&qdd[6 + 3 * leg..9 + 3 * leg], &acc[first..first + 3]);
+            }
+            let direct = direct_edge_moments(&q, &qd, &qdd, &rows, &o.feet);
+            for (e, moment) in direct.iter().enumerate() {
+                let affine = rows.edge_moment(e, &acc);
+                prop_assert!((affine - moment).abs() <= 1e-5 * (1.0 + moment.abs()),
+                    "set {} edge {}: {} vs {}", set, e, affine, moment);
+            }
+        }
+    }
+}
+
 /// With all four feet down the rows are the four-foot kernel's, bit for bit,
 /// and the wrench-map route gives the same edge rows to rounding.
 #[test]
