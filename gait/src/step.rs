@@ -53,6 +53,18 @@ use pushrec_control::{StanceSet, SwingTarget};
 /// Gravity used for the capture point's `ω = √(g/h)`, m/s².
 pub const GRAVITY: f64 = 9.81;
 
+/// The linear inverted pendulum's rate `ω = √(g/h)` of a base `height` (m)
+/// above the ground, 1/s.
+pub fn pendulum_rate(height: f64) -> f64 {
+    (GRAVITY / height).sqrt()
+}
+
+/// The instantaneous capture point `ξ = x + ẋ/ω` of a base at `base` moving
+/// at `base_rate` (x–y of each, world, m and m/s), `omega` its [`pendulum_rate`].
+pub fn capture_point(base: &[f64; 6], base_rate: &[f64; 6], omega: f64) -> Point {
+    std::array::from_fn(|k| base[k] + base_rate[k] / omega)
+}
+
 /// `[stepping]`: how and when the supervisor steps. Lengths in m, times in s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
@@ -287,7 +299,7 @@ impl StepSupervisor {
                 reach_margin: settings.reach_margin,
                 keep_out: settings.keep_out,
             },
-            omega: (GRAVITY / geometry.base_height).sqrt(),
+            omega: pendulum_rate(geometry.base_height),
             target,
             base_xy: [hold(0), hold(1)],
             home: [target[0], target[1]],
@@ -355,7 +367,7 @@ impl StepSupervisor {
     }
 
     fn capture_point_of(&self, input: &StepInput) -> Point {
-        std::array::from_fn(|k| input.base[k] + input.base_rate[k] / self.omega)
+        capture_point(&input.base, &input.base_rate, self.omega)
     }
 
     fn standing(&mut self, input: &StepInput) -> StepMode {

@@ -55,7 +55,7 @@ impl Walker {
             probe.set_command(c.v).map_err(|e| RunError::Walk(format!("command[{i}] at {} s: {e}", c.t)))?;
         }
         crawler.set_command([0.0; 3]).map_err(|e| RunError::Walk(e.0))?;
-        let omega = (pushrec_gait::step::GRAVITY / geometry.base_height).sqrt();
+        let omega = pushrec_gait::step::pendulum_rate(geometry.base_height);
         Ok(Walker {
             crawler,
             commands: commands.to_vec(),
@@ -95,7 +95,7 @@ impl Walker {
             let _ = self.crawler.set_command(self.commands[self.given].v);
             self.given += 1;
         }
-        self.capture_point = std::array::from_fn(|k| base[k] + base_rate[k] / self.omega);
+        self.capture_point = pushrec_gait::step::capture_point(base, base_rate, self.omega);
         let input =
             WalkInput { t, base: *base, feet: *feet, in_contact: *in_contact, normal_forces: *normal_forces };
         self.crawler.tick(&input)
