@@ -1,13 +1,17 @@
 //! The simulator's per-substep cost: one evaluation of the constrained
 //! dynamics (`Simulator::evaluate`, one RK4 stage) and one control period of
 //! one RK4 step (`Simulator::step`, four evaluations), for the paper robot
-//! standing on held ground (4 and 3 feet down) and on soft ground.
+//! standing on held ground (4 and 3 feet down) and on soft ground, with `M⁻¹`
+//! applied by the generated `mass_matrix_inverse` kernel (the simulator's
+//! solve) and, beside it, by a dense Cholesky factor of `M` (the solve before).
 //!
 //! `cargo bench -p pushrec-sim --bench substep`
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
 use pushrec_generated::built_robot;
-use pushrec_sim::{holding_torques, standing_state, Ground, SimSettings, Simulator, Terrain, TerrainKind};
+use pushrec_sim::{
+    holding_torques, standing_state, Ground, MassMethod, SimSettings, Simulator, Terrain, TerrainKind,
+};
 
 /// Uniform in `[-1, 1)` from a 64-bit LCG (fixed seed: the same states every run).
 fn noise(seed: &mut u64) -> f64 {
@@ -44,27 +48,33 @@ fn substep(c: &mut Criterion) {
         ("held 3 feet", TerrainKind::Flat, true),
         ("soft 4 feet", TerrainKind::Soft, false),
     ];
+    let methods = [("M⁻¹ kernel", MassMethod::Inverse), ("Cholesky of M", MassMethod::Cholesky)];
     for (name, kind, lift) in cases {
-        let sims = simulators(kind, lift, 64);
-        let mut next = 0;
-        c.bench_function(&format!("evaluate/{name}"), |b| {
-            b.iter(|| {
-                let (sim, tau) = &sims[next % sims.len()];
-                next += 1;
-                black_box(sim.evaluate(black_box(tau)).expect("evaluate"))
-            })
-        });
-        // Each step from one of the same states (a copy made outside the timing).
-        c.bench_function(&format!("step (1 RK4 substep)/{name}"), |b| {
-            b.iter_batched_ref(
-                || {
+        for (method_name, method) in methods {
+            let mut sims = simulators(kind, lift, 64);
+            for (sim, _) in &mut sims {
+                sim.set_mass_method(method);
+            }
+            let mut next = 0;
+            c.bench_function(&format!("evaluate/{name}/{method_name}"), |b| {
+                b.iter(|| {
+                    let (sim, tau) = &sims[next % sims.len()];
                     next += 1;
-                    sims[next % sims.len()].clone()
-                },
-                |(sim, tau)| black_box(sim.step(black_box(tau), 1e-3).expect("step")),
-                BatchSize::SmallInput,
-            )
-        });
+                    black_box(sim.evaluate(black_box(tau)).expect("evaluate"))
+                })
+            });
+            // Each step from one of the same states (a copy made outside the timing).
+            c.bench_function(&format!("step (1 RK4 substep)/{name}/{method_name}"), |b| {
+                b.iter_batched_ref(
+                    || {
+                        next += 1;
+                        sims[next % sims.len()].clone()
+                    },
+                    |(sim, tau)| black_box(sim.step(black_box(tau), 1e-3).expect("step")),
+                    BatchSize::SmallInput,
+                )
+            });
+        }
     }
 }
 

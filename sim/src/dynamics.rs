@@ -4,8 +4,11 @@
 //! constraints on the foot acceleration with Baumgarte stabilisation,
 //! `d·(J q̈ + J̇q̇) = −2ω d·(J q̇) − ω² d·(p − p_anchor)` for each held direction
 //! `d`; the multipliers are the contact-force components along `d`. They are
-//! found from the Cholesky factor of `M` and the Schur complement
-//! `D M⁻¹ Dᵀ` (D: the held rows), then `q̈ = M⁻¹ (h + Dᵀ λ)`.
+//! found from `M⁻¹` (the generated `mass_matrix_inverse` kernel, from the
+//! sparse `LᵀDL` factor of `M`) and the Schur complement `D M⁻¹ Dᵀ` (D: the
+//! held rows), then `q̈ = M⁻¹ (h + Dᵀ λ)`. `Method::Cholesky`, a dense
+//! Cholesky factor of the `mass_matrix` kernel (the solve before), is kept as
+//! the reference the tests and the bench compare it with.
 
 use super::contact::{ContactModel, FootPhase};
 use super::linalg::{cholesky, dot, solve};
@@ -39,7 +42,64 @@ pub(crate) struct Contacts {
     pub phase: [FootPhase; 4],
 }
 
+/// How `M⁻¹` is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The generated `mass_matrix_inverse` kernel, one matrix-vector product per vector.
+    Inverse,
+    /// A dense Cholesky factor of the `mass_matrix` kernel, two triangular solves per vector.
+    Cholesky,
+}
+
+/// `M⁻¹` at one `q`, ready to apply.
+enum MassSolve {
+    /// `M⁻¹` (18×18, symmetric).
+    Inverse([[f64; 18]; 18]),
+    /// The lower Cholesky factor `L` of `M = L Lᵀ`.
+    Cholesky([[f64; 18]; 18]),
+}
+
+impl MassSolve {
+    /// None if `M` is not positive definite (noticed by the Cholesky factor only).
+    fn new(q: &[f64; 18], method: Method) -> Option<MassSolve> {
+        let mut m = [[0.0; 18]; 18];
+        match method {
+            Method::Inverse => {
+                Generated.mass_matrix_inverse(q, &mut m);
+                Some(MassSolve::Inverse(m))
+            }
+            Method::Cholesky => {
+                Generated.mass_matrix(q, &mut m);
+                cholesky(&mut m, 18).then_some(MassSolve::Cholesky(m))
+            }
+        }
+    }
+
+    /// `M⁻¹ b`.
+    #[inline]
+    fn apply(&self, b: &[f64; 18]) -> [f64; 18] {
+        match self {
+            // Row j of the symmetric M⁻¹ is its column j: a sum of rows, which vectorises.
+            MassSolve::Inverse(inv) => {
+                let mut x = [0.0; 18];
+                for (row, b_j) in inv.iter().zip(b) {
+                    for (x_i, m_ij) in x.iter_mut().zip(row) {
+                        *x_i += m_ij * b_j;
+                    }
+                }
+                x
+            }
+            MassSolve::Cholesky(l) => {
+                let mut x = *b;
+                solve(l, 18, &mut x);
+                x
+            }
+        }
+    }
+}
+
 /// One held direction: a foot and a unit world vector.
+#[derive(Clone, Copy)]
 struct Held {
     foot: usize,
     dir: Vector3<f64>,
@@ -47,7 +107,6 @@ struct Held {
 
 /// The kernel values the evaluation needs.
 struct Terms {
-    mass: [[f64; 18]; 18],
     /// `[0₆; τ] − V − G + Q`, then plus the spring forces.
     rhs: [f64; 18],
     jac: [[f64; 18]; 12],
@@ -64,14 +123,7 @@ fn terms(
 ) -> Terms {
     let k = Generated;
     let (mut v, mut g) = ([0.0; 18], [0.0; 18]);
-    let mut t = Terms {
-        mass: [[0.0; 18]; 18],
-        rhs: [0.0; 18],
-        jac: [[0.0; 18]; 12],
-        bias: [0.0; 12],
-        feet: [[0.0; 3]; 4],
-    };
-    k.mass_matrix(q, &mut t.mass);
+    let mut t = Terms { rhs: [0.0; 18], jac: [[0.0; 18]; 12], bias: [0.0; 12], feet: [[0.0; 3]; 4] };
     k.coriolis(q, qd, &mut v);
     k.gravity(q, &mut g);
     t.rhs = std::array::from_fn(|i| q_push[i] - v[i] - g[i] + if i >= 6 { tau[i - 6] } else { 0.0 });
@@ -90,19 +142,38 @@ fn row(t: &Terms, h: &Held) -> [f64; 18] {
     std::array::from_fn(|i| h.dir[0] * j[0][i] + h.dir[1] * j[1][i] + h.dir[2] * j[2][i])
 }
 
-/// The held directions of a contact model.
-fn held_directions(c: &Contacts) -> Vec<Held> {
-    let dirs: Vec<Vector3<f64>> = match c.model {
-        ContactModel::Free => Vec::new(),
-        ContactModel::Held => vec![Vector3::x(), Vector3::y(), Vector3::z()],
-        ContactModel::Soft => {
-            vec![c.ground.frame.column(0).into_owned(), c.ground.frame.column(1).into_owned()]
+/// At most three held directions for each of the four feet.
+const MAX_HELD: usize = 12;
+
+/// The held directions of a contact model, in foot order: the first `n` of the array.
+struct HeldSet {
+    held: [Held; MAX_HELD],
+    n: usize,
+}
+
+impl HeldSet {
+    fn new(c: &Contacts) -> HeldSet {
+        let frame = &c.ground.frame;
+        let (dirs, count): ([Vector3<f64>; 3], usize) = match c.model {
+            ContactModel::Free => ([Vector3::zeros(); 3], 0),
+            ContactModel::Held => ([Vector3::x(), Vector3::y(), Vector3::z()], 3),
+            ContactModel::Soft => {
+                ([frame.column(0).into_owned(), frame.column(1).into_owned(), Vector3::zeros()], 2)
+            }
+        };
+        let mut set = HeldSet { held: [Held { foot: 0, dir: Vector3::zeros() }; MAX_HELD], n: 0 };
+        for foot in (0..4).filter(|&foot| c.phase[foot] == FootPhase::Stance) {
+            for &dir in &dirs[..count] {
+                set.held[set.n] = Held { foot, dir };
+                set.n += 1;
+            }
         }
-    };
-    (0..4)
-        .filter(|&foot| c.phase[foot] == FootPhase::Stance)
-        .flat_map(|foot| dirs.iter().map(move |&dir| Held { foot, dir }))
-        .collect()
+        set
+    }
+
+    fn as_slice(&self) -> &[Held] {
+        &self.held[..self.n]
+    }
 }
 
 /// Adds the soft-ground spring-damper forces to `t.rhs`; returns them (world, N).
@@ -127,13 +198,14 @@ fn add_springs(c: &Contacts, t: &mut Terms, qd: &[f64; 18]) -> [[f64; 3]; 4] {
 }
 
 /// `q̈` and the true contact forces at `(q, q̇)` with torques `tau` (N·m) and the
-/// push's generalized force `q_push`; `time` (s) only labels errors.
+/// push's generalized force `q_push`, `M⁻¹` applied by `method`; `time` (s) only labels errors.
 pub(crate) fn evaluate(
     c: &Contacts,
     state: (&[f64; 18], &[f64; 18]),
     tau: &[f64; 12],
     q_push: &[f64; 18],
     time: f64,
+    method: Method,
 ) -> Result<([f64; 18], [[f64; 3]; 4]), SimError> {
     let (q, qd) = state;
     let ground = (c.model != ContactModel::Free).then_some(&c.ground);
@@ -142,19 +214,19 @@ pub(crate) fn evaluate(
         ContactModel::Soft => add_springs(c, &mut t, qd),
         _ => [[0.0; 3]; 4],
     };
-    let mut chol = t.mass;
-    if !cholesky(&mut chol, 18) {
-        return Err(SimError::Singular { what: "mass matrix", time });
-    }
-    let mut qdd = t.rhs;
-    solve(&chol, 18, &mut qdd);
-    let held = held_directions(c);
-    if held.is_empty() {
+    let mass = MassSolve::new(q, method).ok_or(SimError::Singular { what: "mass matrix", time })?;
+    let mut qdd = mass.apply(&t.rhs);
+    let held = HeldSet::new(c);
+    if held.n == 0 {
         return Ok((qdd, forces));
     }
-    let lambda = multipliers(c, &t, &held, (&chol, &mut qdd), qd)
+    let mut target = [0.0; MAX_HELD];
+    for (b, h) in target.iter_mut().zip(held.as_slice()) {
+        *b = baumgarte_rhs(c, &t, h, &row(&t, h), qd);
+    }
+    let lambda = constrain(&mass, &t, &held, &target, &mut qdd)
         .ok_or(SimError::Singular { what: "contact Schur complement", time })?;
-    for (h, l) in held.iter().zip(lambda) {
+    for (h, l) in held.as_slice().iter().zip(lambda) {
         for (f, d) in forces[h.foot].iter_mut().zip(h.dir.iter()) {
             *f += d * l;
         }
@@ -162,43 +234,43 @@ pub(crate) fn evaluate(
     Ok((qdd, forces))
 }
 
-/// Solves `(D M⁻¹ Dᵀ) λ = b − D M⁻¹ h` and turns `qdd` from `M⁻¹ h` into
-/// `M⁻¹ (h + Dᵀ λ)`; returns `λ` (N), or None if the complement is singular.
-fn multipliers(
-    c: &Contacts,
+/// Makes `v` (18) satisfy `D v = b` (`b`: the first `held.n` entries of
+/// `target`) by the inertia-weighted correction `v += M⁻¹ Dᵀ λ` with
+/// `(D M⁻¹ Dᵀ) λ = b − D v`; returns `λ` (its first `held.n` entries), or
+/// None if the complement is singular. With `v = M⁻¹ h` this is the
+/// constrained `q̈` and `λ` the force components (N); with `v = q̇⁻` and
+/// `b = 0`, the plastic impact and its impulses (N·s).
+fn constrain(
+    mass: &MassSolve,
     t: &Terms,
-    held: &[Held],
-    (chol, qdd): (&[[f64; 18]; 18], &mut [f64; 18]),
-    qd: &[f64; 18],
-) -> Option<Vec<f64>> {
-    let m = held.len();
-    let rows: Vec<[f64; 18]> = held.iter().map(|h| row(t, h)).collect();
-    let minv_dt: Vec<[f64; 18]> = rows
-        .iter()
-        .map(|r| {
-            let mut y = *r;
-            solve(chol, 18, &mut y);
-            y
-        })
-        .collect();
-    let mut schur = [[0.0; 12]; 12];
-    let mut lambda = [0.0; 12];
+    held: &HeldSet,
+    target: &[f64; MAX_HELD],
+    v: &mut [f64; 18],
+) -> Option<[f64; MAX_HELD]> {
+    let (m, mut rows, mut minv_dt) = (held.n, [[0.0; 18]; MAX_HELD], [[0.0; 18]; MAX_HELD]);
+    for ((r, y), h) in rows.iter_mut().zip(minv_dt.iter_mut()).zip(held.as_slice()) {
+        *r = row(t, h);
+        *y = mass.apply(r);
+    }
+    let mut schur = [[0.0; MAX_HELD]; MAX_HELD];
+    let mut lambda = [0.0; MAX_HELD];
     for k in 0..m {
-        for l in 0..m {
+        // The lower triangle: all that `cholesky` reads of the symmetric complement.
+        for l in 0..=k {
             schur[k][l] = dot(&rows[k], &minv_dt[l]);
         }
-        lambda[k] = baumgarte_rhs(c, t, &held[k], &rows[k], qd) - dot(&rows[k], qdd);
+        lambda[k] = target[k] - dot(&rows[k], v);
     }
     if !cholesky(&mut schur, m) {
         return None;
     }
     solve(&schur, m, &mut lambda);
-    for (y, l) in minv_dt.iter().zip(&lambda) {
+    for (y, l) in minv_dt[..m].iter().zip(&lambda) {
         for i in 0..18 {
-            qdd[i] += y[i] * l;
+            v[i] += y[i] * l;
         }
     }
-    Some(lambda[..m].to_vec())
+    Some(lambda)
 }
 
 /// `−d·J̇q̇ − 2ω d·(J q̇) − ω² d·e` for one held direction with row `dᵀJ`, with
@@ -222,49 +294,22 @@ fn baumgarte_rhs(c: &Contacts, t: &Terms, h: &Held, row: &[f64; 18], qd: &[f64; 
 
 /// The plastic impact of a touch-down: `q̇⁺ = q̇⁻ − M⁻¹Dᵀ(D M⁻¹ Dᵀ)⁻¹ D q̇⁻`,
 /// the inertia-weighted projection of `q̇⁻` onto the held directions `D` of
-/// `c` (every stance foot, the one touching down included). Returns `q̇⁺` and
-/// the impulse the ground gives each foot (world, N·s), or None if the
-/// complement is singular.
+/// `c` (every stance foot, the one touching down included), `M⁻¹` applied by
+/// `method`. Returns `q̇⁺` and the impulse the ground gives each foot (world,
+/// N·s), or None if `M` or the complement is singular.
 pub(crate) fn plastic_impact(
     c: &Contacts,
     q: &[f64; 18],
     qd: &[f64; 18],
+    method: Method,
 ) -> Option<([f64; 18], [[f64; 3]; 4])> {
-    let mut t = terms(q, qd, &[0.0; 12], &[0.0; 18], Some(&c.ground));
-    let mut chol = t.mass;
-    if !cholesky(&mut chol, 18) {
-        return None;
-    }
-    let held = held_directions(c);
-    t.rhs = [0.0; 18];
-    let rows: Vec<[f64; 18]> = held.iter().map(|h| row(&t, h)).collect();
-    let minv_dt: Vec<[f64; 18]> = rows
-        .iter()
-        .map(|r| {
-            let mut y = *r;
-            solve(&chol, 18, &mut y);
-            y
-        })
-        .collect();
-    let m = held.len();
-    let mut schur = [[0.0; 12]; 12];
-    let mut impulse = [0.0; 12];
-    for k in 0..m {
-        for l in 0..m {
-            schur[k][l] = dot(&rows[k], &minv_dt[l]);
-        }
-        impulse[k] = -dot(&rows[k], qd);
-    }
-    if !cholesky(&mut schur, m) {
-        return None;
-    }
-    solve(&schur, m, &mut impulse);
+    let t = terms(q, qd, &[0.0; 12], &[0.0; 18], Some(&c.ground));
+    let mass = MassSolve::new(q, method)?;
+    let held = HeldSet::new(c);
     let mut after = *qd;
+    let impulse = constrain(&mass, &t, &held, &[0.0; MAX_HELD], &mut after)?;
     let mut on_feet = [[0.0; 3]; 4];
-    for ((h, y), p) in held.iter().zip(&minv_dt).zip(&impulse) {
-        for i in 0..18 {
-            after[i] += y[i] * p;
-        }
+    for (h, p) in held.as_slice().iter().zip(&impulse) {
         for (f, d) in on_feet[h.foot].iter_mut().zip(h.dir.iter()) {
             *f += d * p;
         }

@@ -20,7 +20,7 @@
 //!   soft ground puts a unilateral spring-damper
 //!   `f_n = max(0, K·depth − C·v_n)` along the normal under each foot and holds
 //!   the two tangential directions. Forces are solved exactly from the KKT
-//!   system via the Cholesky factor of `M` and the Schur complement.
+//!   system via the generated `M⁻¹` kernel and the Schur complement.
 //! - **Judging**: at the start of every integration step (the RK4 stage-1
 //!   evaluation) each foot's true force is expressed in its contact frame
 //!   (t1, t2, n) and judged: lift-off if `f_n ≤ 0`, slip if `|f_t| > μ f_n`.
@@ -45,6 +45,8 @@ pub use contact::{
     CONE_SLACK,
 };
 pub use dynamics::Evaluation;
+#[doc(hidden)]
+pub use dynamics::Method as MassMethod;
 pub use energy::mechanical_energy;
 pub use error::SimError;
 pub use ground::Ground;
@@ -89,6 +91,8 @@ pub struct Simulator {
     impacts: Vec<Impact>,
     /// Per foot: whether it has risen [`TOUCH_DOWN_CLEARANCE`] above the ground since it lifted.
     cleared: [bool; 4],
+    /// How `M⁻¹` is applied ([`MassMethod::Inverse`] unless set for a comparison).
+    method: MassMethod,
 }
 
 /// How far a lifted foot must rise before reaching the ground again counts as
@@ -146,7 +150,16 @@ impl Simulator {
             stopped: None,
             impacts: Vec::new(),
             cleared: [false; 4],
+            method: MassMethod::Inverse,
         })
+    }
+
+    /// Applies `M⁻¹` by `method` from now on: [`MassMethod::Cholesky`] is the
+    /// solve before the generated `M⁻¹`, kept for the tests and the bench that
+    /// compare the two.
+    #[doc(hidden)]
+    pub fn set_mass_method(&mut self, method: MassMethod) {
+        self.method = method;
     }
 
     /// Simulated time, s.
@@ -207,7 +220,7 @@ impl Simulator {
         }
         let mut contacts = self.contacts.clone();
         (contacts.phase[foot], contacts.anchors[foot]) = (FootPhase::Stance, anchor);
-        dynamics::plastic_impact(&contacts, &self.q, &self.qd)
+        dynamics::plastic_impact(&contacts, &self.q, &self.qd, self.method)
             .ok_or(SimError::Singular { what: "touch-down impact", time: t })
     }
 
@@ -411,7 +424,7 @@ impl Simulator {
             Some(p) => point_force(state.0, &p.push.point, &Vector3::from(push)),
             None => [0.0; 18],
         };
-        let (qdd, forces) = dynamics::evaluate(&self.contacts, state, tau, &q_push, self.time)?;
+        let (qdd, forces) = dynamics::evaluate(&self.contacts, state, tau, &q_push, self.time, self.method)?;
         Ok(Evaluation { qdd, forces, push })
     }
 

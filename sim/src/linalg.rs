@@ -1,7 +1,8 @@
 //! Small dense Cholesky on fixed arrays (fast without optimisation too).
 
 /// Factors the leading `n × n` block of the symmetric matrix `a` in place into
-/// its lower Cholesky factor `L` (`a = L Lᵀ`). False if not positive definite.
+/// its lower Cholesky factor `L` (`a = L Lᵀ`), reading only its lower triangle.
+/// False if not positive definite.
 pub(crate) fn cholesky<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> bool {
     for j in 0..n {
         let d = a[j][j] - dot(&a[j][..j], &a[j][..j]);

@@ -4,6 +4,7 @@
 mod energy;
 mod held;
 mod judge;
+mod mass_solve;
 mod push;
 mod soft;
 mod touch_down;
