@@ -4,7 +4,7 @@
 //! pitch, yaw, LF(3), LH(3), RH(3), RF(3)]`, `q̇ = dq/dt` (Euler rates), SI units,
 //! world frame z up.
 
-use crate::model::NV;
+use crate::model::{LEGS, NV};
 
 /// `a·b + c`: one fused operation (one rounding) when `F` (the kernels' AVX +
 /// FMA build), `a * b + c` otherwise. Used by the generated kernels.
@@ -348,7 +348,9 @@ pub trait Kernels {
     /// `RNEA(q, q̇, q̈) − Jᵀ F = [0; τ]`, `∂q̈/∂q = −M⁻¹ (∂τ/∂q − ∂(JᵀF)/∂q)`
     /// and `∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇` at that `q̈`, `∂q̈/∂τ = M⁻¹[:, 6..]`,
     /// `∂q̈/∂F = M⁻¹ Jᵀ`. The products are loops over fixed-size arrays on
-    /// the stack (no heap allocation).
+    /// the stack (no heap allocation) that skip the structural zeros: the base
+    /// position's columns of `∂τ/∂q` and `∂(JᵀF)/∂q`, and every leg's rows of
+    /// those, of `∂τ/∂q̇` and of `J` in the other legs' columns.
     fn forward_dynamics_derivatives(
         &self,
         q: &State,
@@ -367,52 +369,125 @@ pub trait Kernels {
         self.mass_matrix_inverse(q, &mut inverse);
         let mut jacobian = [[0.0; NV]; 12];
         self.foot_jacobian(q, normals, &mut jacobian);
-        for (t, c) in rnea.dtau_dq.iter_mut().flatten().zip(contact.iter().flatten()) {
-            *t -= c;
-        }
-        negated_products(&inverse, &rnea.dtau_dq, &rnea.dtau_dqd, &mut out.dqdd_dq, &mut out.dqdd_dqd);
-        for (i, row) in inverse.iter().enumerate() {
-            out.dqdd_dtau[i].copy_from_slice(&row[6..]);
-            for (r, jac_row) in jacobian.iter().enumerate() {
-                out.dqdd_dforces[i][r] = row.iter().zip(jac_row).map(|(m, j)| m * j).sum();
-            }
-        }
+        compose(&inverse, &mut rnea, &contact, &jacobian, out);
     }
 }
 
 type Matrix = [[f64; NV]; NV];
 
-/// `−m a` and `−m b` (18×18 each), row by row: each output row is a sum of
-/// `a`'s and `b`'s rows, which vectorises. Runs an AVX + FMA build when the
-/// CPU has both, like the generated kernels.
-fn negated_products(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
+/// The derivatives of [`Kernels::forward_dynamics_derivatives`] from the
+/// kernels' outputs (`rnea.dtau_dq` is overwritten). Runs an AVX + FMA build
+/// when the CPU has both, like the generated kernels.
+fn compose(
+    inverse: &Matrix,
+    rnea: &mut RneaDerivativeOutputs,
+    contact: &Matrix,
+    jacobian: &[[f64; NV]; 12],
+    out: &mut FdDerivativeOutputs,
+) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports AVX and FMA, checked just above.
-        return unsafe { negated_products_avx_fma(m, a, b, ma, mb) };
+        return unsafe { compose_avx_fma(inverse, rnea, contact, jacobian, out) };
     }
-    negated_products_body(m, a, b, ma, mb)
+    compose_body(inverse, rnea, contact, jacobian, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
-unsafe fn negated_products_avx_fma(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
-    negated_products_body(m, a, b, ma, mb)
+unsafe fn compose_avx_fma(
+    inverse: &Matrix,
+    rnea: &mut RneaDerivativeOutputs,
+    contact: &Matrix,
+    jacobian: &[[f64; NV]; 12],
+    out: &mut FdDerivativeOutputs,
+) {
+    compose_body(inverse, rnea, contact, jacobian, out)
 }
 
 #[inline(always)]
-fn negated_products_body(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
+fn compose_body(
+    inverse: &Matrix,
+    rnea: &mut RneaDerivativeOutputs,
+    contact: &Matrix,
+    jacobian: &[[f64; NV]; 12],
+    out: &mut FdDerivativeOutputs,
+) {
+    for (t_row, c_row) in rnea.dtau_dq.iter_mut().zip(contact) {
+        for (t, c) in t_row.iter_mut().zip(c_row) {
+            *t -= c;
+        }
+    }
+    negated_products(inverse, &rnea.dtau_dq, &rnea.dtau_dqd, &mut out.dqdd_dq, &mut out.dqdd_dqd);
+    // `M⁻¹ Jᵀ` row by row, as a sum of `Jᵀ`'s rows: a leg's coordinate moves only its own foot.
+    let mut transposed = [[0.0; 12]; NV];
+    for (r, row) in jacobian.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            transposed[c][r] = *x;
+        }
+    }
+    for (i, row) in inverse.iter().enumerate() {
+        out.dqdd_dtau[i].copy_from_slice(&row[6..]);
+        let mut f = [0.0; 12];
+        for c in 0..6 {
+            add_scaled::<12, 12>(&mut f, row[c], &transposed[c], 0);
+        }
+        for leg in 0..LEGS {
+            for c in leg_columns(leg) {
+                add_scaled::<12, 3>(&mut f, row[c], &transposed[c], 3 * leg);
+            }
+        }
+        out.dqdd_dforces[i] = f;
+    }
+}
+
+/// Leg `leg`'s coordinates (0-based, leg order): three joints after the base's six.
+fn leg_columns(leg: usize) -> std::ops::Range<usize> {
+    6 + 3 * leg..9 + 3 * leg
+}
+
+/// `−m a` and `−m b` (18×18 each), row by row: each output row is a sum of
+/// `a`'s and `b`'s rows, which vectorises.
+///
+/// `a = ∂τ/∂q − ∂(JᵀF)/∂q` and `b = ∂τ/∂q̇` have structural zeros, which the
+/// sums skip (adding them would add exact zeros, so the result is the dense
+/// product's): every leg is a chain of three joints from the base, and a leg
+/// joint's torque depends only on the motion of the bodies below it, so on the
+/// base's and its own leg's coordinates (a leg's rows are zero in the other
+/// legs' columns); nothing depends on where the base is (uniform gravity,
+/// forces fixed in the world), so `a`'s first three columns are zero.
+#[inline(always)]
+fn negated_products(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
     for i in 0..NV {
         let (mut ra, mut rb) = ([0.0; NV], [0.0; NV]);
-        for k in 0..NV {
-            let w = m[i][k];
-            for j in 0..NV {
-                ra[j] -= w * a[k][j];
-                rb[j] -= w * b[k][j];
+        for k in 0..6 {
+            // `x − w y` is `x + (−w) y`, bit for bit.
+            let w = -m[i][k];
+            add_scaled::<NV, 15>(&mut ra, w, &a[k], 3);
+            add_scaled::<NV, NV>(&mut rb, w, &b[k], 0);
+        }
+        for leg in 0..LEGS {
+            let own = 6 + 3 * leg;
+            for k in leg_columns(leg) {
+                let w = -m[i][k];
+                add_scaled::<NV, 3>(&mut ra, w, &a[k], 3);
+                add_scaled::<NV, 3>(&mut ra, w, &a[k], own);
+                add_scaled::<NV, 6>(&mut rb, w, &b[k], 0);
+                add_scaled::<NV, 3>(&mut rb, w, &b[k], own);
             }
         }
         ma[i] = ra;
         mb[i] = rb;
+    }
+}
+
+/// `r[from..from + W] += w · row[from..from + W]`, over fixed-size arrays (unrolled).
+#[inline(always)]
+fn add_scaled<const N: usize, const W: usize>(r: &mut [f64; N], w: f64, row: &[f64; N], from: usize) {
+    let r: &mut [f64; W] = (&mut r[from..from + W]).try_into().expect("W entries from `from`");
+    let row: &[f64; W] = (&row[from..from + W]).try_into().expect("W entries from `from`");
+    for (x, y) in r.iter_mut().zip(row) {
+        *x += w * y;
     }
 }
 

@@ -152,6 +152,37 @@ proptest! {
         }
     }
 
+    /// The zeros the forward-dynamics derivatives' products skip are zero, in
+    /// the generic reference and the kernels: `∂τ/∂q` and `∂(JᵀF)/∂q` in the
+    /// base position's columns, and `∂τ/∂q`, `∂τ/∂q̇`, `∂(JᵀF)/∂q` and `J`
+    /// in a leg's rows (a foot's for `J`) and another leg's columns: exactly
+    /// in the kernels, to 1e-13 of the largest entry in the reference.
+    #[test]
+    fn the_skipped_entries_are_zero((q, qd, qdd, _tau, f) in state()) {
+        let g = generic();
+        let other_leg = |row_leg: usize, col: usize| col >= 6 && (col - 6) / 3 != row_leg;
+        for (k, tolerance) in [(g as &dyn Kernels, 1e-13), (&Generated, 0.0)] {
+            let r = rnea(k, &q, &qd, &qdd);
+            let (mut contact, mut jac) = ([[0.0; 18]; 18], [[0.0; 18]; 12]);
+            k.contact_force_derivatives(&q, &f, &FLAT_GROUND, &mut contact);
+            k.foot_jacobian(&q, &FLAT_GROUND, &mut jac);
+            for (name, m) in [("dtau_dq", &r.dtau_dq), ("dtau_dqd", &r.dtau_dqd), ("contact", &contact)] {
+                let scale = tolerance * max_abs(m.iter().flatten());
+                for (i, row) in m.iter().enumerate() {
+                    for (j, x) in row.iter().enumerate() {
+                        let skipped = (i >= 6 && other_leg((i - 6) / 3, j)) || (j < 3 && name != "dtau_dqd");
+                        prop_assert!(!skipped || x.abs() <= scale, "{name}[{i}][{j}] = {x}");
+                    }
+                }
+            }
+            for (r, row) in jac.iter().enumerate() {
+                for (j, x) in row.iter().enumerate() {
+                    prop_assert!(!other_leg(r / 3, j) || x.abs() <= tolerance * max_abs(jac.iter().flatten()), "J[{r}][{j}] = {x}");
+                }
+            }
+        }
+    }
+
     /// `M · M⁻¹ = I` with the `mass_matrix` kernel's M.
     #[test]
     fn inverse_times_mass_matrix_is_identity((q, ..) in state()) {
