@@ -29,7 +29,7 @@
 //!   `keep_out` from the other feet.
 //! - **Swing.** A quintic in x–y from lift-off to the foothold over
 //!   `swing_duration`; in z up to `apex_height` above the higher end in the
-//!   first half and down to [`crate::lift::PRESS_DEPTH`] below the foothold in the second,
+//!   first half and down to `touch_down_depth` (default [`crate::lift::PRESS_DEPTH`]) below the foothold in the second,
 //!   so the foot meets the ground moving down. Touch-down is the contact
 //!   sensor's, early or late.
 //! - **Base target.** When a step starts the base target moves (a quintic
@@ -77,6 +77,11 @@ pub struct StepSettings {
     pub swing_duration: f64,
     /// How high a swing foot rises above the higher of its lift-off and touch-down points, m.
     pub apex_height: f64,
+    /// How far below its foothold a swing foot aims, so it meets the ground moving down, m.
+    pub touch_down_depth: f64,
+    /// The share of the swing over which the foot travels across (0–1; see
+    /// `WalkSettings::swing_travel`): 1 moves it across until the swing's end.
+    pub swing_travel: f64,
     /// A stance foot whose predicted normal force falls below this fraction of
     /// its static share `m g / 4` starts a step.
     pub unload_fraction: f64,
@@ -113,6 +118,8 @@ impl Default for StepSettings {
         StepSettings {
             swing_duration: 0.25,
             apex_height: 0.06,
+            touch_down_depth: PRESS_DEPTH,
+            swing_travel: 1.0,
             unload_fraction: 0.05,
             unload_lookahead: 0.003,
             others_fraction: 0.2,
@@ -151,6 +158,8 @@ impl StepSettings {
             &[
                 ("swing_duration", self.swing_duration, 0.1, 1.0),
                 ("apex_height", self.apex_height, 0.005, 0.3),
+                ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
+                ("swing_travel", self.swing_travel, 0.05, 1.0),
                 ("unload_fraction", self.unload_fraction, 0.0, 1.0),
                 ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
                 ("others_fraction", self.others_fraction, 0.0, 1.0),
@@ -501,8 +510,14 @@ impl StepSupervisor {
         input: &StepInput,
     ) -> StepMode {
         let (t, duration) = (input.t, self.settings.swing_duration);
-        let path =
-            SwingPath::new(t, duration, (input.feet[leg], foothold), self.settings.apex_height, PRESS_DEPTH);
+        let path = SwingPath::with_travel(
+            t,
+            duration,
+            (input.feet[leg], foothold),
+            self.settings.apex_height,
+            self.settings.touch_down_depth,
+            self.settings.swing_travel,
+        );
         self.last_trigger = Some(trigger);
         if !matches!(trigger, Trigger::Restore(_)) {
             let mut feet = input.feet;
