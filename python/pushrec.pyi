@@ -118,6 +118,13 @@ def forward_dynamics_derivatives_batch(
     `forward_dynamics_batch`), each key with a leading axis N; all cores, GIL
     released."""
 
+def stance_map_derivatives_batch(
+    q: FloatArray, qd: FloatArray, betadd: FloatArray
+) -> Dict[str, FloatArray]:
+    """`stance_map_derivatives` at N states: q, qd (N, 18), betadd (N, 6), read
+    in place; each key with a leading axis N; level ground; all cores, GIL
+    released."""
+
 def simulate(
     scenario: ScenarioSource, law: Optional[str] = None, backend: Optional[str] = None
 ) -> Dict[str, Dict[str, Any]]:

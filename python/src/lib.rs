@@ -95,6 +95,7 @@ fn pushrec(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optimal::stance_map_derivatives, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics_batch, m)?)?;
     m.add_function(wrap_pyfunction!(optimal::forward_dynamics_derivatives_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(optimal::stance_map_derivatives_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(replay::write_replay, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_rust_ns_per_call, m)?)?;

@@ -286,3 +286,61 @@ pub fn forward_dynamics_derivatives_batch<'py>(
     }
     Ok(dict)
 }
+
+/// stance_map_derivatives_batch(q, qd, betadd) -> dict[str, numpy.ndarray]
+///
+/// :func:`stance_map_derivatives` at N states (``q``, ``qd``: (N, 18);
+/// ``betadd``: (N, 6)), each key with a leading axis N, on level ground, in
+/// parallel on all cores with the GIL released.
+#[pyfunction]
+pub fn stance_map_derivatives_batch<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    betadd: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let inputs =
+        [rows_in_place(q, "q", 18)?, rows_in_place(qd, "qd", 18)?, rows_in_place(betadd, "betadd", 6)?];
+    let n = inputs[0].as_array().shape()[0];
+    for (array, key) in inputs.iter().zip(["q", "qd", "betadd"]) {
+        let rows = array.as_array().shape()[0];
+        if rows != n {
+            return Err(PyValueError::new_err(format!("\"q\" has {n} rows but \"{key}\" has {rows}")));
+        }
+    }
+    let [q, qd, betadd] = [0, 1, 2].map(|k| inputs[k].as_slice());
+    let (q, qd, betadd) = (q?, qd?, betadd?);
+    const KEYS: [(&str, &[usize]); 3] = [("qdd", &[18]), ("dqdd_dq", &[18, 18]), ("dc_dqd", &[18, 18])];
+    let arrays: [Bound<'py, PyArrayDyn<f64>>; 3] = std::array::from_fn(|k| {
+        let mut shape = vec![n];
+        shape.extend_from_slice(KEYS[k].1);
+        unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape), false) }
+    });
+    let sizes: [usize; 3] = std::array::from_fn(|k| KEYS[k].1.iter().product());
+    let out: Outputs<3> = Outputs(std::array::from_fn(|k| arrays[k].data()));
+    py.detach(|| {
+        q.par_chunks_exact(18)
+            .zip(qd.par_chunks_exact(18))
+            .zip(betadd.par_chunks_exact(6))
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(i, ((q, qd), betadd))| {
+                let (q, qd, betadd) =
+                    (q.try_into().unwrap(), qd.try_into().unwrap(), betadd.try_into().unwrap());
+                let mut o = Box::<StanceMapDerivativeOutputs>::default();
+                Generated.stance_map_derivatives(q, qd, betadd, &FLAT_GROUND, &mut o);
+                let fields: [&[f64]; 3] = [&o.qdd, o.dqdd_dq.as_flattened(), o.dc_dqd.as_flattened()];
+                for (k, data) in fields.into_iter().enumerate() {
+                    // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k].
+                    unsafe {
+                        std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k])
+                    };
+                }
+            })
+    });
+    let dict = PyDict::new(py);
+    for ((key, _), array) in KEYS.iter().zip(arrays) {
+        dict.set_item(*key, array)?;
+    }
+    Ok(dict)
+}

@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 import pushrec
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -26,14 +28,16 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     q, qd, tau, f = inputs(args.n)
+    betadd = np.ascontiguousarray(tau[:, :6])
     forms = {
         "forward_dynamics_batch": lambda: pushrec.forward_dynamics_batch(q, qd, tau, f),
         "forward_dynamics loop": lambda: [pushrec.forward_dynamics(*x) for x in zip(q, qd, tau, f)],
         "forward_dynamics_derivatives_batch": lambda: pushrec.forward_dynamics_derivatives_batch(q, qd, tau, f),
         "forward_dynamics_derivatives loop":
             lambda: [pushrec.forward_dynamics_derivatives(*x) for x in zip(q, qd, tau, f)],
+        "stance_map_derivatives_batch": lambda: pushrec.stance_map_derivatives_batch(q, qd, betadd),
         "stance_map_derivatives loop":
-            lambda: [pushrec.stance_map_derivatives(a, b, c[:6]) for a, b, c in zip(q, qd, tau)],
+            lambda: [pushrec.stance_map_derivatives(a, b, c) for a, b, c in zip(q, qd, betadd)],
     }
     best = {k: float("inf") for k in forms}
     for _ in range(args.rounds):

@@ -1,5 +1,6 @@
 """The batched optimal-control forms release the GIL: while another thread
-runs a long `forward_dynamics_derivatives_batch` (or `forward_dynamics_batch`),
+runs a long `forward_dynamics_derivatives_batch` (or `forward_dynamics_batch`,
+or `stance_map_derivatives_batch`),
 the main Python thread keeps incrementing a counter.
 
 The counter's rate during the call is compared with its rate while the other
@@ -62,10 +63,12 @@ def counter_rate(target) -> tuple[float, float]:
 
 
 @pytest.mark.parametrize("name, n", [("forward_dynamics_derivatives_batch", 20_000),
-                                     ("forward_dynamics_batch", 400_000)])
+                                     ("forward_dynamics_batch", 400_000),
+                                     ("stance_map_derivatives_batch", 40_000)])
 def test_batch_releases_the_gil(name, n):
     call = getattr(pushrec, name)
-    args = inputs(n)
+    q, qd, tau, forces = inputs(n)
+    args = (q, qd, np.ascontiguousarray(tau[:, :6])) if name.startswith("stance") else (q, qd, tau, forces)
     call(*args)  # the first call's page faults out of the way
     old = sys.getswitchinterval()
     sys.setswitchinterval(0.001)

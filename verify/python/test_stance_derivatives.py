@@ -2,7 +2,8 @@
 differences of `pushrec.kernels`' own S and c (no Pinocchio): q̈ = S β̈ + c
 to 1e-12, ∂(S β̈ + c)/∂q and ∂c/∂q̇ to 1e-6 of the largest entry, on random
 states around the stance with random ground normals, every leg's contact
-Jacobian of condition number at most 100; and bad shapes raise."""
+Jacobian of condition number at most 100; the batched form equal to the
+single calls (level ground) bit for bit; and bad shapes raise."""
 
 from __future__ import annotations
 
@@ -70,3 +71,18 @@ def test_bad_input_raises():
         pushrec.stance_map_derivatives(q, v, np.zeros(5))
     with pytest.raises(TypeError):
         pushrec.stance_map_derivatives(q, v, np.zeros(6, dtype=np.float32))
+
+
+def test_batch_equals_single_calls_on_level_ground():
+    rows = states(24, seed=7)
+    q, qd, betadd = (np.ascontiguousarray([r[k] for r in rows]) for k in range(3))
+    d = pushrec.stance_map_derivatives_batch(q, qd, betadd)
+    assert {k: v.shape for k, v in d.items()} == {"qdd": (24, 18), "dqdd_dq": (24, 18, 18), "dc_dqd": (24, 18, 18)}
+    for i in range(len(q)):
+        single = pushrec.stance_map_derivatives(q[i], qd[i], betadd[i])
+        for key, value in single.items():
+            assert np.array_equal(d[key][i], value), key
+    with pytest.raises(ValueError, match="rows"):
+        pushrec.stance_map_derivatives_batch(q, qd[:3], betadd)
+    with pytest.raises(ValueError, match='"betadd"'):
+        pushrec.stance_map_derivatives_batch(q, qd, np.zeros((24, 5)))
