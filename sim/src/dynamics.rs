@@ -174,6 +174,24 @@ impl HeldSet {
     fn as_slice(&self) -> &[Held] {
         &self.held[..self.n]
     }
+
+    /// Each held direction's row `dᵀJ` of the foot Jacobian.
+    fn rows(&self, t: &Terms) -> [[f64; 18]; MAX_HELD] {
+        let mut rows = [[0.0; 18]; MAX_HELD];
+        for (r, h) in rows.iter_mut().zip(self.as_slice()) {
+            *r = row(t, h);
+        }
+        rows
+    }
+
+    /// Adds each direction's component `values[k]` (N or N·s) along it to its foot's vector in `feet` (world).
+    fn add_to_feet(&self, values: &[f64; MAX_HELD], feet: &mut [[f64; 3]; 4]) {
+        for (h, v) in self.as_slice().iter().zip(values) {
+            for (f, d) in feet[h.foot].iter_mut().zip(h.dir.iter()) {
+                *f += d * v;
+            }
+        }
+    }
 }
 
 /// Adds the soft-ground spring-damper forces to `t.rhs`; returns them (world, N).
@@ -220,36 +238,31 @@ pub(crate) fn evaluate(
     if held.n == 0 {
         return Ok((qdd, forces));
     }
+    let rows = held.rows(&t);
     let mut target = [0.0; MAX_HELD];
-    for (b, h) in target.iter_mut().zip(held.as_slice()) {
-        *b = baumgarte_rhs(c, &t, h, &row(&t, h), qd);
+    for ((b, h), r) in target.iter_mut().zip(held.as_slice()).zip(&rows) {
+        *b = baumgarte_rhs(c, &t, h, r, qd);
     }
-    let lambda = constrain(&mass, &t, &held, &target, &mut qdd)
+    let lambda = constrain(&mass, (&rows, held.n), &target, &mut qdd)
         .ok_or(SimError::Singular { what: "contact Schur complement", time })?;
-    for (h, l) in held.as_slice().iter().zip(lambda) {
-        for (f, d) in forces[h.foot].iter_mut().zip(h.dir.iter()) {
-            *f += d * l;
-        }
-    }
+    held.add_to_feet(&lambda, &mut forces);
     Ok((qdd, forces))
 }
 
-/// Makes `v` (18) satisfy `D v = b` (`b`: the first `held.n` entries of
-/// `target`) by the inertia-weighted correction `v += M⁻¹ Dᵀ λ` with
-/// `(D M⁻¹ Dᵀ) λ = b − D v`; returns `λ` (its first `held.n` entries), or
+/// Makes `v` (18) satisfy `D v = b` (`D`: the first `m` of `rows`, `b`: the
+/// first `m` entries of `target`) by the inertia-weighted correction
+/// `v += M⁻¹ Dᵀ λ` with `(D M⁻¹ Dᵀ) λ = b − D v`; returns `λ` (its first `m` entries), or
 /// None if the complement is singular. With `v = M⁻¹ h` this is the
 /// constrained `q̈` and `λ` the force components (N); with `v = q̇⁻` and
 /// `b = 0`, the plastic impact and its impulses (N·s).
 fn constrain(
     mass: &MassSolve,
-    t: &Terms,
-    held: &HeldSet,
+    (rows, m): (&[[f64; 18]; MAX_HELD], usize),
     target: &[f64; MAX_HELD],
     v: &mut [f64; 18],
 ) -> Option<[f64; MAX_HELD]> {
-    let (m, mut rows, mut minv_dt) = (held.n, [[0.0; 18]; MAX_HELD], [[0.0; 18]; MAX_HELD]);
-    for ((r, y), h) in rows.iter_mut().zip(minv_dt.iter_mut()).zip(held.as_slice()) {
-        *r = row(t, h);
+    let mut minv_dt = [[0.0; 18]; MAX_HELD];
+    for (y, r) in minv_dt.iter_mut().zip(&rows[..m]) {
         *y = mass.apply(r);
     }
     let mut schur = [[0.0; MAX_HELD]; MAX_HELD];
@@ -307,12 +320,8 @@ pub(crate) fn plastic_impact(
     let mass = MassSolve::new(q, method)?;
     let held = HeldSet::new(c);
     let mut after = *qd;
-    let impulse = constrain(&mass, &t, &held, &[0.0; MAX_HELD], &mut after)?;
+    let impulse = constrain(&mass, (&held.rows(&t), held.n), &[0.0; MAX_HELD], &mut after)?;
     let mut on_feet = [[0.0; 3]; 4];
-    for (h, p) in held.as_slice().iter().zip(&impulse) {
-        for (f, d) in on_feet[h.foot].iter_mut().zip(h.dir.iter()) {
-            *f += d * p;
-        }
-    }
+    held.add_to_feet(&impulse, &mut on_feet);
     Some((after, on_feet))
 }
