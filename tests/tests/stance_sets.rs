@@ -49,6 +49,11 @@ fn well_conditioned(o: &KernelOutputs) -> bool {
     })
 }
 
+/// Foot row `r`'s acceleration `J_r q̈ + J̇_r q̇` (world, m/s²) at `qdd`.
+fn foot_acceleration(o: &KernelOutputs, r: usize, qdd: &[f64; 18]) -> f64 {
+    (0..18).map(|c| o.foot_jacobian[r][c] * qdd[c]).sum::<f64>() + o.foot_bias[r]
+}
+
 fn qdd_of(rows: &StanceRows, acc: &[f64]) -> [f64; 18] {
     std::array::from_fn(|v| {
         (0..rows.dim).map(|b| rows.stance_map[v][b] * acc[b]).sum::<f64>() + rows.stance_offset[v]
@@ -126,7 +131,7 @@ proptest! {
                 match set.beta_column(leg) {
                     Some(first) => prop_assert_eq!(&qdd[6 + 3 * leg..9 + 3 * leg], &acc[first..first + 3]),
                     None => for r in 3 * leg..3 * leg + 3 {
-                        let foot_acc: f64 = (0..18).map(|c| o.foot_jacobian[r][c] * qdd[c]).sum::<f64>() + o.foot_bias[r];
+                        let foot_acc = foot_acceleration(&o, r, &qdd);
                         let scale = 1.0 + qdd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                         prop_assert!(foot_acc.abs() <= 1e-10 * scale, "set {} foot {}: {}", set, leg + 1, foot_acc);
                     },
@@ -175,7 +180,7 @@ proptest! {
             let scale = 1.0 + qdd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for leg in (0..4).filter(|&l| set.in_stance(l)) {
                 for r in 3 * leg..3 * leg + 3 {
-                    let foot_acc: f64 = (0..18).map(|c| o.foot_jacobian[r][c] * qdd[c]).sum::<f64>() + o.foot_bias[r];
+                    let foot_acc = foot_acceleration(&o, r, &qdd);
                     let velocity: f64 = (0..18).map(|c| o.foot_jacobian[r][c] * qd[c]).sum();
                     prop_assert!((foot_acc + damping * velocity).abs() <= 1e-9 * scale * (1.0 + damping),
                         "set {} foot {}: {} vs {}", set, leg + 1, foot_acc, -damping * velocity);
