@@ -1,7 +1,8 @@
 //! The kernels for optimal control on NumPy states: `mass_matrix_inverse`,
 //! `forward_dynamics`, `rnea_derivatives`, `forward_dynamics_derivatives`,
 //! `stance_map_derivatives`, and
-//! the batched forward dynamics and its derivatives (all cores, GIL released).
+//! the batched forward dynamics, its derivatives and the stance-map
+//! derivatives (all cores, GIL released).
 
 use crate::arrays::{new_array, rows_in_place, vector};
 use numpy::ndarray::IxDyn;
@@ -43,6 +44,13 @@ fn fd_fields(o: &FdDerivativeOutputs) -> [&[f64]; 5] {
         o.dqdd_dtau.as_flattened(),
         o.dqdd_dforces.as_flattened(),
     ]
+}
+
+/// The keys and per-state shapes of `stance_map_derivatives`' dict.
+const STANCE_KEYS: [(&str, &[usize]); 3] = [("qdd", &[18]), ("dqdd_dq", &[18, 18]), ("dc_dqd", &[18, 18])];
+
+fn stance_fields(o: &StanceMapDerivativeOutputs) -> [&[f64]; 3] {
+    [&o.qdd, o.dqdd_dq.as_flattened(), o.dc_dqd.as_flattened()]
 }
 
 /// mass_matrix_inverse(q) -> numpy.ndarray
@@ -150,23 +158,81 @@ pub fn stance_map_derivatives<'py>(
     let mut o = Box::<StanceMapDerivativeOutputs>::default();
     Generated.stance_map_derivatives(&q, &qd, &betadd, &normals, &mut o);
     let dict = PyDict::new(py);
-    dict.set_item("qdd", new_array(py, &[18], &o.qdd))?;
-    dict.set_item("dqdd_dq", new_array(py, &[18, 18], o.dqdd_dq.as_flattened()))?;
-    dict.set_item("dc_dqd", new_array(py, &[18, 18], o.dc_dqd.as_flattened()))?;
+    for ((key, shape), data) in STANCE_KEYS.iter().zip(stance_fields(&o)) {
+        dict.set_item(*key, new_array(py, shape, data))?;
+    }
     Ok(dict)
 }
 
-/// Raw output pointers handed to the worker threads (the arrays are new and
-/// referenced only by this call).
-struct Outputs<const K: usize>([*mut f64; K]);
+/// Each output array's data pointer and per-state size, handed to the worker
+/// threads (the arrays are new and referenced only by this call).
+struct Rows<const K: usize> {
+    ptrs: [*mut f64; K],
+    sizes: [usize; K],
+}
 // SAFETY: each state writes only its own rows; the arrays outlive the parallel loop.
-unsafe impl<const K: usize> Sync for Outputs<K> {}
+unsafe impl<const K: usize> Sync for Rows<K> {}
 
-impl<const K: usize> Outputs<K> {
-    /// Output `k`'s pointer (a method, so closures capture the whole `Sync` struct).
-    fn ptr(&self, k: usize) -> *mut f64 {
-        self.0[k]
+impl<const K: usize> Rows<K> {
+    /// Writes state `i`'s outputs, `fields[k]` into row `i` of output `k`.
+    fn write(&self, i: usize, fields: [&[f64]; K]) {
+        for (k, data) in fields.into_iter().enumerate() {
+            debug_assert_eq!(data.len(), self.sizes[k], "output {k} of a state");
+            // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k] of an (N, …) array.
+            unsafe {
+                std::ptr::copy_nonoverlapping(data.as_ptr(), self.ptrs[k].add(i * self.sizes[k]), data.len())
+            };
+        }
     }
+}
+
+/// The output arrays of a batched call whose single form returns a dict:
+/// one new (N, shape…) array per key.
+struct BatchOutputs<'py, const K: usize> {
+    keys: &'static [(&'static str, &'static [usize]); K],
+    arrays: [Bound<'py, PyArrayDyn<f64>>; K],
+}
+
+impl<'py, const K: usize> BatchOutputs<'py, K> {
+    fn new(py: Python<'py>, n: usize, keys: &'static [(&'static str, &'static [usize]); K]) -> Self {
+        let arrays = std::array::from_fn(|k| {
+            let mut shape = vec![n];
+            shape.extend_from_slice(keys[k].1);
+            unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape), false) }
+        });
+        BatchOutputs { keys, arrays }
+    }
+
+    /// Where the worker threads write.
+    fn rows(&self) -> Rows<K> {
+        Rows {
+            ptrs: std::array::from_fn(|k| self.arrays[k].data()),
+            sizes: std::array::from_fn(|k| self.keys[k].1.iter().product()),
+        }
+    }
+
+    fn into_dict(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for ((key, _), array) in self.keys.iter().zip(self.arrays) {
+            dict.set_item(*key, array)?;
+        }
+        Ok(dict)
+    }
+}
+
+/// The number of rows of `arrays`, which must all have as many as the first (named `keys`).
+fn same_rows(arrays: &[numpy::PyReadonlyArrayDyn<'_, f64>], keys: &[&str]) -> PyResult<usize> {
+    let n = arrays[0].as_array().shape()[0];
+    for (array, key) in arrays.iter().zip(keys) {
+        let rows = array.as_array().shape()[0];
+        if rows != n {
+            return Err(PyValueError::new_err(format!(
+                "\"{}\" has {n} rows but \"{key}\" has {rows}",
+                keys[0]
+            )));
+        }
+    }
+    Ok(n)
 }
 
 /// The four (N, cols) inputs of a batched call, checked and borrowed.
@@ -182,13 +248,7 @@ fn batch_inputs<'py>(
         rows_in_place(tau, "tau", 12)?,
         rows_in_place(forces, "forces", 12)?,
     ];
-    let n = arrays[0].as_array().shape()[0];
-    for (array, key) in arrays.iter().zip(["q", "qd", "tau", "forces"]) {
-        let rows = array.as_array().shape()[0];
-        if rows != n {
-            return Err(PyValueError::new_err(format!("\"q\" has {n} rows but \"{key}\" has {rows}")));
-        }
-    }
+    same_rows(&arrays, &["q", "qd", "tau", "forces"])?;
     Ok(arrays)
 }
 
@@ -232,13 +292,12 @@ pub fn forward_dynamics_batch<'py>(
     let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
     let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
     let array = unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&[n, 18]), false) };
-    let out = Outputs([array.data()]);
+    let out = Rows { ptrs: [array.data()], sizes: [18] };
     py.detach(|| {
         for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
             let mut qdd = [0.0; 18];
             Generated.forward_dynamics(q, qd, tau, forces, &FLAT_GROUND, &mut qdd);
-            // SAFETY: row i of the (n, 18) array.
-            unsafe { std::ptr::copy_nonoverlapping(qdd.as_ptr(), out.ptr(0).add(18 * i), 18) };
+            out.write(i, [&qdd]);
         })
     });
     Ok(array)
@@ -261,30 +320,16 @@ pub fn forward_dynamics_derivatives_batch<'py>(
     let n = inputs[0].as_array().shape()[0];
     let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
     let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
-    let arrays: [Bound<'py, PyArrayDyn<f64>>; 5] = std::array::from_fn(|k| {
-        let mut shape = vec![n];
-        shape.extend_from_slice(FD_KEYS[k].1);
-        unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape), false) }
-    });
-    let sizes: [usize; 5] = std::array::from_fn(|k| FD_KEYS[k].1.iter().product());
-    let out: Outputs<5> = Outputs(std::array::from_fn(|k| arrays[k].data()));
+    let outputs = BatchOutputs::new(py, n, &FD_KEYS);
+    let out = outputs.rows();
     py.detach(|| {
         for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
             let mut o = Box::<FdDerivativeOutputs>::default();
             Generated.forward_dynamics_derivatives(q, qd, tau, forces, &FLAT_GROUND, &mut o);
-            for (k, data) in fd_fields(&o).into_iter().enumerate() {
-                // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k].
-                unsafe {
-                    std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k])
-                };
-            }
+            out.write(i, fd_fields(&o));
         })
     });
-    let dict = PyDict::new(py);
-    for ((key, _), array) in FD_KEYS.iter().zip(arrays) {
-        dict.set_item(*key, array)?;
-    }
-    Ok(dict)
+    outputs.into_dict(py)
 }
 
 /// stance_map_derivatives_batch(q, qd, betadd) -> dict[str, numpy.ndarray]
@@ -301,23 +346,11 @@ pub fn stance_map_derivatives_batch<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let inputs =
         [rows_in_place(q, "q", 18)?, rows_in_place(qd, "qd", 18)?, rows_in_place(betadd, "betadd", 6)?];
-    let n = inputs[0].as_array().shape()[0];
-    for (array, key) in inputs.iter().zip(["q", "qd", "betadd"]) {
-        let rows = array.as_array().shape()[0];
-        if rows != n {
-            return Err(PyValueError::new_err(format!("\"q\" has {n} rows but \"{key}\" has {rows}")));
-        }
-    }
+    let n = same_rows(&inputs, &["q", "qd", "betadd"])?;
     let [q, qd, betadd] = [0, 1, 2].map(|k| inputs[k].as_slice());
     let (q, qd, betadd) = (q?, qd?, betadd?);
-    const KEYS: [(&str, &[usize]); 3] = [("qdd", &[18]), ("dqdd_dq", &[18, 18]), ("dc_dqd", &[18, 18])];
-    let arrays: [Bound<'py, PyArrayDyn<f64>>; 3] = std::array::from_fn(|k| {
-        let mut shape = vec![n];
-        shape.extend_from_slice(KEYS[k].1);
-        unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&shape), false) }
-    });
-    let sizes: [usize; 3] = std::array::from_fn(|k| KEYS[k].1.iter().product());
-    let out: Outputs<3> = Outputs(std::array::from_fn(|k| arrays[k].data()));
+    let outputs = BatchOutputs::new(py, n, &STANCE_KEYS);
+    let out = outputs.rows();
     py.detach(|| {
         q.par_chunks_exact(18)
             .zip(qd.par_chunks_exact(18))
@@ -329,18 +362,8 @@ pub fn stance_map_derivatives_batch<'py>(
                     (q.try_into().unwrap(), qd.try_into().unwrap(), betadd.try_into().unwrap());
                 let mut o = Box::<StanceMapDerivativeOutputs>::default();
                 Generated.stance_map_derivatives(q, qd, betadd, &FLAT_GROUND, &mut o);
-                let fields: [&[f64]; 3] = [&o.qdd, o.dqdd_dq.as_flattened(), o.dc_dqd.as_flattened()];
-                for (k, data) in fields.into_iter().enumerate() {
-                    // SAFETY: row i of output k, sizes[k] values at offset i·sizes[k].
-                    unsafe {
-                        std::ptr::copy_nonoverlapping(data.as_ptr(), out.ptr(k).add(i * sizes[k]), sizes[k])
-                    };
-                }
+                out.write(i, stance_fields(&o));
             })
     });
-    let dict = PyDict::new(py);
-    for ((key, _), array) in KEYS.iter().zip(arrays) {
-        dict.set_item(*key, array)?;
-    }
-    Ok(dict)
+    outputs.into_dict(py)
 }
