@@ -130,6 +130,15 @@ class StepRun:
                 f"{self.max_slide * 1e3:.2f} mm; {self.ticks} ticks, {self.wall:.1f} s wall")
 
 
+def ask_controller(scene, d, ctrl, t: float):
+    """One control tick's question: the measured state and feet contacts of
+    MuJoCo's data ``d`` sent to ``ctrl`` at time ``t``. Returns the answer
+    and what was measured: (answer, q, qd, contact, contact forces)."""
+    q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
+    contact, forces = feet_in_contact(scene, d)
+    return ctrl.ask(t, q, qd, contact), q, qd, contact, forces
+
+
 def run_push(scenario: dict, controller: str = "package", record: bool = False,
              stop_on_failure: bool = True) -> StepRun:
     """One push in MuJoCo, judged by the survival rules of the module docs."""
@@ -159,14 +168,10 @@ def run_push(scenario: dict, controller: str = "package", record: bool = False,
     t0 = time.time()
     k = 0
     try:
-        q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
-        contact, _ = feet_in_contact(scene, d)
-        ctrl.ask(0.0, q, qd, contact)            # priming tick, as run_case.py / run.rs
+        ask_controller(scene, d, ctrl, 0.0)      # priming tick, as run_case.py / run.rs
         for k in range(ticks):
             t = k * dt
-            q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
-            contact, forces = feet_in_contact(scene, d)
-            ans = ctrl.ask(t, q, qd, contact)
+            ans, q, qd, contact, forces = ask_controller(scene, d, ctrl, t)
             d.ctrl[:] = np.array(ans["tau"], float)
             stance = str(ans.get("stance", ""))
             if ans.get("base_desired") is not None:

@@ -92,13 +92,12 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import common  # noqa: E402
-from lift_leg import feet_in_contact  # noqa: E402
 from run_case import LEGS  # noqa: E402
 from scene import ROBOT_TOML, build_scene, initial_state, load_robot, terrain_of  # noqa: E402
 sys.path.insert(0, str(HERE.parent))
 from robot_toml import default_robot_tomls  # noqa: E402
 from state import foot_positions, to_q  # noqa: E402
-from stepping import BODY_CLEARANCE, FALL_HEIGHT, FALL_TILT, load_text, write_run  # noqa: E402
+from stepping import BODY_CLEARANCE, FALL_HEIGHT, FALL_TILT, ask_controller, load_text, write_run  # noqa: E402
 
 WALKS = ["walk_forward", "turn_in_place", "walk_incline_up", "walk_incline_down", "walk_incline_across"]
 WALK_DISTANCE = 2.0      # m, as runtime/src/reproduce_walking.rs
@@ -231,14 +230,10 @@ def walk(scenario: dict, duration: float | None = None, controller: str = "packa
     k = 0
     t = 0.0
     try:
-        q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
-        contact, _ = feet_in_contact(scene, d)
-        ctrl.ask(0.0, q, qd, contact)            # priming tick, as run_case.py / stepping.py
+        ask_controller(scene, d, ctrl, 0.0)      # priming tick, as run_case.py / stepping.py
         for k in range(ticks):
             t = k * dt
-            q, qd = to_q(d.qpos, d.qvel, scene.joint_qpos, scene.joint_dof)
-            contact, forces = feet_in_contact(scene, d)
-            ans = ctrl.ask(t, q, qd, contact)
+            ans, q, qd, contact, forces = ask_controller(scene, d, ctrl, t)
             d.ctrl[:] = np.array(ans["tau"], float)
             not_ok += not ans.get("ok", True)
             if ans.get("min_edge_moment") is not None:
