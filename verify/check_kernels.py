@@ -23,11 +23,14 @@ over the sample (tol = 1e-9).  Exit status 1 on any FAIL.
     .venv/bin/python verify/check_kernels.py [--quick] [--robots anymal_b solo12]
     .venv/bin/python verify/check_kernels.py --build-only   # the binaries only (scripts/test)
 
-A robot's target dir starts as a copy of the paper robot's (the same sources,
-profile and features, so the same artefacts): cargo then rebuilds only what the
-robot changes (``pushrec-generated``, ``pushrec-sim``, ``pushrec``), not every
-dependency, and the next run finds each robot's build current instead of
-rebuilding the robots in turn over one another.
+A robot's target dir starts as a copy of ``target/release``, the build of
+``cargo test --workspace --release`` (everything but its executables). The robot
+is built with the same package selection (``--workspace --bin pushrec``) and, by
+``workspace-hack/``, the same features, so cargo rebuilds only what the robot
+changes (``pushrec-generated``, ``pushrec-sim``, ``pushrec``), not every
+dependency; the paper robot (no ``PUSHREC_ROBOT``) only links its binary. The
+next run finds each robot's build current instead of rebuilding the robots in
+turn over one another. Without ``target/release`` a robot builds from scratch.
 """
 
 from __future__ import annotations
@@ -55,7 +58,11 @@ TOL = 1e-9
 MAX_LEG_COND = 1e4          # states with a near-singular leg Jacobian are redrawn
 BIN_DIR = REPO_DIR / "target" / "verify-bin"
 ROBOT_TARGETS = REPO_DIR / "target" / "verify-robots"   # one cargo target dir per robot
+SEED_TARGET = REPO_DIR / "target" / "release"            # what each robot's dir starts from
 PAPER_ROBOT = "starleth18"
+PAPER_TOML = REPO_DIR / "robots" / PAPER_ROBOT / "robot.toml"   # generated/build.rs's default
+# The package selection of the workspace's build (see the module's doc): its artefacts are reused.
+BUILD = ["cargo", "build", "--release", "--workspace", "--bin", "pushrec"]
 DEFAULT_SEED = 20240611
 BALL_RADIUS = 0.02          # m, the radius of the --foot-radius and ball-variant checks
 
@@ -137,9 +144,9 @@ def robot_target(robot: Robot) -> Path:
 
 
 def _seed_target(target: Path) -> None:
-    """Start a new robot target dir as a copy of the paper robot's (everything
-    but its executables); nothing to do if it exists or there is no seed yet."""
-    seed = ROBOT_TARGETS / PAPER_ROBOT / "release"
+    """Start a new robot target dir as a copy of the workspace's release build
+    (everything but its executables); nothing to do if it exists or there is no seed."""
+    seed = SEED_TARGET
     if target.exists() or not (seed / ".fingerprint").is_dir():
         return
     # scripts/test's --build-only may be seeding it while the tests start.
@@ -185,11 +192,19 @@ def _stable_toml(robot: Robot, target: Path) -> Path:
 def cargo_env(robot: Robot) -> tuple[dict[str, str], Path]:
     """The environment of a cargo command for robot (its target dir and robot.toml), and the dir."""
     target = robot_target(robot)
-    if robot.name != PAPER_ROBOT and not target.exists():
-        build_binary(select_robots([PAPER_ROBOT])[0])   # the seed, complete (or waited for)
     _seed_target(target)
-    toml = _stable_toml(robot, target)
-    return dict(os.environ, PUSHREC_ROBOT=str(toml), CARGO_TARGET_DIR=str(target)), target
+    env = dict(os.environ, CARGO_TARGET_DIR=str(target))
+    # The paper robot is the build script's default: unset, as in the seed, its kernels stay current.
+    env.pop("PUSHREC_ROBOT", None)
+    if robot.toml_path.resolve() != PAPER_TOML.resolve():
+        env["PUSHREC_ROBOT"] = str(_stable_toml(robot, target))
+    return env, target
+
+
+def _cargo_line(env: dict[str, str], cmd: list[str]) -> str:
+    """The command as a shell line with the variables that select the robot."""
+    robot = f"PUSHREC_ROBOT={env['PUSHREC_ROBOT']} " if "PUSHREC_ROBOT" in env else ""
+    return f"{robot}CARGO_TARGET_DIR={env['CARGO_TARGET_DIR']} {' '.join(cmd)}"
 
 
 def build_binary(robot: Robot) -> str:
@@ -198,11 +213,10 @@ def build_binary(robot: Robot) -> str:
         env, target = cargo_env(robot)
     except (OSError, subprocess.CalledProcessError) as exc:
         return f"cannot prepare {robot_target(robot)}: {exc}"
-    print(f"[build] PUSHREC_ROBOT={env['PUSHREC_ROBOT']} CARGO_TARGET_DIR={target} "
-          "cargo build --release -p pushrec", flush=True)
+    print(f"[build] {_cargo_line(env, BUILD)}", flush=True)
     t0 = time.monotonic()
     try:
-        proc = subprocess.run(["cargo", "build", "--release", "-p", "pushrec"], cwd=REPO_DIR,
+        proc = subprocess.run(BUILD, cwd=REPO_DIR,
                               env=env, capture_output=True, text=True, timeout=3600)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"cargo build failed: {exc}"
@@ -223,10 +237,8 @@ def build_binary(robot: Robot) -> str:
     return ""
 
 
-# `-p pushrec` too (it has no test of that name): its features, unified with the
-# simulator's, make the dependencies those of the robot's `cargo build -p pushrec`,
-# so the test reuses that build instead of compiling the kernels once more.
-ROLLING_TEST = ["cargo", "test", "--release", "-p", "pushrec-sim", "-p", "pushrec", "--test", "rolling"]
+# `--workspace` as in BUILD: the test then reuses that build instead of compiling the kernels once more.
+ROLLING_TEST = ["cargo", "test", "--release", "--workspace", "--test", "rolling"]
 
 
 def run_rolling_sim_test(robot: Robot) -> str:
@@ -236,8 +248,7 @@ def run_rolling_sim_test(robot: Robot) -> str:
     only the test (in the robot's target dir)."""
     env, target = cargo_env(robot)
     cmd = ROLLING_TEST + ["--", "--nocapture"]
-    print(f"[test] PUSHREC_ROBOT={env['PUSHREC_ROBOT']} CARGO_TARGET_DIR={target} {' '.join(cmd)}",
-          flush=True)
+    print(f"[test] {_cargo_line(env, cmd)}", flush=True)
     proc = subprocess.run(cmd, cwd=REPO_DIR, env=env, capture_output=True, text=True, timeout=3600)
     print("\n".join(l for l in proc.stdout.splitlines() if l.startswith(("rigid", "soft", "test "))),
           flush=True)
@@ -462,6 +473,8 @@ def build_all() -> int:
     import init_robots
     # In the order the tests need them: test_init_robots.py comes before test_kernels.py.
     paper, *others = sorted(select_robots(None), key=lambda r: r.name != PAPER_ROBOT)
+    for robot in [paper, *others]:   # copied now, before the workspace's next commands add to it
+        _seed_target(robot_target(robot))
     error = build_binary(paper)
     with tempfile.TemporaryDirectory() as tmp:
         for name in [] if error else init_robots.UNSHIPPED:
