@@ -157,17 +157,28 @@ def _seed_target(target: Path) -> None:
             _copy_seed(seed, target)
 
 
+ARTEFACTS = (".rlib", ".rmeta", ".so", ".d")   # what deps/ holds for later builds (not executables)
+
+
 def _copy_seed(seed: Path, target: Path) -> None:
+    """Copy the seed's fingerprints, build-script outputs and libraries. The
+    workspace may be building beside it (scripts/test builds the extension and
+    runs clippy while the robots build): a file that goes away while it is
+    copied was a compiler's temporary, and a file being written belongs to a
+    unit the robot's build does not use, so neither stops the copy."""
     tmp = target.with_name(target.name + ".seeding")
     shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / "release" / "deps").mkdir(parents=True)
-    subprocess.run(["cp", "-a", "--reflink=auto", str(seed / ".fingerprint"), str(seed / "build"),
-                    str(tmp / "release")], check=True)
-    files = [str(f) for f in (seed / "deps").iterdir()
-             if f.is_file() and (f.suffix in (".rlib", ".rmeta", ".so", ".d") or not os.access(f, os.X_OK))]
-    for at in range(0, len(files), 500):
-        subprocess.run(["cp", "-a", "--reflink=auto", *files[at:at + 500], str(tmp / "release" / "deps")],
-                       check=True)
+    for sub in (".fingerprint", "build", "deps"):
+        only = ARTEFACTS if sub == "deps" else None
+        for dirpath, _, names in os.walk(seed / sub):
+            into = tmp / "release" / Path(dirpath).relative_to(seed)
+            into.mkdir(parents=True, exist_ok=True)
+            for name in names:
+                if only is None or name.endswith(only):
+                    try:
+                        shutil.copy2(Path(dirpath) / name, into / name)
+                    except FileNotFoundError:
+                        pass
     tmp.rename(target)
 
 
