@@ -39,7 +39,7 @@ use crate::foothold::{turn, without, xy_corners, Placement};
 use crate::plane::{self, Point};
 use crate::step::StepGeometry;
 use crate::swing::{Quintic, SwingPath};
-use crate::FootCommand;
+use crate::{FootCommand, GaitError};
 use pushrec_control::{StanceSet, SwingTarget};
 
 /// The legs in the order they step: LH, LF, RH, RF.
@@ -113,31 +113,18 @@ impl Default for WalkSettings {
     }
 }
 
-/// A setting out of its range or a command the gait cannot walk.
-#[derive(Clone, Debug, PartialEq)]
-pub struct WalkError(pub String);
-
-impl std::fmt::Display for WalkError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for WalkError {}
-
 impl WalkSettings {
     /// Checks every field's range.
-    pub fn validate(&self) -> Result<(), WalkError> {
+    pub fn validate(&self) -> Result<(), GaitError> {
+        let swing = crate::swing::shape_ranges(self.apex_height, self.touch_down_depth, self.swing_travel);
+        crate::check_ranges("walking", &swing)?;
         crate::check_ranges(
             "walking",
             &[
                 ("shift_duration", self.shift_duration, 0.05, 5.0),
                 ("swing_duration", self.swing_duration, 0.1, 2.0),
-                ("apex_height", self.apex_height, 0.005, 0.3),
-                ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
                 ("approach_height", self.approach_height, 0.0, 0.1),
                 ("approach_speed", self.approach_speed, 0.001, 2.0),
-                ("swing_travel", self.swing_travel, 0.05, 1.0),
                 ("stability_margin", self.stability_margin, 0.0, 0.3),
                 ("reach_margin", self.reach_margin, 0.0, 0.5),
                 ("keep_out", self.keep_out, 0.0, 1.0),
@@ -146,7 +133,6 @@ impl WalkSettings {
                 ("stand_tolerance", self.stand_tolerance, 0.001, 0.5),
             ],
         )
-        .map_err(WalkError)
     }
 
     /// One beat (a shift and a swing), s.
@@ -222,7 +208,7 @@ impl Crawler {
         settings: WalkSettings,
         geometry: StepGeometry,
         target: [f64; 6],
-    ) -> Result<Crawler, WalkError> {
+    ) -> Result<Crawler, GaitError> {
         settings.validate()?;
         let hold = |k: usize| Quintic { start: 0.0, duration: 1.0, from: target[k], to: target[k] };
         Ok(Crawler {
@@ -300,14 +286,14 @@ impl Crawler {
     /// Sets the command `(v_x, v_y, ω_z)` (heading frame, m/s and rad/s); a
     /// command beyond [`Crawler::speed_limit`] is refused with the limit, or
     /// scaled to it with `clip_command`.
-    pub fn set_command(&mut self, command: [f64; 3]) -> Result<(), WalkError> {
+    pub fn set_command(&mut self, command: [f64; 3]) -> Result<(), GaitError> {
         if !command.iter().all(|v| v.is_finite()) {
-            return Err(WalkError(format!("walking command {command:?} is not finite")));
+            return Err(GaitError(format!("walking command {command:?} is not finite")));
         }
         let scale = self.speed_limit(command);
         if scale < 1.0 && !self.settings.clip_command {
             let limit = command.map(|v| v * scale);
-            return Err(WalkError(format!(
+            return Err(GaitError(format!(
                 "walking command (v_x, v_y, ω_z) = ({:.3} m/s, {:.3} m/s, {:.3} rad/s) is beyond the gait: \
                  at most ({:.3}, {:.3}, {:.3}) in this direction ({:.0} % of it) with a {:.2} s beat \
                  (the feet's stance would outrun the legs' reach; set walking.clip_command to scale it)",

@@ -23,8 +23,8 @@ pub mod plane;
 pub mod step;
 pub mod swing;
 
-pub use crawl::{CrawlPhase, Crawler, WalkError, WalkInput, WalkSettings};
-pub use lift::{LiftPhase, LiftPlan, LiftPlanError, Lifter};
+pub use crawl::{CrawlPhase, Crawler, WalkInput, WalkSettings};
+pub use lift::{LiftPhase, LiftPlan, Lifter};
 pub use step::{
     LegGeometry, StepGeometry, StepInput, StepMode, StepSettings, StepSupervisor, Swing, Trigger,
 };
@@ -44,11 +44,26 @@ pub struct FootCommand {
     pub base_rate_desired: [f64; 6],
 }
 
+/// A setting out of its range, or a plan or command the gait cannot carry
+/// out: the scenario field (`table.name`) and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GaitError(pub String);
+
+impl std::fmt::Display for GaitError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for GaitError {}
+
 /// The first of `fields` (`(name, value, lo, hi)`) outside `[lo, hi]` or not
 /// finite, as "`table`.`name` = value is out of range [lo, hi]".
-pub(crate) fn check_ranges(table: &str, fields: &[(&str, f64, f64, f64)]) -> Result<(), String> {
+pub(crate) fn check_ranges(table: &str, fields: &[(&str, f64, f64, f64)]) -> Result<(), GaitError> {
     match fields.iter().find(|(_, value, lo, hi)| !(value.is_finite() && (*lo..=*hi).contains(value))) {
-        Some((name, value, lo, hi)) => Err(format!("{table}.{name} = {value} is out of range [{lo}, {hi}]")),
+        Some((name, value, lo, hi)) => {
+            Err(GaitError(format!("{table}.{name} = {value} is out of range [{lo}, {hi}]")))
+        }
         None => Ok(()),
     }
 }

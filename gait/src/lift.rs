@@ -7,7 +7,7 @@
 //! back in stance from the first tick its contact is reported, early or late.
 
 use crate::swing::Quintic;
-use crate::FootCommand;
+use crate::{FootCommand, GaitError};
 use pushrec_control::{StanceSet, SwingTarget};
 
 /// How far below the ground the lowering aims (m), so the foot meets it
@@ -40,22 +40,10 @@ pub struct LiftPlan {
     pub shift_back_start: f64,
 }
 
-/// A plan that cannot be carried out, with the field and why.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LiftPlanError(pub String);
-
-impl std::fmt::Display for LiftPlanError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for LiftPlanError {}
-
 impl LiftPlan {
     /// Checks the ranges and the order of the phases.
-    pub fn validate(&self) -> Result<(), LiftPlanError> {
-        let err = |m: String| Err(LiftPlanError(m));
+    pub fn validate(&self) -> Result<(), GaitError> {
+        let err = |m: String| Err(GaitError(m));
         if self.leg >= 4 {
             return err(format!("lift.leg = {} must be a leg number 1-4", self.leg + 1));
         }
@@ -69,8 +57,7 @@ impl LiftPlan {
                 ("height", self.height, 1e-3, 0.5),
                 ("lower_duration", self.lower_duration, 1e-3, 1e3),
             ],
-        )
-        .map_err(LiftPlanError)?;
+        )?;
         for (before, after, earlier, later) in [
             (
                 "shift_start + shift_duration",
@@ -139,7 +126,7 @@ pub struct Lifter {
 impl Lifter {
     /// The lift of `plan` for a robot standing with its base at `base` (x, y,
     /// z, roll, pitch, yaw) on its feet at `feet` (contact points, world, m).
-    pub fn new(plan: LiftPlan, base: [f64; 6], feet: &[[f64; 3]; 4]) -> Result<Lifter, LiftPlanError> {
+    pub fn new(plan: LiftPlan, base: [f64; 6], feet: &[[f64; 3]; 4]) -> Result<Lifter, GaitError> {
         plan.validate()?;
         let shifted = plan.shifted_base([base[0], base[1]], feet);
         let shift = std::array::from_fn(|k| Quintic {

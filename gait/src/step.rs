@@ -47,7 +47,7 @@ use crate::foothold::{without, xy_corners, Placement};
 use crate::lift::PRESS_DEPTH;
 use crate::plane::{self, Point};
 use crate::swing::{Quintic, SwingPath};
-use crate::FootCommand;
+use crate::{FootCommand, GaitError};
 use pushrec_control::{StanceSet, SwingTarget};
 
 /// Gravity used for the capture point's `ω = √(g/h)`, m/s².
@@ -138,28 +138,15 @@ impl Default for StepSettings {
     }
 }
 
-/// A setting out of its range: the field and why.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct StepSettingsError(pub String);
-
-impl std::fmt::Display for StepSettingsError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for StepSettingsError {}
-
 impl StepSettings {
     /// Checks every field's range.
-    pub fn validate(&self) -> Result<(), StepSettingsError> {
+    pub fn validate(&self) -> Result<(), GaitError> {
+        let swing = crate::swing::shape_ranges(self.apex_height, self.touch_down_depth, self.swing_travel);
+        crate::check_ranges("stepping", &swing)?;
         crate::check_ranges(
             "stepping",
             &[
                 ("swing_duration", self.swing_duration, 0.1, 1.0),
-                ("apex_height", self.apex_height, 0.005, 0.3),
-                ("touch_down_depth", self.touch_down_depth, 0.0, 0.1),
-                ("swing_travel", self.swing_travel, 0.05, 1.0),
                 ("unload_fraction", self.unload_fraction, 0.0, 1.0),
                 ("unload_lookahead", self.unload_lookahead, 0.0, 0.1),
                 ("others_fraction", self.others_fraction, 0.0, 1.0),
@@ -174,10 +161,9 @@ impl StepSettings {
                 ("shift_duration", self.shift_duration, 0.01, 10.0),
                 ("shift_fraction", self.shift_fraction, 0.0, 1.0),
             ],
-        )
-        .map_err(StepSettingsError)?;
+        )?;
         if self.max_steps > 1000 {
-            return Err(StepSettingsError(format!("stepping.max_steps = {} is above 1000", self.max_steps)));
+            return Err(GaitError(format!("stepping.max_steps = {} is above 1000", self.max_steps)));
         }
         Ok(())
     }
@@ -293,12 +279,10 @@ impl StepSupervisor {
         settings: StepSettings,
         geometry: StepGeometry,
         target: [f64; 6],
-    ) -> Result<StepSupervisor, StepSettingsError> {
+    ) -> Result<StepSupervisor, GaitError> {
         settings.validate()?;
         if !(geometry.base_height > 0.0 && geometry.weight > 0.0) {
-            return Err(StepSettingsError(
-                "stepping: the base height and the weight must be positive".into(),
-            ));
+            return Err(GaitError("stepping: the base height and the weight must be positive".into()));
         }
         let hold = |k: usize| Quintic { start: 0.0, duration: 1.0, from: target[k], to: target[k] };
         Ok(StepSupervisor {
