@@ -110,6 +110,21 @@ impl SwingPath {
     }
 }
 
+/// The swing shape's settings that the step supervisor and the crawl gait both
+/// have (`apex_height` and `touch_down_depth`, m; `swing_travel`, a fraction of
+/// the swing), with their ranges, as [`crate::check_ranges`] takes them.
+pub(crate) fn shape_ranges(
+    apex_height: f64,
+    touch_down_depth: f64,
+    swing_travel: f64,
+) -> [(&'static str, f64, f64, f64); 3] {
+    [
+        ("apex_height", apex_height, 0.005, 0.3),
+        ("touch_down_depth", touch_down_depth, 0.0, 0.1),
+        ("swing_travel", swing_travel, 0.05, 1.0),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::{Quintic, SwingPath};
@@ -150,19 +165,4 @@ mod tests {
         assert_eq!(q.at(0.0), [0.1, 0.0, 0.0]);
         assert_eq!(q.at(1.0), [-0.2, 0.0, 0.0]);
     }
-}
-
-/// The swing shape's settings that the step supervisor and the crawl gait both
-/// have (`apex_height` and `touch_down_depth`, m; `swing_travel`, a fraction of
-/// the swing), with their ranges, as [`crate::check_ranges`] takes them.
-pub(crate) fn shape_ranges(
-    apex_height: f64,
-    touch_down_depth: f64,
-    swing_travel: f64,
-) -> [(&'static str, f64, f64, f64); 3] {
-    [
-        ("apex_height", apex_height, 0.005, 0.3),
-        ("touch_down_depth", touch_down_depth, 0.0, 0.1),
-        ("swing_travel", swing_travel, 0.05, 1.0),
-    ]
 }
