@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
+import multiprocessing
 import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -175,3 +178,46 @@ class BasePush:
         d.xfrc_applied[base, :3] = force
         d.xfrc_applied[base, 3:] = np.cross(arm, force)
         return force
+
+
+def largest_survived(fails, lower: float, upper: float, tol: float) -> tuple[float, float, str]:
+    """The bisection of ``pushrec sweep`` (runtime/src/sweep/bisect.rs): ``fails(force)``
+    gives the failure's name or None. Returns (largest survived, smallest failed,
+    that failure), to within ``tol``: (0, lower, f) if ``lower`` already fails, and
+    (upper, nan, "") if ``upper`` survives."""
+    first = fails(lower)
+    if first:
+        return 0.0, lower, first
+    lo, hi, failure = lower, upper, None
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        f = fails(mid)
+        if f is None:
+            lo = mid
+        else:
+            hi, failure = mid, f
+    if failure is None:
+        failure = fails(upper)
+        if failure is None:
+            return upper, math.nan, ""
+    return lo, hi, failure
+
+
+def pool_map(fn, tasks: list, jobs: int, label: str) -> list:
+    """fn over tasks in ``jobs`` spawned processes, in the order they finish, with a
+    progress line on stderr (done, elapsed, left)."""
+    out, start = [], time.time()
+
+    def progress():
+        elapsed = time.time() - start
+        left = elapsed / len(out) * (len(tasks) - len(out)) if out else math.nan
+        sys.stderr.write(f"\r{label}: {len(out)}/{len(tasks)}, {elapsed:.0f} s elapsed, ~{left:.0f} s left ")
+        sys.stderr.flush()
+
+    progress()
+    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
+        for row in pool.imap_unordered(fn, tasks):
+            out.append(row)
+            progress()
+    sys.stderr.write("\n")
+    return out

@@ -14,8 +14,9 @@ import common
 @pytest.fixture(scope="session")
 def pushrec_binary():
     if "PUSHREC_BIN" not in os.environ:
-        print("[build] cargo build --release -p pushrec --bin pushrec", flush=True)
-        subprocess.run(["cargo", "build", "--release", "-p", "pushrec", "--bin", "pushrec"],
+        # The selection of the robot builds (verify/check_kernels.py): it reuses `cargo test`'s build.
+        print("[build] cargo build --release --workspace --bin pushrec", flush=True)
+        subprocess.run(["cargo", "build", "--release", "--workspace", "--bin", "pushrec"],
                        cwd=common.REPO, check=True)
     if not common.pushrec_has("serve"):
         pytest.fail(f"{common.PUSHREC} is missing or has no `serve` subcommand")

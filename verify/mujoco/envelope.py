@@ -175,23 +175,7 @@ def bisect(args) -> dict:
         return {**row, "max_force_N": max_force, "fail_force_N": fail_force, "failed_first": failed_first,
                 "runs": runs, **{f"fail_{k}": v for k, v in info.items()}}
 
-    lower, upper, tol = float(b["lower"]), float(b["upper"]), float(b["tolerance"])
-    first = fails(lower)
-    if first:
-        return done(0.0, lower, first)
-    lo, hi, failure = lower, upper, None
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        f = fails(mid)
-        if f is None:
-            lo = mid
-        else:
-            hi, failure = mid, f
-    if failure is None:
-        failure = fails(upper)
-        if failure is None:
-            return done(upper, math.nan, "")
-    return done(lo, hi, failure)
+    return done(*common.largest_survived(fails, float(b["lower"]), float(b["upper"]), float(b["tolerance"])))
 
 
 # ----------------------------------------------------------------------------- ours, the pool, the outputs
@@ -206,26 +190,10 @@ def our_envelope(spec: Path, ours: Path | None, out: Path) -> dict:
         return {(r["variant"], round(float(r["direction_deg"]), 6)): r for r in csv.DictReader(f)}
 
 
-def progress(done: int, total: int, start: float):
-    width = 30
-    filled = int(width * done / max(total, 1))
-    elapsed = time.time() - start
-    eta = elapsed / done * (total - done) if done else math.nan
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} bisections, "
-                     f"{elapsed:.0f} s elapsed, ~{eta:.0f} s left ")
-    sys.stderr.flush()
-
-
 def run_pool(plan: dict, jobs: int, criteria: list[str]) -> list[dict]:
     tasks = [(plan, v, d, dur, c) for c in criteria for dur in plan["durations"] for v in plan["variants"]
              for d in plan["directions"]]
-    rows, start = [], time.time()
-    progress(0, len(tasks), start)
-    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
-        for row in pool.imap_unordered(bisect, tasks):
-            rows.append(row)
-            progress(len(rows), len(tasks), start)
-    sys.stderr.write("\n")
+    rows = common.pool_map(bisect, tasks, jobs, "bisections")
     names = [v["name"] for v in plan["variants"]]
     return sorted(rows, key=lambda r: (criteria.index(r["criterion"]), names.index(r["variant"]), r["direction_deg"]))
 

@@ -53,7 +53,6 @@ import csv
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 import subprocess
 import sys
@@ -301,47 +300,18 @@ def _attempt(args) -> dict:
 
 def _bisect(args) -> dict:
     direction, stepping, lower, upper, tol, horizon, controller = args
-    runs, first_fail = 0, {}
+    runs = 0
 
     def fails(force):
         nonlocal runs
         runs += 1
-        a = _attempt((direction, force, stepping, horizon, controller))
-        if a["failure"]:
-            first_fail[force] = a
-        return a["failure"] or None
+        return _attempt((direction, force, stepping, horizon, controller))["failure"] or None
 
-    row = {"direction_deg": direction, "variant": "stepping" if stepping else "standing"}
     start = time.time()
-    if fails(lower):
-        return {**row, "max_force_N": 0.0, "fail_force_N": lower, "failed_by": first_fail[lower]["failure"],
-                "runs": runs, "wall_s": time.time() - start}
-    lo, hi, failure = lower, upper, None
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        f = fails(mid)
-        if f is None:
-            lo = mid
-        else:
-            hi, failure = mid, f
-    if failure is None:
-        failure = fails(upper)
-        if failure is None:
-            return {**row, "max_force_N": upper, "fail_force_N": math.nan, "failed_by": "", "runs": runs,
-                    "wall_s": time.time() - start}
-    return {**row, "max_force_N": lo, "fail_force_N": hi, "failed_by": failure, "runs": runs,
+    max_force, fail_force, failure = common.largest_survived(fails, lower, upper, tol)
+    return {"direction_deg": direction, "variant": "stepping" if stepping else "standing",
+            "max_force_N": max_force, "fail_force_N": fail_force, "failed_by": failure, "runs": runs,
             "wall_s": time.time() - start}
-
-
-def pool_map(fn, tasks, jobs: int, label: str) -> list:
-    out, start = [], time.time()
-    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
-        for row in pool.imap_unordered(fn, tasks):
-            out.append(row)
-            sys.stderr.write(f"\r{label}: {len(out)}/{len(tasks)}, {time.time() - start:.0f} s ")
-            sys.stderr.flush()
-    sys.stderr.write("\n")
-    return out
 
 
 def load_text() -> str:
@@ -356,7 +326,7 @@ def ratio(args) -> int:
     tasks = [(d, args.ratio * OUR_STANDING[d], s, args.horizon, args.controller)
              for d in DIRECTIONS for s in (False, True)]
     load0, start = load_text(), time.time()
-    rows = pool_map(_attempt, tasks, args.jobs, "runs")
+    rows = common.pool_map(_attempt, tasks, args.jobs, "runs")
     wall = time.time() - start
     rows.sort(key=lambda r: (r["direction_deg"], r["stepping"]))
     out = args.out
@@ -422,7 +392,7 @@ def envelope(args) -> int:
     tasks = [(d, s, 0.0, args.upper, args.tolerance, args.horizon, args.controller)
              for s in (False, True) for d in DIRECTIONS]
     load0, start = load_text(), time.time()
-    rows = pool_map(_bisect, tasks, args.jobs, "bisections")
+    rows = common.pool_map(_bisect, tasks, args.jobs, "bisections")
     wall = time.time() - start
     rows.sort(key=lambda r: (r["variant"], r["direction_deg"]))
     for r in rows:

@@ -20,6 +20,21 @@ PLAN = envelope.load_plan(common.REPO / "sweeps" / "quick.toml")
 OPTIMAL = next(v for v in PLAN["variants"] if v["name"] == "optimal")
 
 
+def test_the_bisection_brackets_the_threshold_within_the_tolerance():
+    tried = []
+
+    def fails(force):
+        tried.append(force)
+        return "fall" if force > 437.0 else None
+
+    lo, hi, failure = common.largest_survived(fails, 0.0, 1200.0, 20.0)
+    assert lo <= 437.0 < hi and hi - lo <= 20.0 and failure == "fall"
+    assert tried[0] == 0.0 and len(tried) == 1 + 6            # lower, then halvings of 1200 down to 18.75
+    assert common.largest_survived(lambda f: "slide", 10.0, 1200.0, 20.0) == (0.0, 10.0, "slide")
+    lo, hi, failure = common.largest_survived(lambda f: None, 0.0, 1200.0, 20.0)
+    assert (lo, failure) == (1200.0, "") and np.isnan(hi)      # the upper end survives too
+
+
 def test_longest_run_counts_consecutive_ticks_per_foot():
     flags = np.zeros((10, 4), bool)
     flags[[1, 2, 3, 6], 0] = True      # 3 in a row on foot 0
