@@ -20,6 +20,14 @@ def pushrec_bin() -> str:
     return str(PUSHREC)
 
 
+def served(scenario: Path, lines: list[dict], *args: str) -> list[dict]:
+    """`pushrec serve --stdio --scenario scenario [args]`'s answers to lines (one dict each)."""
+    text = "".join(json.dumps(line) + "\n" for line in lines)
+    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(scenario), *args], input=text,
+                         capture_output=True, text=True, check=True)
+    return [json.loads(answer) for answer in out.stdout.splitlines()]
+
+
 def random_states(robot: dict, n: int, seed: int = 12) -> tuple[np.ndarray, np.ndarray]:
     """n states as in verify/: joints across their range, base angles within
     ±0.5 rad, velocities up to 10 rad/s and 2 m/s."""

@@ -6,14 +6,13 @@ foothold, capture point and steps included), and bad stepping arguments raise.""
 from __future__ import annotations
 
 import json
-import subprocess
 import tomllib
 
 import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, pushrec_bin
+from helpers import SCENARIOS, served
 
 FLAT = SCENARIOS / "robots" / "starleth18" / "flat.toml"
 
@@ -51,19 +50,17 @@ def test_scenario_stepping_equals_serve(tmp_path):
     path = tmp_path / "stepping.toml"
     path.write_text(FLAT.read_text() + "\n[stepping]\n")
     lines = pushed_lines()
-    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(path)], check=True, text=True,
-                         input="".join(json.dumps(line) + "\n" for line in lines), capture_output=True)
-    served = [json.loads(a) for a in out.stdout.splitlines()]
+    answers = served(path, lines)
     for c in (pushrec.Controller(path), pushrec.Controller(stepping_scenario()),
               pushrec.Controller(FLAT, stepping=True)):
         assert c.stepping
-        for k, (line, want) in enumerate(zip(lines, served)):
+        for k, (line, want) in enumerate(zip(lines, answers)):
             extra = {"contact": line["contact"]} if "contact" in line else {}
             _, d = c.tick(np.array(line["q"]), np.array(line["qd"]), t=line["t"], **extra)
             assert d.to_dict() == want, f"line {k + 1}"
-    modes = [a["step_mode"] for a in served]
-    assert "swinging" in modes and served[-1]["steps"] >= 1
-    swing = next(a for a in served if a["step_mode"] == "swinging")
+    modes = [a["step_mode"] for a in answers]
+    assert "swinging" in modes and answers[-1]["steps"] >= 1
+    swing = next(a for a in answers if a["step_mode"] == "swinging")
     assert d.phase is not None and len(d.phase) == 4
     leg = swing["phase"].index("swing")
     assert swing["foothold"][leg] is not None and sum(f is not None for f in swing["foothold"]) == 1

@@ -5,14 +5,13 @@ gait raises ValueError naming the limit."""
 
 from __future__ import annotations
 
-import json
 import subprocess
 
 import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, pushrec_bin
+from helpers import SCENARIOS, pushrec_bin, served
 from test_controller_stepping import standing
 
 FLAT = SCENARIOS / "robots" / "starleth18" / "flat.toml"
@@ -30,17 +29,15 @@ def test_walking_ticks_equal_serve(tmp_path):
     path = tmp_path / "walking.toml"
     path.write_text(FLAT.read_text() + "\n[walking]\n")
     lines = walking_lines()
-    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(path)], check=True, text=True,
-                         input="".join(json.dumps(line) + "\n" for line in lines), capture_output=True)
-    served = [json.loads(a) for a in out.stdout.splitlines()]
+    answers = served(path, lines)
     c = pushrec.Controller(path)
     assert c.stepping, "the crawl gait runs where the supervisor would"
-    for k, (line, want) in enumerate(zip(lines, served)):
+    for k, (line, want) in enumerate(zip(lines, answers)):
         extra = {"command": line["command"]} if "command" in line else {}
         _, d = c.tick(np.array(line["q"]), np.array(line["qd"]), t=line["t"], **extra)
         assert d.to_dict() == want, f"line {k + 1}"
     assert d.command == [0.08, 0.0, 0.02] and d.step_mode == "shifting"
-    assert served[2]["step_mode"] == "standing" and served[3]["step_mode"] == "shifting"
+    assert answers[2]["step_mode"] == "standing" and answers[3]["step_mode"] == "shifting"
 
 
 def test_a_command_beyond_the_gait_raises_with_its_limit(tmp_path):

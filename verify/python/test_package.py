@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, WRITTEN_KEYS, cli_error, cli_kernels, pushrec_bin, random_states
+from helpers import SCENARIOS, WRITTEN_KEYS, cli_error, cli_kernels, pushrec_bin, random_states, served
 
 ROBOT = pushrec.robot()
 
@@ -116,16 +116,13 @@ def test_controller_equals_serve(recorded_run, law):
     path, run = recorded_run
     q, qd = run["log"]["q"], run["log"]["qd"]
     assert len(q) == 1200 and np.ptp(run["log"]["push"][:, 0]) > 0, "the recorded run includes the push"
-    lines = "".join(json.dumps({"t": 0.001 * k, "q": a.tolist(), "qd": b.tolist()}) + "\n"
-                    for k, (a, b) in enumerate(zip(q, qd)))
-    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(path), "--law", law],
-                         input=lines, capture_output=True, text=True, check=True)
-    served = [json.loads(line) for line in out.stdout.splitlines()]
+    lines = [{"t": 0.001 * k, "q": a.tolist(), "qd": b.tolist()} for k, (a, b) in enumerate(zip(q, qd))]
+    answers = served(path, lines, "--law", law)
     controller = pushrec.Controller(path, law=law)
     into = pushrec.Controller(path, law=law)
     buffer = np.full(12, np.nan)
     assert controller.law == law
-    for k, reply in enumerate(served):
+    for k, reply in enumerate(answers):
         tau, diagnostics = controller.tick(q[k], qd[k])
         np.testing.assert_array_equal(tau, np.asarray(reply["tau"]))
         tau_into, _ = into.tick(q[k], qd[k], out=buffer)

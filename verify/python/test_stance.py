@@ -7,13 +7,12 @@ refuses two feet with the controller's message."""
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
 
 import pushrec
-from helpers import SCENARIOS, cli_error, cli_kernels, pushrec_bin, random_states
+from helpers import SCENARIOS, cli_error, cli_kernels, random_states, served
 
 ROBOT = pushrec.robot()
 Q0 = np.concatenate([[0, 0, 0.4, 0, 0, 0], ROBOT["stance"]])
@@ -185,14 +184,12 @@ def test_stance_ticks_equal_serve(written):
     rng = np.random.default_rng(9)
     q, qd = Q0 + rng.normal(0.0, 0.003, (40, 18)), rng.normal(0.0, 0.05, (40, 18))
     targets = lift_targets(written)
-    lines = "".join(json.dumps({"t": 0.001 * k, "q": a.tolist(), "qd": b.tolist(), "stance": feet_of(written),
-                                "swing_target": targets.ravel().tolist()}) + "\n" for k, (a, b) in enumerate(zip(q, qd)))
-    out = subprocess.run([pushrec_bin(), "serve", "--stdio", "--scenario", str(CASE_A)],
-                         input=lines, capture_output=True, text=True, check=True)
-    served = [json.loads(line) for line in out.stdout.splitlines()]
-    assert len(served) == len(q) and served[0]["stance"] == written
+    lines = [{"t": 0.001 * k, "q": a.tolist(), "qd": b.tolist(), "stance": feet_of(written),
+              "swing_target": targets.ravel().tolist()} for k, (a, b) in enumerate(zip(q, qd))]
+    answers = served(CASE_A, lines)
+    assert len(answers) == len(q) and answers[0]["stance"] == written
     controller = pushrec.Controller(CASE_A)
-    for k, reply in enumerate(served):
+    for k, reply in enumerate(answers):
         tau, d = controller.tick(q[k], qd[k], stance=written, swing_targets=targets)
         np.testing.assert_array_equal(tau, np.asarray(reply["tau"]))
         assert d.to_dict() == reply
