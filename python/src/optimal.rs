@@ -235,43 +235,54 @@ fn same_rows(arrays: &[numpy::PyReadonlyArrayDyn<'_, f64>], keys: &[&str]) -> Py
     Ok(n)
 }
 
-/// The four (N, cols) inputs of a batched call, checked and borrowed.
-fn batch_inputs<'py>(
-    q: &Bound<'py, PyAny>,
-    qd: &Bound<'py, PyAny>,
-    tau: &Bound<'py, PyAny>,
-    forces: &Bound<'py, PyAny>,
-) -> PyResult<[numpy::PyReadonlyArrayDyn<'py, f64>; 4]> {
-    let arrays = [
-        rows_in_place(q, "q", 18)?,
-        rows_in_place(qd, "qd", 18)?,
-        rows_in_place(tau, "tau", 12)?,
-        rows_in_place(forces, "forces", 12)?,
-    ];
-    same_rows(&arrays, &["q", "qd", "tau", "forces"])?;
-    Ok(arrays)
+/// A batched call's inputs, each `(value, name, cols)` an (N, cols) array:
+/// checked, borrowed in place, and all with the same N.
+struct BatchInputs<'py, const K: usize> {
+    arrays: [numpy::PyReadonlyArrayDyn<'py, f64>; K],
+    cols: [usize; K],
+    n: usize,
+}
+
+impl<'py, const K: usize> BatchInputs<'py, K> {
+    fn new(inputs: [(&Bound<'py, PyAny>, &str, usize); K]) -> PyResult<Self> {
+        let mut arrays = Vec::with_capacity(K);
+        for (value, name, cols) in inputs {
+            arrays.push(rows_in_place(value, name, cols)?);
+        }
+        let n = same_rows(&arrays, &inputs.map(|(_, name, _)| name))?;
+        let arrays = arrays.try_into().unwrap_or_else(|_| unreachable!("one array per input"));
+        Ok(BatchInputs { arrays, cols: inputs.map(|(_, _, cols)| cols), n })
+    }
+
+    /// Runs `f(i, rows)` for every row `i`, with row `i` of each input, on all cores with the GIL released.
+    fn for_rows(&self, py: Python<'_>, f: impl Fn(usize, [&[f64]; K]) + Sync + Send) {
+        // rows_in_place has checked that each array is contiguous.
+        let data: [&[f64]; K] = std::array::from_fn(|k| self.arrays[k].as_slice().expect("contiguous"));
+        let (cols, n) = (self.cols, self.n);
+        py.detach(|| {
+            (0..n)
+                .into_par_iter()
+                .with_min_len(64)
+                .for_each(|i| f(i, std::array::from_fn(|k| &data[k][i * cols[k]..(i + 1) * cols[k]])))
+        });
+    }
 }
 
 type Row<'a> = (&'a [f64; 18], &'a [f64; 18], &'a LegVector, &'a LegVector);
 
-/// Runs `f(i, state)` for every row, on all cores.
-fn for_rows(q: &[f64], qd: &[f64], tau: &[f64], forces: &[f64], f: impl Fn(usize, Row<'_>) + Sync + Send) {
-    q.par_chunks_exact(18)
-        .zip(qd.par_chunks_exact(18))
-        .zip(tau.par_chunks_exact(12).zip(forces.par_chunks_exact(12)))
-        .enumerate()
-        .with_min_len(64)
-        .for_each(|(i, ((q, qd), (tau, forces)))| {
-            f(
-                i,
-                (
-                    q.try_into().unwrap(),
-                    qd.try_into().unwrap(),
-                    tau.try_into().unwrap(),
-                    forces.try_into().unwrap(),
-                ),
-            )
-        });
+/// The inputs of the batched forward dynamics and its derivatives.
+fn dynamics_inputs<'py>(
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    forces: &Bound<'py, PyAny>,
+) -> PyResult<BatchInputs<'py, 4>> {
+    BatchInputs::new([(q, "q", 18), (qd, "qd", 18), (tau, "tau", 12), (forces, "forces", 12)])
+}
+
+/// A row of [`dynamics_inputs`] as the kernels take it.
+fn dynamics_row<'a>([q, qd, tau, forces]: [&'a [f64]; 4]) -> Row<'a> {
+    (q.try_into().unwrap(), qd.try_into().unwrap(), tau.try_into().unwrap(), forces.try_into().unwrap())
 }
 
 /// forward_dynamics_batch(q, qd, tau, forces) -> numpy.ndarray
@@ -287,18 +298,14 @@ pub fn forward_dynamics_batch<'py>(
     tau: &Bound<'py, PyAny>,
     forces: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let inputs = batch_inputs(q, qd, tau, forces)?;
-    let n = inputs[0].as_array().shape()[0];
-    let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
-    let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
-    let array = unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&[n, 18]), false) };
+    let inputs = dynamics_inputs(q, qd, tau, forces)?;
+    let array = unsafe { PyArrayDyn::<f64>::new(py, IxDyn(&[inputs.n, 18]), false) };
     let out = Rows { ptrs: [array.data()], sizes: [18] };
-    py.detach(|| {
-        for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
-            let mut qdd = [0.0; 18];
-            Generated.forward_dynamics(q, qd, tau, forces, &FLAT_GROUND, &mut qdd);
-            out.write(i, [&qdd]);
-        })
+    inputs.for_rows(py, |i, row| {
+        let (q, qd, tau, forces) = dynamics_row(row);
+        let mut qdd = [0.0; 18];
+        Generated.forward_dynamics(q, qd, tau, forces, &FLAT_GROUND, &mut qdd);
+        out.write(i, [&qdd]);
     });
     Ok(array)
 }
@@ -316,18 +323,14 @@ pub fn forward_dynamics_derivatives_batch<'py>(
     tau: &Bound<'py, PyAny>,
     forces: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let inputs = batch_inputs(q, qd, tau, forces)?;
-    let n = inputs[0].as_array().shape()[0];
-    let [q, qd, tau, forces] = [0, 1, 2, 3].map(|k| inputs[k].as_slice());
-    let (q, qd, tau, forces) = (q?, qd?, tau?, forces?);
-    let outputs = BatchOutputs::new(py, n, &FD_KEYS);
+    let inputs = dynamics_inputs(q, qd, tau, forces)?;
+    let outputs = BatchOutputs::new(py, inputs.n, &FD_KEYS);
     let out = outputs.rows();
-    py.detach(|| {
-        for_rows(q, qd, tau, forces, |i, (q, qd, tau, forces)| {
-            let mut o = Box::<FdDerivativeOutputs>::default();
-            Generated.forward_dynamics_derivatives(q, qd, tau, forces, &FLAT_GROUND, &mut o);
-            out.write(i, fd_fields(&o));
-        })
+    inputs.for_rows(py, |i, row| {
+        let (q, qd, tau, forces) = dynamics_row(row);
+        let mut o = Box::<FdDerivativeOutputs>::default();
+        Generated.forward_dynamics_derivatives(q, qd, tau, forces, &FLAT_GROUND, &mut o);
+        out.write(i, fd_fields(&o));
     });
     outputs.into_dict(py)
 }
@@ -344,26 +347,14 @@ pub fn stance_map_derivatives_batch<'py>(
     qd: &Bound<'py, PyAny>,
     betadd: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let inputs =
-        [rows_in_place(q, "q", 18)?, rows_in_place(qd, "qd", 18)?, rows_in_place(betadd, "betadd", 6)?];
-    let n = same_rows(&inputs, &["q", "qd", "betadd"])?;
-    let [q, qd, betadd] = [0, 1, 2].map(|k| inputs[k].as_slice());
-    let (q, qd, betadd) = (q?, qd?, betadd?);
-    let outputs = BatchOutputs::new(py, n, &STANCE_KEYS);
+    let inputs = BatchInputs::new([(q, "q", 18), (qd, "qd", 18), (betadd, "betadd", 6)])?;
+    let outputs = BatchOutputs::new(py, inputs.n, &STANCE_KEYS);
     let out = outputs.rows();
-    py.detach(|| {
-        q.par_chunks_exact(18)
-            .zip(qd.par_chunks_exact(18))
-            .zip(betadd.par_chunks_exact(6))
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(i, ((q, qd), betadd))| {
-                let (q, qd, betadd) =
-                    (q.try_into().unwrap(), qd.try_into().unwrap(), betadd.try_into().unwrap());
-                let mut o = Box::<StanceMapDerivativeOutputs>::default();
-                Generated.stance_map_derivatives(q, qd, betadd, &FLAT_GROUND, &mut o);
-                out.write(i, stance_fields(&o));
-            })
+    inputs.for_rows(py, |i, [q, qd, betadd]| {
+        let (q, qd, betadd) = (q.try_into().unwrap(), qd.try_into().unwrap(), betadd.try_into().unwrap());
+        let mut o = Box::<StanceMapDerivativeOutputs>::default();
+        Generated.stance_map_derivatives(q, qd, betadd, &FLAT_GROUND, &mut o);
+        out.write(i, stance_fields(&o));
     });
     outputs.into_dict(py)
 }
