@@ -222,7 +222,7 @@ def build_binary(robot: Robot) -> str:
     """Build pushrec for robot in its target dir; return '' on success or an error message."""
     try:
         env, target = cargo_env(robot)
-    except (OSError, subprocess.CalledProcessError) as exc:
+    except OSError as exc:
         return f"cannot prepare {robot_target(robot)}: {exc}"
     print(f"[build] {_cargo_line(env, BUILD)}", flush=True)
     t0 = time.monotonic()
