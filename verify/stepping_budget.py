@@ -30,8 +30,11 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import casadi as ca
@@ -48,6 +51,15 @@ SHIFTS = (0.0, 0.05, 0.10)
 GRID = 0.01  # m, the travel grid of the impulse bound
 
 
+@dataclasses.dataclass(frozen=True)
+class Support:
+    """A configuration on the ground: q (18, the project's order), each foot's
+    contact point (4×3, world, m) and which feet stand on it."""
+    q: np.ndarray
+    feet: np.ndarray
+    stance: tuple[bool, ...]
+
+
 class Budget:
     """One robot at its nominal stance, feet on flat ground (z = 0)."""
 
@@ -61,6 +73,7 @@ class Budget:
         q[2] = -self.pm.kernels(q, np.zeros(18))["feet"].reshape(4, 3)[:, 2].mean()
         self.q0 = q
         self.feet = self.pm.kernels(q, np.zeros(18))["feet"].reshape(4, 3)
+        self.nominal = Support(q, self.feet, (True,) * 4)
         self.mass = self.pm.kernels(q, np.zeros(18))["M"][0, 0]
         self.tau_max = self.pm.model.effortLimit[self.pm.perm][6:]
         self.reach = self._full_reach()
@@ -80,27 +93,39 @@ class Budget:
         feet[:, 2] -= self.pm.radii  # the ball's lowest point on flat ground
         return np.linalg.norm(feet - hips, axis=1)
 
-    def shifted(self, shift: np.ndarray) -> np.ndarray:
-        """q with the base moved by ``shift`` (x, y) and each leg solved (Newton) to keep its foot."""
-        q = self.q0.copy()
-        q[:2] += shift
+    def solved(self, q: np.ndarray, feet: np.ndarray, stance: tuple[bool, ...]) -> np.ndarray:
+        """``q`` with each stance leg solved (Newton) to put its foot at ``feet`` (world, m)."""
+        q = q.copy()
         for _ in range(30):
             k = self.pm.kernels(q, np.zeros(18))
-            error = (self.feet - k["feet"].reshape(4, 3)).ravel()
-            if np.abs(error).max() < 1e-10:
+            error = (feet - k["feet"].reshape(4, 3)).ravel()
+            if max(np.abs(error[3 * l:3 * l + 3]).max() for l in range(4) if stance[l]) < 1e-10:
                 return q
-            J = k["J"]
-            for leg in range(4):
+            for leg in (l for l in range(4) if stance[l]):
                 rows, cols = slice(3 * leg, 3 * leg + 3), slice(6 + 3 * leg, 9 + 3 * leg)
-                q[cols] += np.linalg.solve(J[rows, cols], error[rows])
-        raise RuntimeError(f"{self.robot.name}: no leg solution for a base shift of {shift}")
+                q[cols] += np.linalg.solve(k["J"][rows, cols], error[rows])
+        raise RuntimeError(f"{self.robot.name}: no leg solution for the base at {q[:6]}")
 
-    def travel(self, u: np.ndarray, margin: float) -> float:
-        """How far (m) the base moves along u over planted feet before a leg is `margin` short of full reach."""
+    def shifted(self, support: "Support", shift: np.ndarray) -> np.ndarray:
+        """The support's q with the base moved by ``shift`` (x, y) over its planted feet."""
+        q = support.q.copy()
+        q[:2] += shift
+        return self.solved(q, support.feet, support.stance)
+
+    def travel(self, support: "Support", u: np.ndarray, margin: float) -> float:
+        """How far (m) the base moves along u over the planted feet before a stance leg is `margin` short of full reach."""
+        hips, legs = self._hips(support.q), [l for l in range(4) if support.stance[l]]
         s = 0.0
-        while np.all(np.linalg.norm(self.feet - (self._hips(self.q0) + s * u), axis=1) < self.reach - margin):
+        while all(np.linalg.norm(support.feet[l] - (hips[l] + s * u)) < self.reach[l] - margin for l in legs):
             s += 0.001
         return s
+
+    def impulse(self, support: "Support", u: np.ndarray, margin: float) -> tuple[float, float]:
+        """The support's travel along u (m) and its impulse bound (N·s)."""
+        travel = self.travel(support, u, margin)
+        grid = np.arange(0.0, travel + 1e-9, GRID)
+        decel = np.array([self.deceleration(self.shifted(support, s * u[:2]), u, support.stance)[0] for s in grid])
+        return travel, impulse_bound(self.mass, decel, GRID)
 
     def deceleration(self, q: np.ndarray, u: np.ndarray, stance: tuple[bool, ...]) -> tuple[float, list[str]]:
         """The LP's largest deceleration along −u (m/s², 0 if none) and the limits that bind."""
@@ -191,16 +216,63 @@ def robot_section(budget: Budget, margin: float) -> list[str]:
         u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
         a4, binding = budget.deceleration(budget.q0, u, (True,) * 4)
         three = [budget.deceleration(budget.q0, u, tuple(l != k for l in range(4)))[0] for k in range(4)]
-        moved = [budget.deceleration(budget.shifted(s * u[:2]), u, (True,) * 4)[0] for s in SHIFTS[1:]]
-        travel = budget.travel(u, margin)
-        grid = np.arange(0.0, travel + 1e-9, GRID)
-        decel = np.array([budget.deceleration(budget.shifted(s * u[:2]), u, (True,) * 4)[0] for s in grid])
-        bound = impulse_bound(budget.mass, decel, GRID)
+        moved = [budget.deceleration(budget.shifted(budget.nominal, s * u[:2]), u, (True,) * 4)[0]
+                 for s in SHIFTS[1:]]
+        travel, bound = budget.impulse(budget.nominal, u, margin)
         stand, step = limits.get((deg, "standing")), limits.get((deg, "stepping"))
         meas = f"{stand:.1f} / {step:.1f}" if stand is not None and step is not None else "–"
         lines.append(f"| {deg:g} | {a4:.2f} | {'; '.join(binding) or '–'} | "
                      + ", ".join("cannot stand" if math.isnan(a) else f"{a:.2f}" for a in three) + " | " + " / ".join(f"{a:.2f}" for a in moved)
                      + f" | {travel:.3f} | {bound:.1f} | {meas} |")
+    return lines + [""]
+
+
+WALK_PHASES = [4.0 + 0.25 * k for k in range(8)]  # verify/pushed_walk.py's push starts
+WALK_DIRECTIONS = (0.0, 90.0, 180.0, 270.0)
+
+
+def walk_supports(budget: Budget, log: Path) -> list[tuple[float, Support]]:
+    """The supports of an unpushed walk at the pushed walk's push starts: the
+    base pose and stance set from its log, each foot at its last planned
+    foothold (z = 0; the nominal place before its first step), legs solved."""
+    with open(log, newline="") as f:
+        rows = list(csv.DictReader(f))
+    feet, out, phases = budget.feet.copy(), [], list(WALK_PHASES)
+    for row in rows:
+        t = float(row["t"])
+        for l, leg in enumerate(LEG_NAMES):
+            if row[f"swing_{leg}"] == "1":
+                feet[l] = [float(row[f"foothold_{leg}_x"]), float(row[f"foothold_{leg}_y"]), 0.0]
+        if phases and t >= phases[0] - 1e-9:
+            stance = tuple(str(l + 1) in row["stance"] for l in range(4))
+            q = budget.q0.copy()
+            q[:6] = [float(row[k]) for k in ("x", "y", "z", "roll", "pitch", "yaw")]
+            out.append((phases.pop(0), Support(budget.solved(q, feet, stance), feet.copy(), stance)))
+    return out
+
+
+def walk_section(budget: Budget, binary: Path, margin: float) -> list[str]:
+    """The impulse bound of the walk's support at each push start of verify/pushed_walk.py against its push."""
+    limits = measured(budget.robot.name)
+    scenario = (REPO / "scenarios" / "walk_forward.toml").read_text().replace("duration = 20.0", "duration = 6.5")
+    scenario = "\n".join("snapshots = []" if l.startswith("snapshots") else l for l in scenario.splitlines())
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "walk.toml").write_text(scenario)
+        subprocess.run([str(binary), "simulate", str(Path(tmp) / "walk.toml"), "--out", str(Path(tmp) / "out")],
+                       check=True, capture_output=True)
+        supports = walk_supports(budget, Path(tmp) / "out" / "log.csv")
+    head = " | ".join(f"{d:g}° ({limits.get((d, 'standing'), float('nan')):.1f})" for d in WALK_DIRECTIONS)
+    lines = [f"### {budget.robot.name} walking (`walk_forward`)", "",
+             "The impulse bound (N·s) of the support at each push start of `verify/pushed_walk.py` (the stance feet "
+             "where they stand, the base where the unpushed walk has it), against the push there: the standing limit "
+             "in brackets.", "", f"| push start | stance | {head} |", "|---|---|" + "---:|" * len(WALK_DIRECTIONS)]
+    for t, support in supports:
+        cells = []
+        for deg in WALK_DIRECTIONS:
+            u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
+            cells.append(f"{budget.impulse(support, u, margin)[1]:.1f}")
+        stance = "".join(LEG_NAMES[l] + " " for l in range(4) if support.stance[l]).strip()
+        lines.append(f"| {t:.2f} s | {stance} | " + " | ".join(cells) + " |")
     return lines + [""]
 
 
@@ -210,6 +282,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mu", type=float, default=0.5)
     parser.add_argument("--reach-margin", type=float, default=0.02, help="m short of full reach (the supervisor's)")
     parser.add_argument("--md", type=Path, default=None, help="write the tables here")
+    parser.add_argument("--walk", type=Path, default=None, metavar="BINARY",
+                        help="also the paper robot's walk: run walk_forward with this pushrec binary")
     args = parser.parse_args(argv)
     tomls = [t for t in default_robot_tomls() if args.robots is None or t.parent.name in args.robots]
     if args.robots and len(tomls) != len(args.robots):
@@ -225,7 +299,10 @@ def main(argv: list[str] | None = None) -> int:
              "0–157.5° stand for all 16 directions.", ""]
     for toml in tomls:
         print(f"{toml.parent.name} ...", file=sys.stderr, flush=True)
-        lines += robot_section(Budget(toml, args.mu), args.reach_margin)
+        budget = Budget(toml, args.mu)
+        lines += robot_section(budget, args.reach_margin)
+        if args.walk and toml.parent.name == "starleth18":
+            lines += walk_section(budget, args.walk, args.reach_margin)
     text = "\n".join(lines)
     if args.md:
         args.md.write_text(text)
