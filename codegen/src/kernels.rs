@@ -4,7 +4,9 @@
 //! pitch, yaw, LF(3), LH(3), RH(3), RF(3)]`, `q̇ = dq/dt` (Euler rates), SI units,
 //! world frame z up.
 
-use crate::model::{LEGS, NV};
+use crate::model::{BASE_JOINTS, NV};
+
+mod solve;
 
 /// `a·b + c`: one fused operation (one rounding) when `F` (the kernels' AVX +
 /// FMA build), `a * b + c` otherwise. Used by the generated kernels.
@@ -260,6 +262,64 @@ pub struct StanceMapDerivativeOutputs {
     pub dc_dqd: [[f64; NV]; NV],
 }
 
+/// The base's coordinates in tree order, from the world in: x, y, z, yaw,
+/// pitch, roll (the order of [`BASE_JOINTS`]).
+pub const BASE_CHAIN: [usize; 6] = {
+    let mut chain = [0; 6];
+    let mut p = 0;
+    while p < 6 {
+        chain[p] = BASE_JOINTS[p].v_index;
+        p += 1;
+    }
+    chain
+};
+
+/// The most ancestors a coordinate's body has: the base's six and the two
+/// joints above a knee.
+pub const MAX_ANCESTORS: usize = 8;
+
+/// The coordinate of the body at depth `d` (0: the first base joint's) on the
+/// chain from the world to coordinate `i`'s body, if it is a proper ancestor
+/// of it: `BASE_CHAIN[d]` for `d < 6`, else joint `d − 6` of `i`'s leg. The
+/// same for every robot, since the legs are chains of three from the base.
+pub const fn ancestor(i: usize, d: usize) -> Option<usize> {
+    let depth = if i < 6 { base_depth(i) } else { 6 + (i - 6) % 3 };
+    if d >= depth {
+        None
+    } else if d < 6 {
+        Some(BASE_CHAIN[d])
+    } else {
+        Some(i - (i - 6) % 3 + (d - 6))
+    }
+}
+
+/// The position of base coordinate `i` in [`BASE_CHAIN`].
+const fn base_depth(i: usize) -> usize {
+    let mut p = 0;
+    while BASE_CHAIN[p] != i {
+        p += 1;
+    }
+    p
+}
+
+/// The `forward_dynamics_factors` kernel's output: the forward dynamics' `q̈`
+/// with the sparse factors of `M` and the contact Jacobians it was computed
+/// from, for [`Kernels::forward_dynamics_derivatives`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ForwardDynamicsFactors {
+    /// `q̈`, 18: the `forward_dynamics` kernel's result.
+    pub qdd: [f64; NV],
+    /// `L` of `M = Lᵀ D L` (unit lower triangular in the tree's body order,
+    /// Featherstone's *RBDA* Table 6.3) by coordinate: `lower[i][d]` is `L`
+    /// between coordinate `i` and its ancestor at depth `d` ([`ancestor`]),
+    /// 0 where there is none. Mixed units, as `M`'s.
+    pub lower: [[f64; MAX_ANCESTORS]; NV],
+    /// `1 / D_ii` by coordinate, 1/kg or 1/(kg·m²).
+    pub inv_diagonal: [f64; NV],
+    /// The contact Jacobians `J`, 12×18 (as the `foot_jacobian` kernel's).
+    pub foot_jacobian: [[f64; NV]; 12],
+}
+
 /// The `forward_dynamics_derivatives` kernel's output.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FdDerivativeOutputs {
@@ -321,6 +381,17 @@ pub trait Kernels {
         normals: &Normals,
         out: &mut State,
     );
+    /// [`Kernels::forward_dynamics`]' `q̈` with the factors of `M` and the
+    /// contact Jacobians it comes from.
+    fn forward_dynamics_factors(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut ForwardDynamicsFactors,
+    );
     /// Inverse dynamics `τ(q, q̇, q̈)` with `∂τ/∂q` and `∂τ/∂q̇`.
     fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs);
     /// `∂(Jᵀ F)/∂q`, 18×18, for contact forces `forces` held fixed in the world.
@@ -343,14 +414,13 @@ pub trait Kernels {
     );
     /// Forward dynamics with `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` and `∂q̈/∂F`.
     ///
-    /// Provided as the composition of the kernels: `q̈` from
-    /// [`Kernels::forward_dynamics`], then, differentiating
-    /// `RNEA(q, q̇, q̈) − Jᵀ F = [0; τ]`, `∂q̈/∂q = −M⁻¹ (∂τ/∂q − ∂(JᵀF)/∂q)`
-    /// and `∂q̈/∂q̇ = −M⁻¹ ∂τ/∂q̇` at that `q̈`, `∂q̈/∂τ = M⁻¹[:, 6..]`,
-    /// `∂q̈/∂F = M⁻¹ Jᵀ`. The products are loops over fixed-size arrays on
-    /// the stack (no heap allocation) that skip the structural zeros: the base
-    /// position's columns of `∂τ/∂q` and `∂(JᵀF)/∂q`, and every leg's rows of
-    /// those, of `∂τ/∂q̇` and of `J` in the other legs' columns.
+    /// Provided as the composition of the kernels: `q̈` and the factors of
+    /// `M` from [`Kernels::forward_dynamics_factors`], then, differentiating
+    /// `RNEA(q, q̇, q̈) − Jᵀ F = [0; τ]` at that `q̈`, the solves
+    /// `M ∂q̈/∂q = −(∂τ/∂q − ∂(JᵀF)/∂q)`, `M ∂q̈/∂q̇ = −∂τ/∂q̇`,
+    /// `M ∂q̈/∂τ = [0; I]` and `M ∂q̈/∂F = Jᵀ`, all 57 right-hand sides at
+    /// once on the factors' sparsity, on fixed-size arrays on the stack (no
+    /// heap allocation), skipping the right-hand sides' structural zeros.
     fn forward_dynamics_derivatives(
         &self,
         q: &State,
@@ -360,134 +430,13 @@ pub trait Kernels {
         normals: &Normals,
         out: &mut FdDerivativeOutputs,
     ) {
-        self.forward_dynamics(q, qd, tau, forces, normals, &mut out.qdd);
+        let mut factors = ForwardDynamicsFactors::default();
+        self.forward_dynamics_factors(q, qd, tau, forces, normals, &mut factors);
         let mut rnea = RneaDerivativeOutputs::default();
-        self.rnea_derivatives(q, qd, &out.qdd, &mut rnea);
+        self.rnea_derivatives(q, qd, &factors.qdd, &mut rnea);
         let mut contact = [[0.0; NV]; NV];
         self.contact_force_derivatives(q, forces, normals, &mut contact);
-        let mut inverse = [[0.0; NV]; NV];
-        self.mass_matrix_inverse(q, &mut inverse);
-        let mut jacobian = [[0.0; NV]; 12];
-        self.foot_jacobian(q, normals, &mut jacobian);
-        compose(&inverse, &mut rnea, &contact, &jacobian, out);
-    }
-}
-
-type Matrix = [[f64; NV]; NV];
-
-/// The derivatives of [`Kernels::forward_dynamics_derivatives`] from the
-/// kernels' outputs (`rnea.dtau_dq` is overwritten). Runs an AVX + FMA build
-/// when the CPU has both, like the generated kernels.
-fn compose(
-    inverse: &Matrix,
-    rnea: &mut RneaDerivativeOutputs,
-    contact: &Matrix,
-    jacobian: &[[f64; NV]; 12],
-    out: &mut FdDerivativeOutputs,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU supports AVX and FMA, checked just above.
-        return unsafe { compose_avx_fma(inverse, rnea, contact, jacobian, out) };
-    }
-    compose_body(inverse, rnea, contact, jacobian, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx,fma")]
-unsafe fn compose_avx_fma(
-    inverse: &Matrix,
-    rnea: &mut RneaDerivativeOutputs,
-    contact: &Matrix,
-    jacobian: &[[f64; NV]; 12],
-    out: &mut FdDerivativeOutputs,
-) {
-    compose_body(inverse, rnea, contact, jacobian, out)
-}
-
-#[inline(always)]
-fn compose_body(
-    inverse: &Matrix,
-    rnea: &mut RneaDerivativeOutputs,
-    contact: &Matrix,
-    jacobian: &[[f64; NV]; 12],
-    out: &mut FdDerivativeOutputs,
-) {
-    for (t_row, c_row) in rnea.dtau_dq.iter_mut().zip(contact) {
-        for (t, c) in t_row.iter_mut().zip(c_row) {
-            *t -= c;
-        }
-    }
-    negated_products(inverse, &rnea.dtau_dq, &rnea.dtau_dqd, &mut out.dqdd_dq, &mut out.dqdd_dqd);
-    // `M⁻¹ Jᵀ` row by row, as a sum of `Jᵀ`'s rows: a leg's coordinate moves only its own foot.
-    let mut transposed = [[0.0; 12]; NV];
-    for (r, row) in jacobian.iter().enumerate() {
-        for (c, x) in row.iter().enumerate() {
-            transposed[c][r] = *x;
-        }
-    }
-    for (i, row) in inverse.iter().enumerate() {
-        out.dqdd_dtau[i].copy_from_slice(&row[6..]);
-        let mut f = [0.0; 12];
-        for c in 0..6 {
-            add_scaled::<12, 12>(&mut f, row[c], &transposed[c], 0);
-        }
-        for leg in 0..LEGS {
-            for c in leg_columns(leg) {
-                add_scaled::<12, 3>(&mut f, row[c], &transposed[c], 3 * leg);
-            }
-        }
-        out.dqdd_dforces[i] = f;
-    }
-}
-
-/// Leg `leg`'s coordinates (0-based, leg order): three joints after the base's six.
-fn leg_columns(leg: usize) -> std::ops::Range<usize> {
-    6 + 3 * leg..9 + 3 * leg
-}
-
-/// `−m a` and `−m b` (18×18 each), row by row: each output row is a sum of
-/// `a`'s and `b`'s rows, which vectorises.
-///
-/// `a = ∂τ/∂q − ∂(JᵀF)/∂q` and `b = ∂τ/∂q̇` have structural zeros, which the
-/// sums skip (adding them would add exact zeros, so the result is the dense
-/// product's): every leg is a chain of three joints from the base, and a leg
-/// joint's torque depends only on the motion of the bodies below it, so on the
-/// base's and its own leg's coordinates (a leg's rows are zero in the other
-/// legs' columns); nothing depends on where the base is (uniform gravity,
-/// forces fixed in the world), so `a`'s first three columns are zero.
-#[inline(always)]
-fn negated_products(m: &Matrix, a: &Matrix, b: &Matrix, ma: &mut Matrix, mb: &mut Matrix) {
-    for i in 0..NV {
-        let (mut ra, mut rb) = ([0.0; NV], [0.0; NV]);
-        for k in 0..6 {
-            // `x − w y` is `x + (−w) y`, bit for bit.
-            let w = -m[i][k];
-            add_scaled::<NV, 15>(&mut ra, w, &a[k], 3);
-            add_scaled::<NV, NV>(&mut rb, w, &b[k], 0);
-        }
-        for leg in 0..LEGS {
-            let own = 6 + 3 * leg;
-            for k in leg_columns(leg) {
-                let w = -m[i][k];
-                add_scaled::<NV, 3>(&mut ra, w, &a[k], 3);
-                add_scaled::<NV, 3>(&mut ra, w, &a[k], own);
-                add_scaled::<NV, 6>(&mut rb, w, &b[k], 0);
-                add_scaled::<NV, 3>(&mut rb, w, &b[k], own);
-            }
-        }
-        ma[i] = ra;
-        mb[i] = rb;
-    }
-}
-
-/// `r[from..from + W] += w · row[from..from + W]`, over fixed-size arrays (unrolled).
-#[inline(always)]
-fn add_scaled<const N: usize, const W: usize>(r: &mut [f64; N], w: f64, row: &[f64; N], from: usize) {
-    let r: &mut [f64; W] = (&mut r[from..from + W]).try_into().expect("W entries from `from`");
-    let row: &[f64; W] = (&row[from..from + W]).try_into().expect("W entries from `from`");
-    for (x, y) in r.iter_mut().zip(row) {
-        *x += w * y;
+        solve::forward_dynamics_derivatives(&factors, &rnea, &contact, out);
     }
 }
 

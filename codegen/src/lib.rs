@@ -46,8 +46,8 @@ pub mod sym;
 
 pub use error::RobotError;
 pub use kernels::{
-    FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
-    StanceMapDerivativeOutputs, FLAT_GROUND,
+    FdDerivativeOutputs, ForwardDynamicsFactors, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
+    RneaDerivativeOutputs, StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 pub use robot::Robot;
 pub use scalar::Scalar;

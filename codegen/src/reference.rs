@@ -4,8 +4,8 @@
 
 use crate::algo::{self, Dynamics};
 use crate::kernels::{
-    FdDerivativeOutputs, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
-    StanceMapDerivativeOutputs, State,
+    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, LegVector, Normals,
+    RneaDerivativeOutputs, StanceMapDerivativeOutputs, State,
 };
 use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, NV};
@@ -125,6 +125,22 @@ impl Kernels for GenericKernels {
     ) {
         let fd = algo::forward_dynamics(&self.model, q, qd, tau, forces, &vectors(normals));
         out.copy_from_slice(&fd.qdd);
+    }
+    fn forward_dynamics_factors(
+        &self,
+        q: &State,
+        qd: &State,
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut ForwardDynamicsFactors,
+    ) {
+        let fd = algo::forward_dynamics(&self.model, q, qd, tau, forces, &vectors(normals));
+        let (lower, inv_diagonal) = fd.factor.by_coordinate();
+        out.qdd.copy_from_slice(&fd.qdd);
+        out.lower.copy_from_slice(&lower);
+        out.inv_diagonal.copy_from_slice(&inv_diagonal);
+        copy_rows(&fd.foot_jacobian, &mut out.foot_jacobian);
     }
     fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs) {
         let d = algo::rnea_derivatives(&self.model, q, qd, qdd, GRAVITY);

@@ -18,7 +18,7 @@
 //! the `Kernels` trait) and, for M, V+G and J, `<kernel>/algo` (the bare
 //! algorithms: `crba`, `rnea` with gravity, `point_jacobian` x 4, each with
 //! its forward kinematics); then the kernels for optimal control
-//! (`mass_matrix_inverse`, `forward_dynamics`, `rnea_derivatives`,
+//! (`mass_matrix_inverse`, `forward_dynamics`, `forward_dynamics_factors`, `rnea_derivatives`,
 //! `contact_force_derivatives`, `fd_derivatives`, `stance_map_derivatives`),
 //! generated and generic.
 
@@ -31,8 +31,8 @@ use pushrec_codegen::algo;
 use pushrec_codegen::model::{GRAVITY, NV};
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{
-    FdDerivativeOutputs, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot, StanceMapDerivativeOutputs,
-    FLAT_GROUND,
+    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
+    StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
 
@@ -305,6 +305,7 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
     let mut rnea = Box::<RneaDerivativeOutputs>::default();
     let mut fd = Box::<FdDerivativeOutputs>::default();
     let mut stance = Box::<StanceMapDerivativeOutputs>::default();
+    let mut factors = Box::<ForwardDynamicsFactors>::default();
     let kernels: [(&str, &dyn Kernels); 2] = [("generated", &gen), ("generic", generic)];
     {
         let mut g = c.benchmark_group("mass_matrix_inverse");
@@ -322,6 +323,23 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
             bench!(g, name, states, |q, qd| {
                 k.forward_dynamics(q, qd, &load(qd, 3.0), &load(qd, 15.0), &FLAT_GROUND, &mut v18);
                 v18[0]
+            });
+        }
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("forward_dynamics_factors");
+        for (name, k) in kernels {
+            bench!(g, name, states, |q, qd| {
+                k.forward_dynamics_factors(
+                    q,
+                    qd,
+                    &load(qd, 3.0),
+                    &load(qd, 15.0),
+                    &FLAT_GROUND,
+                    &mut factors,
+                );
+                factors.qdd[0]
             });
         }
         g.finish();

@@ -12,8 +12,8 @@
 #![allow(clippy::all, clippy::pedantic, unused_parens)]
 
 pub use pushrec_codegen::{
-    FdDerivativeOutputs, KernelCost, KernelOutputs, Kernels, LegVector, Normals, RneaDerivativeOutputs,
-    StanceMapDerivativeOutputs, FLAT_GROUND,
+    FdDerivativeOutputs, ForwardDynamicsFactors, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
+    RneaDerivativeOutputs, StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 
 /// The generated functions and robot constants.
@@ -107,6 +107,18 @@ impl Kernels for Generated {
         out: &mut [f64; 18],
     ) {
         kernels::forward_dynamics(q, qd, tau, forces, normals, out)
+    }
+    #[inline]
+    fn forward_dynamics_factors(
+        &self,
+        q: &[f64; 18],
+        qd: &[f64; 18],
+        tau: &LegVector,
+        forces: &LegVector,
+        normals: &Normals,
+        out: &mut ForwardDynamicsFactors,
+    ) {
+        kernels::forward_dynamics_factors(q, qd, tau, forces, normals, out)
     }
     #[inline]
     fn rnea_derivatives(

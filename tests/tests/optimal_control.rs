@@ -1,15 +1,18 @@
 //! The kernels for optimal control (`mass_matrix_inverse`, `forward_dynamics`,
-//! `rnea_derivatives`, `contact_force_derivatives` and the composed
-//! `forward_dynamics_derivatives`) on random states: against the generic
-//! reference (both builds), against identities of the other kernels
-//! (`M M⁻¹ = I`, forward dynamics inverts inverse dynamics with contact
-//! forces) and against central finite differences of the generated kernels.
+//! `forward_dynamics_factors`, `rnea_derivatives`, `contact_force_derivatives`
+//! and the composed `forward_dynamics_derivatives`) on random states: against
+//! the generic reference (both builds), against identities of the other
+//! kernels (`M M⁻¹ = I`, `Lᵀ D L = M`, forward dynamics inverts inverse
+//! dynamics with contact forces) and against central finite differences of
+//! the generated kernels.
 
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use pushrec_codegen::kernels::ancestor;
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{
-    FdDerivativeOutputs, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot, FLAT_GROUND,
+    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
+    FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
 use std::sync::OnceLock;
@@ -76,6 +79,18 @@ fn rnea(k: &dyn Kernels, q: &State, qd: &State, qdd: &State) -> Box<RneaDerivati
     out
 }
 
+fn factors(
+    k: &dyn Kernels,
+    q: &State,
+    qd: &State,
+    tau: &[f64; 12],
+    f: &[f64; 12],
+) -> Box<ForwardDynamicsFactors> {
+    let mut out = Box::<ForwardDynamicsFactors>::default();
+    k.forward_dynamics_factors(q, qd, tau, f, &FLAT_GROUND, &mut out);
+    out
+}
+
 fn fd_derivatives(
     k: &dyn Kernels,
     q: &State,
@@ -106,7 +121,7 @@ proptest! {
     /// Every new kernel, in both builds, equals the generic `f64` algorithms to
     /// 1e-12 of its largest entry (1e-10 for the derivatives, whose generic
     /// forward-dynamics derivatives take a different route: one `LᵀDL` solve
-    /// per column, against the kernels' products with `M⁻¹`).
+    /// per column, against the composition's solves of all columns at once).
     #[test]
     fn generated_equals_generic((q, qd, qdd, tau, f) in state()) {
         let g = generic();
@@ -123,6 +138,17 @@ proptest! {
         kernels::forward_dynamics_portable(&q, &qd, &tau, &f, &FLAT_GROUND, &mut z);
         prop_assert!(relative(&y, &x) < 1e-12, "{}", relative(&y, &x));
         prop_assert!(relative(&z, &x) < 1e-12);
+
+        let (fg, fk) = (factors(g, &q, &qd, &tau, &f), factors(&Generated, &q, &qd, &tau, &f));
+        let mut fp = Box::<ForwardDynamicsFactors>::default();
+        kernels::forward_dynamics_factors_portable(&q, &qd, &tau, &f, &FLAT_GROUND, &mut fp);
+        for x in [&fk, &fp] {
+            prop_assert!(relative(&x.qdd, &fg.qdd) < 1e-12);
+            prop_assert!(relative(x.lower.iter().flatten(), fg.lower.iter().flatten()) < 1e-12);
+            prop_assert!(relative(&x.inv_diagonal, &fg.inv_diagonal) < 1e-12);
+            prop_assert!(relative(x.foot_jacobian.iter().flatten(), fg.foot_jacobian.iter().flatten()) < 1e-12);
+        }
+        prop_assert!(relative(&fk.qdd, &y) < 1e-14);
 
         let (rg, rk) = (rnea(g, &q, &qd, &qdd), rnea(&Generated, &q, &qd, &qdd));
         let mut rp = Box::<RneaDerivativeOutputs>::default();
@@ -181,6 +207,29 @@ proptest! {
                 }
             }
         }
+    }
+
+    /// The factors of `forward_dynamics_factors` give the `mass_matrix`
+    /// kernel's M (`Lᵀ D L`, to 1e-13 of its largest entry), its contact
+    /// Jacobians the `foot_jacobian` kernel's.
+    #[test]
+    fn factors_give_mass_matrix((q, qd, _qdd, tau, f) in state()) {
+        let x = factors(&Generated, &q, &qd, &tau, &f);
+        let mut l = DMatrix::<f64>::identity(18, 18);
+        for i in 0..18 {
+            for (d, &entry) in x.lower[i].iter().enumerate() {
+                match ancestor(i, d) {
+                    Some(a) => l[(i, a)] = entry,
+                    None => prop_assert_eq!(entry, 0.0),
+                }
+            }
+        }
+        let d = DMatrix::from_diagonal(&DVector::from_fn(18, |i, _| 1.0 / x.inv_diagonal[i]));
+        let out = all(&q, &qd);
+        let m = DMatrix::from_fn(18, 18, |i, k| out.mass_matrix[i][k]);
+        let e = (l.transpose() * d * l - &m).abs().max() / m.abs().max();
+        prop_assert!(e < 1e-13, "|LᵀDL − M| = {e}");
+        prop_assert!(relative(x.foot_jacobian.iter().flatten(), out.foot_jacobian.iter().flatten()) < 1e-14);
     }
 
     /// `M · M⁻¹ = I` with the `mass_matrix` kernel's M.

@@ -28,8 +28,10 @@ on the same inputs (``check_optimal_outputs.py``, 1e-9 relative); a failing
 column is left out with the reason.  Ours against Pinocchio is
 ``verify/check_optimal.py`` (run it for the robot; not repeated here).  The
 flop-per-cycle column is as in compare.py (KERNEL_COSTS, clock from cpu_clock.c);
-fd_derivatives is a run-time composition, its count is the sum of its kernels
-plus the dense products (an upper bound on what it executes: no zeros skipped).
+fd_derivatives is a run-time composition, its count is the sum of its kernels'
+(forward_dynamics_factors, rnea_derivatives, contact_force_derivatives) plus the
+operations of its multi-right-hand-side solve as executed (``solve_flops``:
+vectors of four, 60 columns of which 57 are used, a multiply-add counted as two).
 """
 
 from __future__ import annotations
@@ -73,14 +75,29 @@ def flops(c: dict) -> int:
     return c["adds"] + c["muls"] + c["divs"] + c["negs"]
 
 
+def solve_flops() -> int:
+    """Operations of the solve in ``codegen/src/kernels/solve.rs``, as executed:
+    the right-hand sides (∂τ/∂q − ∂(JᵀF)/∂q subtracted, ∂τ/∂q̇ negated, 15 + 18
+    per row), then on rows of 15 vectors of four (a multiply-add is two flops):
+    each leg's backward pass and scaling on the vectors its rows can be nonzero
+    in (the base's 3 and 1–2 per block of the leg's own 4 blocks): 3 in-leg and
+    18 base multiply-adds and 3 scalings per vector; the base's backward pass
+    (15 multiply-adds per vector), scaling (6) and forward pass (15); and the
+    legs' forward passes over full rows (6 + k multiply-adds for joint k)."""
+    lanes, width = 4, 15
+    support = [3 + 4 * ((3 * leg + 2) // 4 - (3 * leg) // 4 + 1) for leg in range(4)]
+    rhs = NV * (15 + 18)
+    legs = sum(lanes * s * (2 * (3 + 6 * 3) + 3) for s in support)
+    base = lanes * width * (2 * 15 + 6 + 2 * 15)
+    forward_legs = lanes * width * 2 * 4 * (6 + 7 + 8)
+    return rhs + legs + base + forward_legs
+
+
 def our_flops(costs: dict) -> dict:
     out = {k: flops(costs[k]) for k in OURS if k in costs}
-    parts = ["forward_dynamics", "rnea_derivatives", "contact_force_derivatives",
-             "mass_matrix_inverse", "foot_jacobian"]
+    parts = ["forward_dynamics_factors", "rnea_derivatives", "contact_force_derivatives"]
     if all(p in costs for p in parts):
-        # + subtract ∂(JᵀF)/∂q, two 18×18×18 products (mul + add), M⁻¹ Jᵀ (18×12, 18 terms)
-        out["fd_derivatives"] = (sum(flops(costs[p]) for p in parts) + NV * NV
-                                 + 2 * 2 * NV ** 3 + NV * 12 * (2 * NV - 1))
+        out["fd_derivatives"] = sum(flops(costs[p]) for p in parts) + solve_flops()
     return out
 
 

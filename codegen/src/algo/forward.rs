@@ -8,6 +8,7 @@
 //! `Lᵀ`, a scaling `D⁻¹` and a forward pass `L` over the same pattern (Table 6.4).
 
 use super::{contact_jacobian, crba, forward_kinematics, rnea, Kinematics};
+use crate::kernels::{ancestor, MAX_ANCESTORS};
 use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, LEGS, NV};
 use crate::scalar::Scalar;
@@ -53,6 +54,39 @@ impl<S: Scalar> Ltdl<S> {
             }
         }
         Ltdl { lower: h, inv_diagonal, parent, v_index }
+    }
+
+    /// `L` and `1 / D` by coordinate, in the layout of
+    /// [`crate::kernels::ForwardDynamicsFactors`]: `lower[i][d]` is `L`
+    /// between coordinate `i` and its ancestor at depth `d` ([`ancestor`]),
+    /// zero where there is none.
+    ///
+    /// # Panics
+    /// If the tree is not the base's chain with the legs' chains of three
+    /// below it (the only trees the loader builds).
+    pub fn by_coordinate(&self) -> (Vec<[S; MAX_ANCESTORS]>, Vec<S>) {
+        let n = self.v_index.len();
+        let (mut lower, mut inv_diagonal) = (vec![[S::zero(); MAX_ANCESTORS]; n], vec![S::zero(); n]);
+        for i in 0..n {
+            let c = self.v_index[i];
+            inv_diagonal[c] = self.inv_diagonal[i];
+            let mut chain = Vec::new();
+            let mut j = self.parent[i];
+            while let Some(a) = j {
+                chain.push(a);
+                j = self.parent[a];
+            }
+            assert_eq!(ancestor(c, chain.len()), None, "coordinate {c}: a body at depth {}", chain.len());
+            for (d, &a) in chain.iter().rev().enumerate() {
+                assert_eq!(
+                    ancestor(c, d),
+                    Some(self.v_index[a]),
+                    "coordinate {c}: its ancestor at depth {d}"
+                );
+                lower[c][d] = self.lower[i][a];
+            }
+        }
+        (lower, inv_diagonal)
     }
 
     /// `x = M⁻¹ y` (Table 6.4), `y` and `x` in q order.

@@ -30,7 +30,9 @@ pub(super) struct KernelSpec {
 /// The recorded outputs of the kernels for optimal control.
 pub(super) struct Optimal {
     mass_matrix_inverse: Vec<Vec<Expr>>,
-    forward_dynamics: Vec<Expr>,
+    forward_dynamics: algo::ForwardDynamics<Expr>,
+    /// `forward_dynamics`' factors by coordinate (`L`'s rows, `1/D`).
+    factors: (Vec<Vec<Expr>>, Vec<Expr>),
     rnea: algo::RneaDerivatives<Expr>,
     contact_force: Vec<Vec<Expr>>,
     stance: algo::StanceMapDerivatives<Expr>,
@@ -58,9 +60,14 @@ pub(super) fn record_optimal(
         (0..NV).map(|i| Graph::input(&format!("qdd_{}", ident_text(&names[i])), "qdd", &[i])).collect();
     let betadd: Vec<Expr> =
         (0..6).map(|i| Graph::input(&format!("betadd_{}", ident_text(&names[i])), "betadd", &[i])).collect();
+    let mass_matrix_inverse = algo::mass_matrix_inverse(model, q);
+    let forward_dynamics = algo::forward_dynamics(model, q, qd, &tau, &forces, normals);
+    // Recorded here: the zeros off the pattern are nodes of this graph too.
+    let (lower, inv_diagonal) = forward_dynamics.factor.by_coordinate();
     Optimal {
-        mass_matrix_inverse: algo::mass_matrix_inverse(model, q),
-        forward_dynamics: algo::forward_dynamics(model, q, qd, &tau, &forces, normals).qdd,
+        mass_matrix_inverse,
+        forward_dynamics,
+        factors: (lower.iter().map(|r| r.to_vec()).collect(), inv_diagonal),
         rnea: algo::rnea_derivatives(model, q, qd, &qdd, GRAVITY),
         contact_force: algo::contact_force_derivatives(model, q, &forces, normals),
         stance: algo::stance_map_derivatives(model, q, qd, &betadd, normals),
@@ -98,6 +105,7 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
     let n_param = quote!(normals: &[[f64; 3]; 4]);
     let load = quote!(tau: &[f64; 12], forces: &[f64; 12]);
     let r = &o.rnea;
+    let (fd, (lower, inv_diagonal)) = (&o.forward_dynamics, &o.factors);
     vec![
         KernelSpec {
             name: "mass_matrix_inverse",
@@ -111,7 +119,20 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
             doc: "Forward dynamics `q̈` (18) from `M q̈ + V + G = [0₆; τ] + Jᵀ F`: joint torques `tau` (12, N·m), contact forces `forces` (12, N, world, leg order).".into(),
             params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut [f64; 18]),
             args: quote!(q, qd, tau, forces, normals, out),
-            outputs: vector_outputs(quote!(out), &o.forward_dynamics),
+            outputs: vector_outputs(quote!(out), &o.forward_dynamics.qdd),
+        },
+        KernelSpec {
+            name: "forward_dynamics_factors",
+            doc: "`forward_dynamics`' `q̈` (18) with what it is computed from: the factors of `M = Lᵀ D L` by coordinate (`L` between each coordinate and its ancestors, `1/D`) and the contact Jacobians `J` (12×18).".into(),
+            params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut pushrec_codegen::ForwardDynamicsFactors),
+            args: quote!(q, qd, tau, forces, normals, out),
+            outputs: [
+                vector_outputs(quote!(out.qdd), &fd.qdd),
+                matrix_outputs(quote!(out.lower), lower),
+                vector_outputs(quote!(out.inv_diagonal), inv_diagonal),
+                matrix_outputs(quote!(out.foot_jacobian), &fd.foot_jacobian),
+            ]
+            .concat(),
         },
         KernelSpec {
             name: "rnea_derivatives",
