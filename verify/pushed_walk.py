@@ -3,8 +3,9 @@ is pushed for 0.1 s at each of 8 phases of a gait cycle (every 0.25 s from
 4 s, the cycle being four 0.5 s beats) and in 4 directions (+x, +y, −x, −y),
 with a force of ``--fraction`` times the standing envelope's limit in that
 direction (``docs/stepping_starleth18.csv``'s standing rows); 9 s per run.
-A run keeps walking if it does not fall; it is clean if no stance foot also
-left the true-force cone. Writes a table to stdout (and ``--out``/table.md).
+A run keeps walking if it does not fall and still walks over its last 2 s
+(at least 3 steps and half the commanded 0.11 m/s forward); it is clean if no
+stance foot also left the true-force cone. Writes a table to stdout (and ``--out``/table.md).
 
 Opt-in (not in the test command): ``.venv/bin/python verify/pushed_walk.py
 [--fraction 1.0] [--bin target/release/pushrec]``; 32 runs, about a minute on
@@ -25,6 +26,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 DIRECTIONS = (0, 90, 180, 270)
 PHASES = 8
+COMMAND_SPEED = 0.11  # m/s, walk_forward's command along x
+TAIL = 2.0  # s, the end of the run over which the gait must still walk
 
 
 def standing_limits() -> dict[int, float]:
@@ -52,7 +55,22 @@ def run_one(binary: Path, out: Path, phase: int, direction: int, force: float) -
         raise RuntimeError(proc.stderr[-500:])
     summary = json.loads((folder / "summary.json").read_text())
     violations = sum(c["violations"] for c in summary["metrics"]["cone_true"])
-    return {"phase": phase, "direction": direction, "fell": summary["ended_early"], "violations": violations}
+    fell = summary["ended_early"]
+    return {"phase": phase, "direction": direction, "fell": fell, "violations": violations,
+            "stalled": not fell and not walking_at_the_end(folder / "log.csv")}
+
+
+def walking_at_the_end(log: Path) -> bool:
+    """Whether the gait walks on over the run's last `TAIL` s: at least 3 steps
+    and half the commanded forward distance (a robot that stands still after
+    the push does not keep walking)."""
+    with open(log, newline="") as f:
+        rows = list(csv.DictReader(f))
+    end = float(rows[-1]["t"])
+    first = next(r for r in rows if float(r["t"]) >= end - TAIL)
+    steps = int(rows[-1]["steps"]) - int(first["steps"])
+    advance = float(rows[-1]["x"]) - float(first["x"])
+    return steps >= 3 and advance >= 0.5 * COMMAND_SPEED * TAIL
 
 
 def main(argv=None) -> int:
@@ -73,12 +91,18 @@ def main(argv=None) -> int:
         cells = []
         for d in DIRECTIONS:
             r = next(r for r in results if (r["phase"], r["direction"]) == (p, d))
-            cells.append("falls" if r["fell"] else ("walks on" if r["violations"] == 0 else
-                                                    f"walks on, {r['violations']} slips"))
+            if r["fell"]:
+                cells.append("falls")
+            elif r["stalled"]:
+                cells.append("stops walking")
+            else:
+                cells.append("walks on" if r["violations"] == 0 else f"walks on, {r['violations']} slips")
         lines.append(f"| {4.0 + 0.25 * p:.2f} s | " + " | ".join(cells) + " |")
-    walks = sum(not r["fell"] for r in results)
-    clean = sum(not r["fell"] and r["violations"] == 0 for r in results)
-    lines += ["", f"Walks on in {walks} of {len(results)}; without a slip in {clean}."]
+    walks = sum(not r["fell"] and not r["stalled"] for r in results)
+    clean = sum(not r["fell"] and not r["stalled"] and r["violations"] == 0 for r in results)
+    stalled = sum(r["stalled"] for r in results)
+    lines += ["", f"Walks on in {walks} of {len(results)}; without a slip in {clean}; "
+              f"standing still at the end without a fall in {stalled}."]
     text = "\n".join(lines) + "\n"
     (args.out / "table.md").write_text(text)
     print(text)

@@ -2,7 +2,8 @@
 (``walk_forward`` pushed for 0.1 s at 8 phases of a gait cycle and 4 directions,
 at ``--fraction`` of the standing limit) run by ``walking.py`` in MuJoCo on the
 paper robot's ball feet, the loop closed through ``pushrec.Controller``. A run
-walks on if it neither falls nor touches the ground with its body.
+walks on if it neither falls nor touches the ground with its body and still
+steps over its last 2 s (at least 3 lift-offs).
 
 Opt-in: ``.venv/bin/python verify/mujoco/pushed_walk_mujoco.py [--fraction 1.0]``
 (32 runs of 9 s, about a minute on two processes).
@@ -25,7 +26,9 @@ import walking  # noqa: E402
 def one(job: tuple[int, int, float]) -> tuple[int, int, str, float]:
     phase, direction, force = job
     run = walking.walk(tomllib.loads(pushed_walk.scenario(phase, direction, force)))
-    return phase, direction, run.failure or "walks on", run.max_slide
+    late = sum(1 for t, _ in run.lift_offs if t >= run.t_end - pushed_walk.TAIL)
+    outcome = run.failure or ("walks on" if late >= 3 else "stops walking")
+    return phase, direction, outcome, run.max_slide
 
 
 def main(argv=None) -> int:
