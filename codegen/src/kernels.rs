@@ -302,11 +302,12 @@ const fn base_depth(i: usize) -> usize {
     p
 }
 
-/// The `forward_dynamics_factors` kernel's output: the forward dynamics' `q̈`
-/// with the sparse factors of `M` and the contact Jacobians it was computed
-/// from, for [`Kernels::forward_dynamics_derivatives`].
+/// The `forward_dynamics_parts` kernel's output: the forward dynamics' `q̈`
+/// with what its derivatives share with it (the sparse factors of `M`, the
+/// contact Jacobians, their derivative along q), for
+/// [`Kernels::forward_dynamics_derivatives`].
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct ForwardDynamicsFactors {
+pub struct ForwardDynamicsParts {
     /// `q̈`, 18: the `forward_dynamics` kernel's result.
     pub qdd: [f64; NV],
     /// `L` of `M = Lᵀ D L` (unit lower triangular in the tree's body order,
@@ -318,6 +319,9 @@ pub struct ForwardDynamicsFactors {
     pub inv_diagonal: [f64; NV],
     /// The contact Jacobians `J`, 12×18 (as the `foot_jacobian` kernel's).
     pub foot_jacobian: [[f64; NV]; 12],
+    /// `∂(Jᵀ F)/∂q`, 18×18, the forces held in the world (as the
+    /// `contact_force_derivatives` kernel's).
+    pub contact_force_derivatives: [[f64; NV]; NV],
 }
 
 /// The `forward_dynamics_derivatives` kernel's output.
@@ -381,16 +385,16 @@ pub trait Kernels {
         normals: &Normals,
         out: &mut State,
     );
-    /// [`Kernels::forward_dynamics`]' `q̈` with the factors of `M` and the
-    /// contact Jacobians it comes from.
-    fn forward_dynamics_factors(
+    /// [`Kernels::forward_dynamics`]' `q̈` with the factors of `M`, the
+    /// contact Jacobians and `∂(Jᵀ F)/∂q`, sharing the kinematics.
+    fn forward_dynamics_parts(
         &self,
         q: &State,
         qd: &State,
         tau: &LegVector,
         forces: &LegVector,
         normals: &Normals,
-        out: &mut ForwardDynamicsFactors,
+        out: &mut ForwardDynamicsParts,
     );
     /// Inverse dynamics `τ(q, q̇, q̈)` with `∂τ/∂q` and `∂τ/∂q̇`.
     fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs);
@@ -414,8 +418,9 @@ pub trait Kernels {
     );
     /// Forward dynamics with `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` and `∂q̈/∂F`.
     ///
-    /// Provided as the composition of the kernels: `q̈` and the factors of
-    /// `M` from [`Kernels::forward_dynamics_factors`], then, differentiating
+    /// Provided as the composition of two kernels: `q̈`, the factors of `M`,
+    /// `J` and `∂(JᵀF)/∂q` from [`Kernels::forward_dynamics_parts`], `∂τ/∂q`
+    /// and `∂τ/∂q̇` from [`Kernels::rnea_derivatives`], then, differentiating
     /// `RNEA(q, q̇, q̈) − Jᵀ F = [0; τ]` at that `q̈`, the solves
     /// `M ∂q̈/∂q = −(∂τ/∂q − ∂(JᵀF)/∂q)`, `M ∂q̈/∂q̇ = −∂τ/∂q̇`,
     /// `M ∂q̈/∂τ = [0; I]` and `M ∂q̈/∂F = Jᵀ`, all 57 right-hand sides at
@@ -430,13 +435,11 @@ pub trait Kernels {
         normals: &Normals,
         out: &mut FdDerivativeOutputs,
     ) {
-        let mut factors = ForwardDynamicsFactors::default();
-        self.forward_dynamics_factors(q, qd, tau, forces, normals, &mut factors);
+        let mut factors = ForwardDynamicsParts::default();
+        self.forward_dynamics_parts(q, qd, tau, forces, normals, &mut factors);
         let mut rnea = RneaDerivativeOutputs::default();
         self.rnea_derivatives(q, qd, &factors.qdd, &mut rnea);
-        let mut contact = [[0.0; NV]; NV];
-        self.contact_force_derivatives(q, forces, normals, &mut contact);
-        solve::forward_dynamics_derivatives(&factors, &rnea, &contact, out);
+        solve::forward_dynamics_derivatives(&factors, &rnea, out);
     }
 }
 

@@ -46,7 +46,7 @@ pub mod sym;
 
 pub use error::RobotError;
 pub use kernels::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
+    FdDerivativeOutputs, ForwardDynamicsParts, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
     RneaDerivativeOutputs, StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 pub use robot::Robot;

@@ -4,7 +4,7 @@
 
 use crate::algo::{self, Dynamics};
 use crate::kernels::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, LegVector, Normals,
+    FdDerivativeOutputs, ForwardDynamicsParts, KernelOutputs, Kernels, LegVector, Normals,
     RneaDerivativeOutputs, StanceMapDerivativeOutputs, State,
 };
 use crate::linalg::Vec3;
@@ -126,14 +126,14 @@ impl Kernels for GenericKernels {
         let fd = algo::forward_dynamics(&self.model, q, qd, tau, forces, &vectors(normals));
         out.copy_from_slice(&fd.qdd);
     }
-    fn forward_dynamics_factors(
+    fn forward_dynamics_parts(
         &self,
         q: &State,
         qd: &State,
         tau: &LegVector,
         forces: &LegVector,
         normals: &Normals,
-        out: &mut ForwardDynamicsFactors,
+        out: &mut ForwardDynamicsParts,
     ) {
         let fd = algo::forward_dynamics(&self.model, q, qd, tau, forces, &vectors(normals));
         let (lower, inv_diagonal) = fd.factor.by_coordinate();
@@ -141,6 +141,8 @@ impl Kernels for GenericKernels {
         out.lower.copy_from_slice(&lower);
         out.inv_diagonal.copy_from_slice(&inv_diagonal);
         copy_rows(&fd.foot_jacobian, &mut out.foot_jacobian);
+        let contact = algo::contact_force_derivatives(&self.model, q, forces, &vectors(normals));
+        copy_rows(&contact, &mut out.contact_force_derivatives);
     }
     fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs) {
         let d = algo::rnea_derivatives(&self.model, q, qd, qdd, GRAVITY);

@@ -18,7 +18,7 @@
 //! the `Kernels` trait) and, for M, V+G and J, `<kernel>/algo` (the bare
 //! algorithms: `crba`, `rnea` with gravity, `point_jacobian` x 4, each with
 //! its forward kinematics); then the kernels for optimal control
-//! (`mass_matrix_inverse`, `forward_dynamics`, `forward_dynamics_factors`, `rnea_derivatives`,
+//! (`mass_matrix_inverse`, `forward_dynamics`, `forward_dynamics_parts`, `rnea_derivatives`,
 //! `contact_force_derivatives`, `fd_derivatives`, `stance_map_derivatives`),
 //! generated and generic.
 
@@ -31,7 +31,7 @@ use pushrec_codegen::algo;
 use pushrec_codegen::model::{GRAVITY, NV};
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
+    FdDerivativeOutputs, ForwardDynamicsParts, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
     StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
@@ -305,7 +305,7 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
     let mut rnea = Box::<RneaDerivativeOutputs>::default();
     let mut fd = Box::<FdDerivativeOutputs>::default();
     let mut stance = Box::<StanceMapDerivativeOutputs>::default();
-    let mut factors = Box::<ForwardDynamicsFactors>::default();
+    let mut factors = Box::<ForwardDynamicsParts>::default();
     let kernels: [(&str, &dyn Kernels); 2] = [("generated", &gen), ("generic", generic)];
     {
         let mut g = c.benchmark_group("mass_matrix_inverse");
@@ -328,17 +328,10 @@ fn optimal_control(c: &mut Criterion, states: &[(State, State)], generic: &Gener
         g.finish();
     }
     {
-        let mut g = c.benchmark_group("forward_dynamics_factors");
+        let mut g = c.benchmark_group("forward_dynamics_parts");
         for (name, k) in kernels {
             bench!(g, name, states, |q, qd| {
-                k.forward_dynamics_factors(
-                    q,
-                    qd,
-                    &load(qd, 3.0),
-                    &load(qd, 15.0),
-                    &FLAT_GROUND,
-                    &mut factors,
-                );
+                k.forward_dynamics_parts(q, qd, &load(qd, 3.0), &load(qd, 15.0), &FLAT_GROUND, &mut factors);
                 factors.qdd[0]
             });
         }

@@ -12,7 +12,7 @@
 #![allow(clippy::all, clippy::pedantic, unused_parens)]
 
 pub use pushrec_codegen::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
+    FdDerivativeOutputs, ForwardDynamicsParts, KernelCost, KernelOutputs, Kernels, LegVector, Normals,
     RneaDerivativeOutputs, StanceMapDerivativeOutputs, FLAT_GROUND,
 };
 
@@ -109,16 +109,16 @@ impl Kernels for Generated {
         kernels::forward_dynamics(q, qd, tau, forces, normals, out)
     }
     #[inline]
-    fn forward_dynamics_factors(
+    fn forward_dynamics_parts(
         &self,
         q: &[f64; 18],
         qd: &[f64; 18],
         tau: &LegVector,
         forces: &LegVector,
         normals: &Normals,
-        out: &mut ForwardDynamicsFactors,
+        out: &mut ForwardDynamicsParts,
     ) {
-        kernels::forward_dynamics_factors(q, qd, tau, forces, normals, out)
+        kernels::forward_dynamics_parts(q, qd, tau, forces, normals, out)
     }
     #[inline]
     fn rnea_derivatives(

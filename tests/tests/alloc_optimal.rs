@@ -4,7 +4,7 @@
 //! whose temporaries are fixed-size arrays on the stack).
 
 use pushrec_codegen::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, Kernels, RneaDerivativeOutputs, StanceMapDerivativeOutputs,
+    FdDerivativeOutputs, ForwardDynamicsParts, Kernels, RneaDerivativeOutputs, StanceMapDerivativeOutputs,
     FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
@@ -76,8 +76,8 @@ fn kernels_for_optimal_control_allocate_nothing() {
     let mut rnea = Box::<RneaDerivativeOutputs>::default();
     let mut contact = Box::new([[0.0; 18]; 18]);
     let mut fd = Box::<FdDerivativeOutputs>::default();
-    let mut factors = Box::<ForwardDynamicsFactors>::default();
-    let mut factors_portable = Box::<ForwardDynamicsFactors>::default();
+    let mut factors = Box::<ForwardDynamicsParts>::default();
+    let mut factors_portable = Box::<ForwardDynamicsParts>::default();
     let mut stance = Box::<StanceMapDerivativeOutputs>::default();
     let mut stance_portable = Box::<StanceMapDerivativeOutputs>::default();
     type Call<'a> = Box<dyn FnMut(&[f64; 18], &[f64; 18], &[f64; 12]) + 'a>;
@@ -98,13 +98,13 @@ fn kernels_for_optimal_control_allocate_nothing() {
             }),
         ),
         (
-            "forward_dynamics_factors",
-            Box::new(|q, qd, f| Generated.forward_dynamics_factors(q, qd, f, f, &FLAT_GROUND, &mut factors)),
+            "forward_dynamics_parts",
+            Box::new(|q, qd, f| Generated.forward_dynamics_parts(q, qd, f, f, &FLAT_GROUND, &mut factors)),
         ),
         (
-            "forward_dynamics_factors_portable",
+            "forward_dynamics_parts_portable",
             Box::new(|q, qd, f| {
-                kernels::forward_dynamics_factors_portable(q, qd, f, f, &FLAT_GROUND, &mut factors_portable)
+                kernels::forward_dynamics_parts_portable(q, qd, f, f, &FLAT_GROUND, &mut factors_portable)
             }),
         ),
         ("rnea_derivatives", Box::new(|q, qd, _| Generated.rnea_derivatives(q, qd, qd, &mut rnea))),

@@ -1,5 +1,5 @@
 //! The kernels for optimal control (`mass_matrix_inverse`, `forward_dynamics`,
-//! `forward_dynamics_factors`, `rnea_derivatives`, `contact_force_derivatives`
+//! `forward_dynamics_parts`, `rnea_derivatives`, `contact_force_derivatives`
 //! and the composed `forward_dynamics_derivatives`) on random states: against
 //! the generic reference (both builds), against identities of the other
 //! kernels (`M M⁻¹ = I`, `Lᵀ D L = M`, forward dynamics inverts inverse
@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use pushrec_codegen::kernels::ancestor;
 use pushrec_codegen::reference::GenericKernels;
 use pushrec_codegen::{
-    FdDerivativeOutputs, ForwardDynamicsFactors, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
+    FdDerivativeOutputs, ForwardDynamicsParts, KernelOutputs, Kernels, RneaDerivativeOutputs, Robot,
     FLAT_GROUND,
 };
 use pushrec_generated::{kernels, Generated};
@@ -85,9 +85,9 @@ fn factors(
     qd: &State,
     tau: &[f64; 12],
     f: &[f64; 12],
-) -> Box<ForwardDynamicsFactors> {
-    let mut out = Box::<ForwardDynamicsFactors>::default();
-    k.forward_dynamics_factors(q, qd, tau, f, &FLAT_GROUND, &mut out);
+) -> Box<ForwardDynamicsParts> {
+    let mut out = Box::<ForwardDynamicsParts>::default();
+    k.forward_dynamics_parts(q, qd, tau, f, &FLAT_GROUND, &mut out);
     out
 }
 
@@ -140,13 +140,15 @@ proptest! {
         prop_assert!(relative(&z, &x) < 1e-12);
 
         let (fg, fk) = (factors(g, &q, &qd, &tau, &f), factors(&Generated, &q, &qd, &tau, &f));
-        let mut fp = Box::<ForwardDynamicsFactors>::default();
-        kernels::forward_dynamics_factors_portable(&q, &qd, &tau, &f, &FLAT_GROUND, &mut fp);
+        let mut fp = Box::<ForwardDynamicsParts>::default();
+        kernels::forward_dynamics_parts_portable(&q, &qd, &tau, &f, &FLAT_GROUND, &mut fp);
         for x in [&fk, &fp] {
             prop_assert!(relative(&x.qdd, &fg.qdd) < 1e-12);
             prop_assert!(relative(x.lower.iter().flatten(), fg.lower.iter().flatten()) < 1e-12);
             prop_assert!(relative(&x.inv_diagonal, &fg.inv_diagonal) < 1e-12);
             prop_assert!(relative(x.foot_jacobian.iter().flatten(), fg.foot_jacobian.iter().flatten()) < 1e-12);
+            let (u, w) = (&x.contact_force_derivatives, &fg.contact_force_derivatives);
+            prop_assert!(relative(u.iter().flatten(), w.iter().flatten()) < 1e-12);
         }
         prop_assert!(relative(&fk.qdd, &y) < 1e-14);
 
@@ -209,9 +211,10 @@ proptest! {
         }
     }
 
-    /// The factors of `forward_dynamics_factors` give the `mass_matrix`
+    /// The factors of `forward_dynamics_parts` give the `mass_matrix`
     /// kernel's M (`Lᵀ D L`, to 1e-13 of its largest entry), its contact
-    /// Jacobians the `foot_jacobian` kernel's.
+    /// Jacobians and `∂(JᵀF)/∂q` the `foot_jacobian` and
+    /// `contact_force_derivatives` kernels' (1e-14).
     #[test]
     fn factors_give_mass_matrix((q, qd, _qdd, tau, f) in state()) {
         let x = factors(&Generated, &q, &qd, &tau, &f);
@@ -230,6 +233,10 @@ proptest! {
         let e = (l.transpose() * d * l - &m).abs().max() / m.abs().max();
         prop_assert!(e < 1e-13, "|LᵀDL − M| = {e}");
         prop_assert!(relative(x.foot_jacobian.iter().flatten(), out.foot_jacobian.iter().flatten()) < 1e-14);
+        let mut contact = [[0.0; 18]; 18];
+        Generated.contact_force_derivatives(&q, &f, &FLAT_GROUND, &mut contact);
+        let c = &x.contact_force_derivatives;
+        prop_assert!(relative(c.iter().flatten(), contact.iter().flatten()) < 1e-14);
     }
 
     /// `M · M⁻¹ = I` with the `mass_matrix` kernel's M.

@@ -29,7 +29,7 @@ column is left out with the reason.  Ours against Pinocchio is
 ``verify/check_optimal.py`` (run it for the robot; not repeated here).  The
 flop-per-cycle column is as in compare.py (KERNEL_COSTS, clock from cpu_clock.c);
 fd_derivatives is a run-time composition, its count is the sum of its kernels'
-(forward_dynamics_factors, rnea_derivatives, contact_force_derivatives) plus the
+(forward_dynamics_parts, rnea_derivatives) plus the
 operations of its multi-right-hand-side solve as executed (``solve_flops``:
 vectors of four, 60 columns of which 57 are used, a multiply-add counted as two).
 """
@@ -95,7 +95,7 @@ def solve_flops() -> int:
 
 def our_flops(costs: dict) -> dict:
     out = {k: flops(costs[k]) for k in OURS if k in costs}
-    parts = ["forward_dynamics_factors", "rnea_derivatives", "contact_force_derivatives"]
+    parts = ["forward_dynamics_parts", "rnea_derivatives"]
     if all(p in costs for p in parts):
         out["fd_derivatives"] = sum(flops(costs[p]) for p in parts) + solve_flops()
     return out

@@ -57,7 +57,7 @@ impl<S: Scalar> Ltdl<S> {
     }
 
     /// `L` and `1 / D` by coordinate, in the layout of
-    /// [`crate::kernels::ForwardDynamicsFactors`]: `lower[i][d]` is `L`
+    /// [`crate::kernels::ForwardDynamicsParts`]: `lower[i][d]` is `L`
     /// between coordinate `i` and its ancestor at depth `d` ([`ancestor`]),
     /// zero where there is none.
     ///

@@ -122,15 +122,16 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
             outputs: vector_outputs(quote!(out), &o.forward_dynamics.qdd),
         },
         KernelSpec {
-            name: "forward_dynamics_factors",
-            doc: "`forward_dynamics`' `q̈` (18) with what it is computed from: the factors of `M = Lᵀ D L` by coordinate (`L` between each coordinate and its ancestors, `1/D`) and the contact Jacobians `J` (12×18).".into(),
-            params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut pushrec_codegen::ForwardDynamicsFactors),
+            name: "forward_dynamics_parts",
+            doc: "`forward_dynamics`' `q̈` (18) with what its derivatives share with it: the factors of `M = Lᵀ D L` by coordinate (`L` between each coordinate and its ancestors, `1/D`), the contact Jacobians `J` (12×18) and `∂(Jᵀ F)/∂q` (18×18).".into(),
+            params: quote!(#q_param, #qd_param, #load, #n_param, out: &mut pushrec_codegen::ForwardDynamicsParts),
             args: quote!(q, qd, tau, forces, normals, out),
             outputs: [
                 vector_outputs(quote!(out.qdd), &fd.qdd),
                 matrix_outputs(quote!(out.lower), lower),
                 vector_outputs(quote!(out.inv_diagonal), inv_diagonal),
                 matrix_outputs(quote!(out.foot_jacobian), &fd.foot_jacobian),
+                matrix_outputs(quote!(out.contact_force_derivatives), &o.contact_force),
             ]
             .concat(),
         },

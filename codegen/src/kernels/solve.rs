@@ -17,7 +17,7 @@
 //! until the forward pass a leg joint's row stays zero outside its leg's and
 //! the base's columns, and the backward pass and the scaling skip those vectors.
 
-use super::{FdDerivativeOutputs, ForwardDynamicsFactors, RneaDerivativeOutputs, BASE_CHAIN, F4};
+use super::{FdDerivativeOutputs, ForwardDynamicsParts, RneaDerivativeOutputs, BASE_CHAIN, F4};
 use crate::model::{LEGS, NV};
 
 /// Where each block of a row starts, in vectors: `∂q̈/∂q` of the base
@@ -62,39 +62,36 @@ impl<const F: bool> Lanes<F> {
 /// Writes `out` from the kernels' outputs (see the module documentation).
 /// Runs an AVX + FMA build when the CPU has both, like the generated kernels.
 pub(super) fn forward_dynamics_derivatives(
-    factors: &ForwardDynamicsFactors,
+    factors: &ForwardDynamicsParts,
     rnea: &RneaDerivativeOutputs,
-    contact: &Matrix,
     out: &mut FdDerivativeOutputs,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports AVX and FMA, checked just above.
-        return unsafe { solve_avx_fma(factors, rnea, contact, out) };
+        return unsafe { solve_avx_fma(factors, rnea, out) };
     }
     // SAFETY: without `F`, vectors need no target feature.
-    solve(unsafe { Lanes::<false>::new() }, factors, rnea, contact, out)
+    solve(unsafe { Lanes::<false>::new() }, factors, rnea, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
 unsafe fn solve_avx_fma(
-    factors: &ForwardDynamicsFactors,
+    factors: &ForwardDynamicsParts,
     rnea: &RneaDerivativeOutputs,
-    contact: &Matrix,
     out: &mut FdDerivativeOutputs,
 ) {
     // SAFETY: the caller checked that the CPU has AVX and FMA.
-    solve(unsafe { Lanes::<true>::new() }, factors, rnea, contact, out)
+    solve(unsafe { Lanes::<true>::new() }, factors, rnea, out)
 }
 
 /// The rows by coordinate, solved in place.
 #[inline(always)]
 fn solve<const F: bool>(
     v: Lanes<F>,
-    factors: &ForwardDynamicsFactors,
+    factors: &ForwardDynamicsParts,
     rnea: &RneaDerivativeOutputs,
-    contact: &Matrix,
     out: &mut FdDerivativeOutputs,
 ) {
     let lower = &factors.lower;
@@ -107,7 +104,7 @@ fn solve<const F: bool>(
         }
     }
     for (i, row) in rows.iter_mut().enumerate() {
-        right_hand_side(v, &jt, rnea, contact, i, row);
+        right_hand_side(v, &jt, rnea, &factors.contact_force_derivatives, i, row);
     }
     backward_leg::<0, F>(v, lower, &factors.inv_diagonal, &mut rows);
     backward_leg::<1, F>(v, lower, &factors.inv_diagonal, &mut rows);
