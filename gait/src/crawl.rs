@@ -17,11 +17,8 @@
 //!   it (its predicted normal force below `unload_fraction` of its static
 //!   share: a foot left on the ground without load would count as lifting
 //!   off unplanned), and the measured base lies inside the triangle by half
-//!   the margin, and the controller followed its PD law on its last tick
-//!   (its admissible base acceleration within `max_shortfall` of the law's:
-//!   while its torque, friction or tumbling rows hold the base back, as a
-//!   push does, the four feet stay down); the controller then balances on
-//!   that triangle with its tumbling, friction and torque rows.
+//!   the margin; the controller then balances on that triangle with its
+//!   tumbling, friction and torque rows.
 //! - **Footholds** (the footstep planner). The foot's nominal place around the
 //!   reference base predicted for the middle of its coming stance (three
 //!   beats long), turned by the reference yaw then; clipped to the disc its
@@ -89,10 +86,6 @@ pub struct WalkSettings {
     pub max_lead: f64,
     /// The shift ends early once the controller unloads the foot to below this fraction of its static share `m g / 4`.
     pub unload_fraction: f64,
-    /// A leg lifts only while the controller's admissible base acceleration
-    /// falls short of its PD law's by at most this, m/s²: while the torque,
-    /// friction or tumbling rows hold the base back (a push), four feet stay down.
-    pub max_shortfall: f64,
     /// With a zero command, the gait stands once every foot is this close to its nominal place, m.
     pub stand_tolerance: f64,
     /// Scale a command beyond the gait's speed limit down to it instead of refusing it.
@@ -114,7 +107,6 @@ impl Default for WalkSettings {
             keep_out: 0.1,
             max_lead: 0.1,
             unload_fraction: 0.1,
-            max_shortfall: 1.0,
             stand_tolerance: 0.02,
             clip_command: false,
         }
@@ -138,7 +130,6 @@ impl WalkSettings {
                 ("keep_out", self.keep_out, 0.0, 1.0),
                 ("max_lead", self.max_lead, 0.0, 1.0),
                 ("unload_fraction", self.unload_fraction, 0.0, 1.0),
-                ("max_shortfall", self.max_shortfall, 0.0, 1000.0),
                 ("stand_tolerance", self.stand_tolerance, 0.001, 0.5),
             ],
         )
@@ -190,9 +181,6 @@ pub struct WalkInput {
     pub in_contact: [bool; 4],
     /// The normal force the controller's last tick predicted for each foot, N (0 for a swing foot).
     pub normal_forces: [f64; 4],
-    /// How far the controller's last admissible base acceleration fell short
-    /// of its PD law's, x–y, m/s² (0: it followed the law).
-    pub acceleration_shortfall: f64,
 }
 
 /// The crawl gait (see the module docs). Allocation-free per tick.
@@ -419,9 +407,7 @@ impl Crawler {
         let inside = plane::margin([input.base[0], input.base[1]], &corners[..count]);
         let unloaded =
             input.normal_forces[leg] < self.settings.unload_fraction * self.placement.geometry.weight / 4.0;
-        let ready = (input.t >= lift_at || unloaded) && inside >= 0.5 * self.settings.stability_margin;
-        let followed = input.acceleration_shortfall <= self.settings.max_shortfall;
-        if !ready || !followed {
+        if !(input.t >= lift_at || unloaded) || inside < 0.5 * self.settings.stability_margin {
             return CrawlPhase::Shifting { leg, foothold, lift_at };
         }
         let s = &self.settings;
@@ -531,15 +517,13 @@ mod tests {
         base: [f64; 6],
         feet: [[f64; 3]; 4],
         t: f64,
-        /// The controller's acceleration shortfall the crawler reads, m/s².
-        shortfall: f64,
     }
 
     impl Walk {
         fn new(command: [f64; 3]) -> Walk {
             let mut crawler = crawler();
             crawler.set_command(command).unwrap();
-            Walk { crawler, base: TARGET, feet: FEET, t: 0.0, shortfall: 0.0 }
+            Walk { crawler, base: TARGET, feet: FEET, t: 0.0 }
         }
 
         /// One 1 ms tick; the command and the lifted leg, if any.
@@ -551,7 +535,6 @@ mod tests {
                 feet: self.feet,
                 in_contact,
                 normal_forces: [122.6; 4],
-                acceleration_shortfall: self.shortfall,
             };
             let command = self.crawler.tick(&input);
             self.base = command.base_desired;
@@ -563,17 +546,6 @@ mod tests {
             self.t += 0.001;
             (command, swinging)
         }
-    }
-
-    #[test]
-    fn no_leg_lifts_while_the_controller_cannot_follow_its_pd_law() {
-        let mut walk = Walk::new([0.1, 0.0, 0.0]);
-        walk.shortfall = 1.5 * WalkSettings::default().max_shortfall;
-        let lifted = |walk: &mut Walk, ticks: usize| (0..ticks).any(|_| walk.tick().1.is_some());
-        assert!(!lifted(&mut walk, 3000), "a leg lifted while the base was held back");
-        assert!(matches!(walk.crawler.phase(), CrawlPhase::Shifting { .. }));
-        walk.shortfall = 0.5 * WalkSettings::default().max_shortfall;
-        assert!(lifted(&mut walk, 10), "the shift is over, so the leg lifts at once");
     }
 
     #[test]

@@ -159,7 +159,7 @@ const GAIT_RUNS: [GaitRun; 2] = [
 ];
 
 fn gait_section(robot: &pushrec_codegen::Robot, md: &mut String, g: &GaitRun) {
-    use pushrec::footwork::{acceleration_shortfall, Footwork};
+    use pushrec::footwork::Footwork;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(g.file);
     let mut s = Scenario::load(&path).expect("scenario");
     s.duration = g.duration;
@@ -192,10 +192,9 @@ fn gait_section(robot: &pushrec_codegen::Robot, md: &mut String, g: &GaitRun) {
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         for x in run.samples.iter().take(TICKS - latency.len()) {
             let normals = x.force_predicted.map(|f| f[2]);
-            let shortfall = acceleration_shortfall(&x.acc_desired, &x.acc_admissible);
             let base = (&std::array::from_fn(|i| x.q[i]), &std::array::from_fn(|i| x.qd[i]));
             let started = Instant::now();
-            std::hint::black_box(footwork.tick(x.t, base, &x.feet, &x.stance, (&normals, shortfall)));
+            std::hint::black_box(footwork.tick(x.t, base, &x.feet, &x.stance, &normals));
             latency.push(started.elapsed().as_nanos() as u64);
         }
         allocations += ALLOCATIONS.load(Ordering::Relaxed) - before;

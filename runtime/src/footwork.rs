@@ -82,14 +82,13 @@ impl Walker {
     }
 
     /// This tick's command from the measured base `(base, base_rate)`, the
-    /// feet, the contact sensors and what the controller's last tick said
-    /// (its predicted normal forces, N, and [`acceleration_shortfall`]).
+    /// feet, the contact sensors and the controller's last predicted normal forces (N).
     pub fn tick(
         &mut self,
         t: f64,
         (base, base_rate): (&[f64; 6], &[f64; 6]),
         feet: &[[f64; 3]; 4],
-        (in_contact, normal_forces, shortfall): (&[bool; 4], &[f64; 4], f64),
+        (in_contact, normal_forces): (&[bool; 4], &[f64; 4]),
     ) -> FootCommand {
         while self.given < self.commands.len() && self.commands[self.given].t <= t {
             // Checked against the speed limit when the walker was made.
@@ -97,22 +96,10 @@ impl Walker {
             self.given += 1;
         }
         self.capture_point = pushrec_gait::step::capture_point(base, base_rate, self.omega);
-        let input = WalkInput {
-            t,
-            base: *base,
-            feet: *feet,
-            in_contact: *in_contact,
-            normal_forces: *normal_forces,
-            acceleration_shortfall: shortfall,
-        };
+        let input =
+            WalkInput { t, base: *base, feet: *feet, in_contact: *in_contact, normal_forces: *normal_forces };
         self.crawler.tick(&input)
     }
-}
-
-/// How far a tick's admissible base acceleration `admissible` fell short of
-/// its PD law's `desired` (β̈, the controller's diagnostics), x–y, m/s².
-pub fn acceleration_shortfall(desired: &[f64; 6], admissible: &[f64; 6]) -> f64 {
-    (desired[0] - admissible[0]).hypot(desired[1] - admissible[1])
 }
 
 /// What the supervisor said in a tick, for the log.
@@ -168,7 +155,7 @@ impl Footwork {
         (base, base_rate): (&[f64; 6], &[f64; 6]),
         feet: &[[f64; 3]; 4],
         in_contact: &[bool; 4],
-        (normal_forces, shortfall): (&[f64; 4], f64),
+        normal_forces: &[f64; 4],
     ) -> FootCommand {
         match self {
             Footwork::Stand(target) => standing(target),
@@ -184,9 +171,7 @@ impl Footwork {
                 };
                 supervisor.tick(&input)
             }
-            Footwork::Walk(walker) => {
-                walker.tick(t, (base, base_rate), feet, (in_contact, normal_forces, shortfall))
-            }
+            Footwork::Walk(walker) => walker.tick(t, (base, base_rate), feet, (in_contact, normal_forces)),
         }
     }
 

@@ -2,7 +2,7 @@
 //! noisy) state, the simulator integrates with the torques held for one
 //! control period. The push is known only to the simulator.
 
-use crate::footwork::{acceleration_shortfall, standing, Footwork};
+use crate::footwork::{standing, Footwork};
 use crate::record::Sample;
 use crate::scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
@@ -70,8 +70,6 @@ pub fn simulate(
     controller.set_safe_torques(nominal.tau);
     let mut footwork = Footwork::of(scenario, robot, &ground, (&q0, &target), &sim.feet())?;
     let mut normals = normal_forces(&nominal.diagnostics.forces_predicted, &ground);
-    let mut shortfall =
-        acceleration_shortfall(&nominal.diagnostics.acc_desired, &nominal.diagnostics.acc_admissible);
     let dt = scenario.control_dt();
     let ticks = (scenario.duration / dt).round() as usize;
     let mut noise = Noise::new(scenario.sim.seed, scenario.sim.noise_q, scenario.sim.noise_qd);
@@ -84,13 +82,12 @@ pub fn simulate(
         let t = dt * k as f64;
         let in_contact = sim.phases().map(|p| p == FootPhase::Stance);
         let base = (&first6(&qm), &first6(&qdm));
-        let command = footwork.tick(t, base, &sim.feet(), &in_contact, (&normals, shortfall));
+        let command = footwork.tick(t, base, &sim.feet(), &in_contact, &normals);
         for leg in (0..4).filter(|&l| in_contact[l] && !command.stance.in_stance(l)) {
             sim.lift(leg)?;
         }
         let out = controller.tick(&tick_input(&qm, &qdm, &command, &frames));
         normals = normal_forces(&out.diagnostics.forces_predicted, &ground);
-        shortfall = acceleration_shortfall(&out.diagnostics.acc_desired, &out.diagnostics.acc_admissible);
         let impacts_before = sim.impacts().len();
         let step = sim.step(&out.tau, dt);
         let mut sample = sample(&sim, &out, (&q, &qd, &knees), &command, &limits, &ground, t);

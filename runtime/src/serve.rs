@@ -53,7 +53,7 @@
 //! `{"ok": false, "error": "line N: …", "tau": [safe torques]}`. A bad line
 //! never stops the server.
 
-use crate::footwork::{acceleration_shortfall, Walker};
+use crate::footwork::Walker;
 use crate::protocol::{
     finite_array, numbered_lines, only_keys, optional_number, optional_stance, parse_object, LineError,
 };
@@ -385,8 +385,6 @@ pub struct ServeStepping {
     start: f64,
     /// The normal forces the controller last predicted (accepted ticks only), N.
     normals: [f64; 4],
-    /// The last accepted tick's [`acceleration_shortfall`], m/s².
-    shortfall: f64,
     /// The stance set of the last command.
     stance: StanceSet,
     /// The base target of the last command.
@@ -423,7 +421,6 @@ impl ServeStepping {
             ticks: 0,
             start: 0.0,
             normals: [0.0; 4],
-            shortfall: 0.0,
             stance: StanceSet::ALL,
             base_desired: None,
             swing_end: None,
@@ -489,9 +486,7 @@ impl ServeStepping {
                 let normal_forces = self.normals;
                 supervisor.tick(&StepInput { t, base, base_rate, feet, in_contact, normal_forces })
             }
-            Planner::Walk(walker) => {
-                walker.tick(t, (&base, &base_rate), &feet, (&in_contact, &self.normals, self.shortfall))
-            }
+            Planner::Walk(walker) => walker.tick(t, (&base, &base_rate), &feet, (&in_contact, &self.normals)),
         };
         let swinging = (0..4).find(|&l| !command.stance.in_stance(l));
         self.swing_end = match (swinging, self.stance.is_all()) {
@@ -512,8 +507,6 @@ impl ServeStepping {
         }
         let n = self.ground.normal();
         self.normals = out.diagnostics.forces_predicted.map(|f| n[0] * f[0] + n[1] * f[1] + n[2] * f[2]);
-        self.shortfall =
-            acceleration_shortfall(&out.diagnostics.acc_desired, &out.diagnostics.acc_admissible);
         if self.planner.is_some() {
             return;
         }

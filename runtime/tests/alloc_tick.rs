@@ -218,7 +218,7 @@ fn refused_states_allocate_nothing() {
 /// (relative to the repository) cut to `duration` s: (allocations, ticks with
 /// a foot in the air, ticks).
 fn footwork_allocations(path: &str, duration: f64) -> (usize, usize, usize) {
-    use pushrec::footwork::{acceleration_shortfall, Footwork};
+    use pushrec::footwork::Footwork;
     use pushrec_sim::{standing_state, Ground};
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(path);
@@ -238,9 +238,8 @@ fn footwork_allocations(path: &str, duration: f64) -> (usize, usize, usize) {
     let n = count_allocations(|| {
         for (x, input) in run.samples.iter().zip(&inputs) {
             let normals = x.force_predicted.map(|f| f[2]);
-            let shortfall = acceleration_shortfall(&x.acc_desired, &x.acc_admissible);
             let base = (&std::array::from_fn(|i| x.q[i]), &std::array::from_fn(|i| x.qd[i]));
-            let command = footwork.tick(x.t, base, &x.feet, &x.stance, (&normals, shortfall));
+            let command = footwork.tick(x.t, base, &x.feet, &x.stance, &normals);
             swinging += usize::from(!command.stance.is_all());
             std::hint::black_box(c.tick(&TickInput { stance: command.stance, ..*input }));
         }
