@@ -127,8 +127,11 @@ class Budget:
         decel = np.array([self.deceleration(self.shifted(support, s * u[:2]), u, support.stance)[0] for s in grid])
         return travel, impulse_bound(self.mass, decel, GRID)
 
-    def deceleration(self, q: np.ndarray, u: np.ndarray, stance: tuple[bool, ...]) -> tuple[float, list[str]]:
-        """The LP's largest deceleration along −u (m/s², 0 if none) and the limits that bind."""
+    def solve(self, q: np.ndarray, u: np.ndarray, stance: tuple[bool, ...]):
+        """The LP at q: the largest deceleration a along −u (m/s², ≥ 0), the
+        stance feet's forces (world, N, leg order) and the constraint values
+        (base rows, 12 torques, then 5 rows per stance foot); None if even
+        a = 0 is infeasible (the stance cannot carry the robot)."""
         k = self.pm.kernels(q, np.zeros(18))
         M, G, J = k["M"], k["G"], k["J"]
         S, _ = stance_map(J.reshape(4, 3, 18), k["Jdot_qd"].reshape(4, 3))
@@ -149,11 +152,21 @@ class Budget:
                           {"error_on_fail": False, "highs": {"output_flag": False}})
         r = solver(lbg=ca.DM(lbg), ubg=ca.DM(ubg), lbx=ca.DM([-ca.inf] * len(rows) + [-50.0]),
                    ubx=ca.DM([ca.inf] * len(rows) + [50.0]))
-        if solver.stats()["return_status"] != "Optimal":  # not even a = 0: the stance cannot carry the robot
-            return float("nan"), ["cannot stand"]
+        if solver.stats()["return_status"] != "Optimal":
+            return None
         sol = np.array(r["x"]).ravel()
+        forces = np.zeros(12)
+        forces[rows] = sol[:-1]
         gv = np.array(ca.evalf(ca.substitute(ca.vertcat(*g), x, r["x"]))).ravel()
-        return max(sol[-1], 0.0) + 0.0, self._binding(gv, stance)
+        return max(sol[-1], 0.0) + 0.0, forces, gv
+
+    def deceleration(self, q: np.ndarray, u: np.ndarray, stance: tuple[bool, ...]) -> tuple[float, list[str]]:
+        """The LP's largest deceleration along −u (m/s², nan if the stance cannot stand) and the limits that bind."""
+        solved = self.solve(q, u, stance)
+        if solved is None:
+            return float("nan"), ["cannot stand"]
+        a, _, gv = solved
+        return a, self._binding(gv, stance)
 
     def _binding(self, gv: np.ndarray, stance: tuple[bool, ...]) -> list[str]:
         joints = self.robot.joint_names
