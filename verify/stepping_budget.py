@@ -71,10 +71,11 @@ class Budget:
         for i, leg in enumerate(self.robot.legs):
             q[6 + 3 * i:9 + 3 * i] = leg.stance
         q[2] = -self.pm.kernels(q, np.zeros(18))["feet"].reshape(4, 3)[:, 2].mean()
+        standing = self.pm.kernels(q, np.zeros(18))
         self.q0 = q
-        self.feet = self.pm.kernels(q, np.zeros(18))["feet"].reshape(4, 3)
+        self.feet = standing["feet"].reshape(4, 3)
         self.nominal = Support(q, self.feet, (True,) * 4)
-        self.mass = self.pm.kernels(q, np.zeros(18))["M"][0, 0]
+        self.mass = standing["M"][0, 0]
         self.tau_max = self.pm.model.effortLimit[self.pm.perm][6:]
         self.reach = self._full_reach()
 

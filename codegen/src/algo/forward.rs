@@ -70,12 +70,7 @@ impl<S: Scalar> Ltdl<S> {
         for i in 0..n {
             let c = self.v_index[i];
             inv_diagonal[c] = self.inv_diagonal[i];
-            let mut chain = Vec::new();
-            let mut j = self.parent[i];
-            while let Some(a) = j {
-                chain.push(a);
-                j = self.parent[a];
-            }
+            let chain = self.ancestors(i);
             assert_eq!(ancestor(c, chain.len()), None, "coordinate {c}: a body at depth {}", chain.len());
             for (d, &a) in chain.iter().rev().enumerate() {
                 assert_eq!(
@@ -87,6 +82,11 @@ impl<S: Scalar> Ltdl<S> {
             }
         }
         (lower, inv_diagonal)
+    }
+
+    /// The proper ancestors of body `i` (body order), its parent first.
+    fn ancestors(&self, i: usize) -> Vec<usize> {
+        std::iter::successors(self.parent[i], |&a| self.parent[a]).collect()
     }
 
     /// `x = M⁻¹ y` (Table 6.4), `y` and `x` in q order.
@@ -124,17 +124,12 @@ impl<S: Scalar> Ltdl<S> {
     /// and `j`: the base's six bodies for two different legs.
     pub fn inverse(&self) -> Vec<Vec<S>> {
         let n = self.v_index.len();
-        let ancestors = |i: usize| {
-            let mut chain = vec![i];
-            while let Some(p) = self.parent[*chain.last().expect("non-empty")] {
-                chain.push(p);
-            }
-            chain
-        };
+        // Body `i` and its ancestors.
+        let ancestors = |i: usize| -> Vec<usize> { std::iter::once(i).chain(self.ancestors(i)).collect() };
         let mut x = vec![vec![S::zero(); n]; n];
         for i in 0..n {
             x[i][i] = S::one();
-            for &m in &ancestors(i)[1..] {
+            for m in self.ancestors(i) {
                 for k in ancestors(m) {
                     x[i][k] = x[i][k] - self.lower[i][m] * x[m][k];
                 }
