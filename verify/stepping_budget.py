@@ -20,8 +20,11 @@ joint to foot). The impulse bound on four feet: the base, pushed for 0.1 s by
 a force F, slowed from the push's start at the LP's deceleration a(s) where
 it is (s its travel along u, a from a 1 cm grid), must stop within that
 travel; the largest such F·0.1 s. It bounds what any controller that keeps
-the base level could do on these four footholds. The measured standing and
-stepping limits come from ``docs/stepping_<robot>.csv``.
+the base level could do on these four footholds. Steps lift it only if
+every leg that ends its travel first can be re-placed before a push just
+above the bound brings the base there: the table gives both times (swings
+of at least 0.2 s, Froude-scaled for the other robots). The measured
+standing and stepping limits come from ``docs/stepping_<robot>.csv``.
 
     .venv/bin/python verify/stepping_budget.py [--robots starleth18 ...] [--md docs/stepping_budget.md]
 """
@@ -49,6 +52,8 @@ PUSH_DURATION = 0.1
 DIRECTIONS = [22.5 * k for k in range(8)]  # 0–157.5°; the robots are symmetric left–right and fore–aft
 SHIFTS = (0.0, 0.05, 0.10)
 GRID = 0.01  # m, the travel grid of the impulse bound
+MIN_SWING = 0.2  # s, the shortest swing the stepping issue allows the paper's robot (0.2–0.35 s)
+PAPER_BASE_HEIGHT = 0.3735  # m; other robots' times scale by √(h / this), as sweeps/stepping/*.toml's
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,20 +118,32 @@ class Budget:
         q[:2] += shift
         return self.solved(q, support.feet, support.stance)
 
+    def leg_travels(self, support: "Support", u: np.ndarray, margin: float) -> np.ndarray:
+        """How far (m, to 1 mm) the base moves along u over each stance leg's planted foot before that leg
+        is `margin` short of full reach (inf for a leg in the air)."""
+        hips, travels = self._hips(support.q), np.full(4, np.inf)
+        for l in (l for l in range(4) if support.stance[l]):
+            s = 0.0
+            while np.linalg.norm(support.feet[l] - (hips[l] + s * u)) < self.reach[l] - margin:
+                s += 0.001
+            travels[l] = s
+        return travels
+
     def travel(self, support: "Support", u: np.ndarray, margin: float) -> float:
         """How far (m) the base moves along u over the planted feet before a stance leg is `margin` short of full reach."""
-        hips, legs = self._hips(support.q), [l for l in range(4) if support.stance[l]]
-        s = 0.0
-        while all(np.linalg.norm(support.feet[l] - (hips[l] + s * u)) < self.reach[l] - margin for l in legs):
-            s += 0.001
-        return s
+        return float(self.leg_travels(support, u, margin).min())
 
     def impulse(self, support: "Support", u: np.ndarray, margin: float) -> tuple[float, float]:
         """The support's travel along u (m) and its impulse bound (N·s)."""
+        travel, bound, _ = self.impulse_profile(support, u, margin)
+        return travel, bound
+
+    def impulse_profile(self, support: "Support", u: np.ndarray, margin: float) -> tuple[float, float, np.ndarray]:
+        """The support's travel along u (m), its impulse bound (N·s) and the deceleration every `GRID` m of travel."""
         travel = self.travel(support, u, margin)
         grid = np.arange(0.0, travel + 1e-9, GRID)
         decel = np.array([self.deceleration(self.shifted(support, s * u[:2]), u, support.stance)[0] for s in grid])
-        return travel, impulse_bound(self.mass, decel, GRID)
+        return travel, impulse_bound(self.mass, decel, GRID), decel
 
     def solve(self, q: np.ndarray, u: np.ndarray, stance: tuple[bool, ...]):
         """The LP at q: the largest deceleration a along −u (m/s², ≥ 0), the
@@ -183,27 +200,39 @@ class Budget:
         return out
 
 
+def pushed_run(mass: float, decel: np.ndarray, grid: float, force: float) -> tuple[bool, float]:
+    """A base of `mass` kg pushed by `force` (N) for 0.1 s and slowed from the
+    push's start at `decel` (m/s², every `grid` m of travel): whether it stops
+    within the travel, and when (s from the push's start) it stops or
+    reaches the travel's end."""
+    s, v, t, dt = 0.0, 0.0, 0.0, 1e-4
+    while True:
+        k = int(s / grid)
+        if k >= len(decel) - 1:
+            return False, t
+        a = decel[k] + (decel[k + 1] - decel[k]) * (s / grid - k)
+        v += ((force / mass if t < PUSH_DURATION else 0.0) - a) * dt
+        s, t = s + max(v, 0.0) * dt, t + dt
+        if t > PUSH_DURATION and v <= 0.0:
+            return True, t
+
+
 def impulse_bound(mass: float, decel: np.ndarray, grid: float) -> float:
     """The largest 0.1 s push impulse (N·s) a base of `mass` kg stops within the
     travel of `decel` (the deceleration, m/s², every `grid` m of travel),
     slowed at that deceleration from the push's start."""
-    def stops(force: float) -> bool:
-        s, v, t, dt = 0.0, 0.0, 0.0, 1e-4
-        while v >= 0.0:
-            k = int(s / grid)
-            if k >= len(decel) - 1:
-                return False
-            a = decel[k] + (decel[k + 1] - decel[k]) * (s / grid - k)
-            v += ((force / mass if t < PUSH_DURATION else 0.0) - a) * dt
-            s, t = s + max(v, 0.0) * dt, t + dt
-            if t > PUSH_DURATION and v <= 0.0:
-                return True
-        return True
     lo, hi = 0.0, 50.0 * mass
     while hi - lo > 0.05:
         force = 0.5 * (lo + hi)
-        lo, hi = (force, hi) if stops(force) else (lo, force)
+        lo, hi = (force, hi) if pushed_run(mass, decel, grid, force)[0] else (lo, force)
     return lo * PUSH_DURATION
+
+
+def end_of_travel_time(mass: float, decel: np.ndarray, grid: float, impulse: float) -> float:
+    """When (s from the push's start) a base pushed with `impulse` (N·s) over
+    0.1 s, slowed at `decel`, reaches the end of its travel (inf if it stops first)."""
+    stopped, t = pushed_run(mass, decel, grid, impulse / PUSH_DURATION)
+    return math.inf if stopped else t
 
 
 def measured(robot: str) -> dict[tuple[float, str], float]:
@@ -223,22 +252,40 @@ def robot_section(budget: Budget, margin: float) -> list[str]:
              f"μ {budget.mu}, full reach (hip pitch to foot) {budget.reach.min():.3f} m, "
              f"nominal {np.linalg.norm(budget.feet - budget._hips(budget.q0), axis=1).min():.3f} m.", "",
              "| push (°) | a, 4 feet (m/s²) | binding | a with one leg lifted: " + ", ".join(legs)
-             + " | a, 4 feet, base moved 5 / 10 cm along the push | travel (m) | impulse bound, 4 feet (N·s) "
-             "| measured standing / stepping (N·s) |",
-             "|---:|---:|---|---|---|---:|---:|---|"]
+             + " | a, 4 feet, base moved 5 / 10 cm along the push | travel (m) | legs within 1 cm of it "
+             "| impulse bound, 4 feet (N·s) | the base at the travel's end, pushed at the bound (s) "
+             "| re-placing those legs one / two at a time (s) | measured standing / stepping (N·s) |",
+             "|---:|---:|---|---|---|---:|---:|---:|---:|---|---|"]
     for deg in DIRECTIONS:
         u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
         a4, binding = budget.deceleration(budget.q0, u, (True,) * 4)
         three = [budget.deceleration(budget.q0, u, tuple(l != k for l in range(4)))[0] for k in range(4)]
         moved = [budget.deceleration(budget.shifted(budget.nominal, s * u[:2]), u, (True,) * 4)[0]
                  for s in SHIFTS[1:]]
-        travel, bound = budget.impulse(budget.nominal, u, margin)
+        travel, bound, decel = budget.impulse_profile(budget.nominal, u, margin)
+        binding_legs = int((budget.leg_travels(budget.nominal, u, margin) < travel + GRID).sum())
+        arrival = end_of_travel_time(budget.mass, decel, GRID, 1.001 * bound)
+        swing = MIN_SWING * math.sqrt(budget.q0[2] / PAPER_BASE_HEIGHT)
         stand, step = limits.get((deg, "standing")), limits.get((deg, "stepping"))
         meas = f"{stand:.1f} / {step:.1f}" if stand is not None and step is not None else "–"
         lines.append(f"| {deg:g} | {a4:.2f} | {'; '.join(binding) or '–'} | "
                      + ", ".join("cannot stand" if math.isnan(a) else f"{a:.2f}" for a in three) + " | " + " / ".join(f"{a:.2f}" for a in moved)
-                     + f" | {travel:.3f} | {bound:.1f} | {meas} |")
+                     + f" | {travel:.3f} | {binding_legs} | {bound:.1f} | {arrival:.3f} "
+                     f"| {binding_legs * swing:.2f} / {math.ceil(binding_legs / 2) * swing:.2f} | {meas} |")
     return lines + [""]
+
+
+def steps_cannot_lift_the_bound_note() -> str:
+    """Why the four-foot bound also bounds stepping, under its assumptions."""
+    return ("Beyond the bound the base reaches the end of its travel still moving, no later than the column "
+            "*the base at the travel's end* (a larger push gets there sooner, and fewer feet decelerate it no more "
+            "than four: the three-foot LP is the four-foot one with a foot's force held at zero). The base can "
+            "go on only once every leg that ends its travel there has a new foothold, and with swings of at "
+            f"least {MIN_SWING:g} s (the issue's 0.2–0.35 s for the paper's robot; the other robots' Froude-scaled by "
+            "√(h / 0.3735 m), as `sweeps/stepping/` scales the supervisor's times), the first lifted at the push's start, that takes "
+            "the column *re-placing those legs*. Where that is later, no such stepping pattern that keeps the "
+            "base level and the legs short of full reach stops a push above the bound: one leg at a time, as "
+            "the step supervisor swings, or two.")
 
 
 WALK_PHASES = [4.0 + 0.25 * k for k in range(8)]  # verify/pushed_walk.py's push starts
@@ -310,7 +357,7 @@ def main(argv: list[str] | None = None) -> int:
              "with the base moved along the push over the planted feet; the base's travel before a leg is "
              f"{args.reach_margin * 100:g} cm short of full reach; the impulse that four feet could stop within "
              "that travel at that deceleration; and the sweeps' measured limits. The robots are symmetric, so "
-             "0–157.5° stand for all 16 directions.", ""]
+             "0–157.5° stand for all 16 directions.", "", steps_cannot_lift_the_bound_note(), ""]
     for toml in tomls:
         print(f"{toml.parent.name} ...", file=sys.stderr, flush=True)
         budget = Budget(toml, args.mu)

@@ -56,3 +56,28 @@ def test_a_leading_foot_lifted_leaves_no_deceleration_and_a_trailing_one_some(bu
     hind = [budget.deceleration(budget.q0, u, without(l))[0] for l in (1, 2)]
     assert max(front) < 1e-6
     assert min(hind) > 1.0
+
+
+def test_the_time_to_the_end_of_travel_at_a_constant_deceleration_is_the_closed_form():
+    mass, a, travel, force = 50.0, 4.0, 0.14, 800.0
+    T, e = sb.PUSH_DURATION, force / mass - a
+    s_push, v_push = 0.5 * e * T * T, e * T  # the push ends before the travel does
+    # s_push + v_push τ − ½ a τ² = travel, τ after the push.
+    tau = (v_push - math.sqrt(v_push ** 2 - 2 * a * (travel - s_push))) / a
+    got = sb.end_of_travel_time(mass, np.full(15, a), 0.01, force * T)
+    assert got == pytest.approx(T + tau, abs=2e-3)
+    assert sb.end_of_travel_time(mass, np.full(15, a), 0.01, 0.5 * sb.impulse_bound(mass, np.full(15, a), 0.01)) == math.inf
+
+
+def test_each_legs_travel_is_where_its_foot_leaves_the_reach_sphere(budget):
+    """The base moved by s along u puts the hip at h + s u; the leg is `margin`
+    short of full reach where |f − h − s u| = reach − margin."""
+    margin, hips = 0.02, budget._hips(budget.q0)
+    for deg in (0.0, 30.0, 90.0, 200.0):
+        u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
+        got = budget.leg_travels(budget.nominal, u, margin)
+        for leg in range(4):
+            d = budget.feet[leg] - hips[leg]
+            r = budget.reach[leg] - margin
+            expected = -(d @ u) + math.sqrt((d @ u) ** 2 - d @ d + r * r)
+            assert got[leg] == pytest.approx(expected, abs=1.5e-3), (deg, leg)
