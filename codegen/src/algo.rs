@@ -2,12 +2,15 @@
 //! kinematics, RNEA, CRBA, point Jacobians and `J̇q̇`, the stance map and the
 //! edge-moment rows; forward dynamics and `M⁻¹` by a sparse `LᵀDL` of `M`
 //! ([`Ltdl`]); the derivatives of inverse and forward dynamics by dual
-//! numbers. Motion and force vectors are in body coordinates
+//! numbers, and the RNEA's analytically ([`analytic_rnea_derivatives`], the
+//! generated kernel; the dual numbers are its generic reference). Motion and force vectors are in body coordinates
 //! (Featherstone's conventions); kinematic outputs are in the world frame.
 
+mod analytic;
 mod derivatives;
 mod forward;
 
+pub use analytic::analytic_rnea_derivatives;
 pub use derivatives::{
     contact_force_derivatives, forward_dynamics_derivatives, rnea_derivatives, stance_map_derivatives,
     ForwardDynamicsDerivatives, RneaDerivatives, StanceMapDerivatives,

@@ -8,7 +8,8 @@
 //!   `robot.toml` from a URDF alone.
 //! - [`algo`] holds FK, RNEA, CRBA, point Jacobians, `J̇q̇`, the stance map and
 //!   the edge-moment rows, forward dynamics, `M⁻¹` and the derivatives of the
-//!   dynamics ([`dual`] numbers), written once over a [`Scalar`].
+//!   dynamics ([`dual`] numbers, and the RNEA's analytic derivatives), written
+//!   once over a [`Scalar`].
 //! - [`stance`] composes the stance map and edge rows of any stance set.
 //! - With `f64` they are the generic reference ([`mod@reference`]); with
 //!   `sym::Expr` they record the expression graph that `emit` prints.

@@ -144,6 +144,8 @@ impl Kernels for GenericKernels {
         let contact = algo::contact_force_derivatives(&self.model, q, forces, &vectors(normals));
         copy_rows(&contact, &mut out.contact_force_derivatives);
     }
+    /// By dual numbers through the RNEA ([`algo::rnea_derivatives`]): a second
+    /// derivation, independent of the generated kernel's analytic one.
     fn rnea_derivatives(&self, q: &State, qd: &State, qdd: &State, out: &mut RneaDerivativeOutputs) {
         let d = algo::rnea_derivatives(&self.model, q, qd, qdd, GRAVITY);
         out.tau.copy_from_slice(&d.tau);

@@ -68,7 +68,7 @@ pub(super) fn record_optimal(
         mass_matrix_inverse,
         forward_dynamics,
         factors: (lower.iter().map(|r| r.to_vec()).collect(), inv_diagonal),
-        rnea: algo::rnea_derivatives(model, q, qd, &qdd, GRAVITY),
+        rnea: algo::analytic_rnea_derivatives(model, q, qd, &qdd, GRAVITY),
         contact_force: algo::contact_force_derivatives(model, q, &forces, normals),
         stance: algo::stance_map_derivatives(model, q, qd, &betadd, normals),
     }
@@ -137,7 +137,7 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
         },
         KernelSpec {
             name: "rnea_derivatives",
-            doc: "Inverse dynamics `τ(q, q̇, q̈)` (18) with `∂τ/∂q` and `∂τ/∂q̇` (18×18), by dual numbers.".into(),
+            doc: "Inverse dynamics `τ(q, q̇, q̈)` (18) with `∂τ/∂q` and `∂τ/∂q̇` (18×18), by Carpentier and Mansard's analytic derivatives.".into(),
             params: quote!(#q_param, #qd_param, qdd: &[f64; 18], out: &mut pushrec_codegen::RneaDerivativeOutputs),
             args: quote!(q, qd, qdd, out),
             outputs: [
