@@ -118,6 +118,13 @@ fn root_frame<S: Scalar>(model: &Model, kin: &Kinematics<S>) -> (Vec<Pose<S>>, P
     (pose, world)
 }
 
+/// The inertia with its rotational part's lower triangle taken from the upper
+/// one: equal but for rounding, and then computed once.
+fn symmetric<S: Scalar>(y: Inertia<S>) -> Inertia<S> {
+    let r = y.rotational.0;
+    Inertia { rotational: Mat3([r[0], [r[0][1], r[1][1], r[1][2]], [r[0][2], r[1][2], r[2][2]]]), ..y }
+}
+
 /// The forward pass's per-body quantities, in the root's frame.
 struct Body<S> {
     /// The joint's motion subspace `S`.
@@ -151,7 +158,7 @@ fn forward_pass<S: Scalar>(
         let (qd_k, qdd_k) = (qd[body.v_index], qdd[body.v_index]);
         let v = v_parent.add(&s.scale(qd_k));
         let a = a_parent.add(&s.scale(qdd_k)).add(&v.cross_motion(&s).scale(qd_k));
-        let y = pose[k].inertia_to_parent(&Inertia::of_body(model, k));
+        let y = symmetric(pose[k].inertia_to_parent(&Inertia::of_body(model, k)));
         let f = y.apply(&a).add(&v.cross_force(&y.apply(&v)));
         bodies.push(Body { s, v_parent, a_parent, ycrb: y, doycrb: variation(&y, &v), f });
         motion.push((v, a));
