@@ -52,7 +52,8 @@ impl<S: Scalar> InertiaVariation<S> {
             force: alpha.cross(&self.momentum).scale(S::from_f64(2.0)),
         }
     }
-    /// The `α` that gives `S · (doYcrb δ) = α · ang(δ)`: `Dᵀ ω_S + 2 p × v_S`.
+    /// The covector `c` of row `S` with `S · (doYcrb δ) = c · α` (`α` the
+    /// angular part of `δ`): `c = Dᵀ ω_S + 2 p × v_S`.
     fn covector(&self, s: &Motion<S>) -> Vec3<S> {
         let two = S::from_f64(2.0);
         self.moment.tr_mul_vec(&s.angular).add(&self.momentum.cross(&s.linear).scale(two))
