@@ -266,6 +266,20 @@ fn motion_pass<S: Scalar>(
 
 /// Inverse dynamics (RNEA): `τ = M q̈ + V + G` with gravity `gravity` (world, m/s²).
 pub fn rnea<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S], qdd: &[S], gravity: [f64; 3]) -> Vec<S> {
+    rnea_with_external(model, kin, qd, qdd, gravity, &[])
+}
+
+/// [`rnea`] with external forces `external` (body, force on it in its own
+/// frame): `τ = M q̈ + V + G − Σ Jᵀ f`, each force taken off its body's
+/// before the backward pass carries it to the root.
+pub fn rnea_with_external<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    qd: &[S],
+    qdd: &[S],
+    gravity: [f64; 3],
+    external: &[(usize, Force<S>)],
+) -> Vec<S> {
     let (vel, acc) = motion_pass(model, kin, qd, qdd, gravity.map(|g| -g));
     let mut forces: Vec<Force<S>> = (0..model.bodies.len())
         .map(|i| {
@@ -273,6 +287,10 @@ pub fn rnea<S: Scalar>(model: &Model, kin: &Kinematics<S>, qd: &[S], qdd: &[S], 
             inertia.apply(&acc[i]).add(&vel[i].cross_force(&inertia.apply(&vel[i])))
         })
         .collect();
+    for (body, f) in external {
+        forces[*body] =
+            Force { moment: forces[*body].moment.sub(&f.moment), force: forces[*body].force.sub(&f.force) };
+    }
     let mut tau = vec![S::zero(); NV];
     for (i, body) in model.bodies.iter().enumerate().rev() {
         tau[body.v_index] = subspace::<S>(&body.motion).dot(&forces[i]);

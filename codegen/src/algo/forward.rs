@@ -7,11 +7,12 @@
 //! only its own joints and the base's. Solving `M x = y` is a backward pass
 //! `Lᵀ`, a scaling `D⁻¹` and a forward pass `L` over the same pattern (Table 6.4).
 
-use super::{contact_jacobian, crba, forward_kinematics, rnea, Kinematics};
+use super::{contact_jacobian, crba, forward_kinematics, rnea_with_external, Force, Kinematics};
 use crate::kernels::{ancestor, MAX_ANCESTORS};
 use crate::linalg::Vec3;
 use crate::model::{Model, GRAVITY, LEGS, NV};
 use crate::scalar::Scalar;
+use std::collections::HashMap;
 
 /// `M = Lᵀ D L` with `L` unit lower triangular, in body order.
 #[derive(Clone, Debug)]
@@ -29,7 +30,11 @@ pub struct Ltdl<S> {
 impl<S: Scalar> Ltdl<S> {
     /// Featherstone's LTDL (Table 6.3): for `k` from the leaves up, divide row
     /// `k` left of the diagonal by `D_kk` and subtract its outer product from
-    /// the ancestors' rows, walking the parent array only.
+    /// the ancestors' rows, walking the parent array only. A leg's updates of
+    /// the base's rows are summed within the leg first and subtracted once
+    /// (the legs' sums added together): the same sums in every leg, so the
+    /// generated code computes them in the leg lanes, where subtracting each
+    /// leg's update in turn was a chain of scalar operations across the legs.
     pub fn new(model: &Model, mass_matrix: &[Vec<S>]) -> Self {
         let n = model.bodies.len();
         assert_eq!(n, NV, "one single-axis joint per body");
@@ -38,21 +43,45 @@ impl<S: Scalar> Ltdl<S> {
         let mut h: Vec<Vec<S>> =
             (0..n).map(|i| (0..n).map(|j| mass_matrix[v_index[i]][v_index[j]]).collect()).collect();
         let mut inv_diagonal = vec![S::zero(); n];
+        let branch = branches(&parent);
+        // A branch's updates of the entries above it (the base's), summed
+        // within the branch first: one sum per leg, the same in every leg
+        // (the leg lanes), then the legs' sums together, subtracted once.
+        let mut pending: HashMap<(usize, usize), Vec<(usize, S)>> = HashMap::new();
         for k in (0..n).rev() {
+            for j in std::iter::once(k).chain(proper_ancestors(&parent, k)) {
+                if let Some(sums) = pending.remove(&(k, j)) {
+                    let total =
+                        sums.into_iter().map(|(_, s)| s).reduce(|a, b| a + b).expect("one sum or more");
+                    h[k][j] = h[k][j] - total;
+                }
+            }
             let inv = S::one() / h[k][k];
             inv_diagonal[k] = inv;
             let mut i = parent[k];
             while let Some(a_i) = i {
                 let a = h[k][a_i] * inv;
+                let deferred =
+                    branch[k].filter(|&b| !std::iter::successors(Some(a_i), |&x| parent[x]).any(|x| x == b));
                 let mut j = Some(a_i);
                 while let Some(a_j) = j {
-                    h[a_i][a_j] = h[a_i][a_j] - a * h[k][a_j];
+                    match deferred {
+                        None => h[a_i][a_j] = h[a_i][a_j] - a * h[k][a_j],
+                        Some(b) => {
+                            let sums = pending.entry((a_i, a_j)).or_default();
+                            match sums.iter_mut().find(|(branch, _)| *branch == b) {
+                                Some((_, s)) => *s = *s + a * h[k][a_j],
+                                None => sums.push((b, a * h[k][a_j])),
+                            }
+                        }
+                    }
                     j = parent[a_j];
                 }
                 h[k][a_i] = a;
                 i = parent[a_i];
             }
         }
+        assert!(pending.is_empty(), "every update applied");
         Ltdl { lower: h, inv_diagonal, parent, v_index }
     }
 
@@ -86,7 +115,7 @@ impl<S: Scalar> Ltdl<S> {
 
     /// The proper ancestors of body `i` (body order), its parent first.
     fn ancestors(&self, i: usize) -> Vec<usize> {
-        std::iter::successors(self.parent[i], |&a| self.parent[a]).collect()
+        proper_ancestors(&self.parent, i).collect()
     }
 
     /// `x = M⁻¹ y` (Table 6.4), `y` and `x` in q order.
@@ -150,9 +179,54 @@ impl<S: Scalar> Ltdl<S> {
     }
 }
 
+/// Each body's branch: its ancestor (or itself) whose parent has more than
+/// one child (a leg's first body); `None` on the base's chain.
+fn branches(parent: &[Option<usize>]) -> Vec<Option<usize>> {
+    let children = |b: usize| parent.iter().filter(|&&p| p == Some(b)).count();
+    (0..parent.len())
+        .map(|i| {
+            std::iter::successors(Some(i), |&a| parent[a])
+                .find(|&a| parent[a].is_some_and(|p| children(p) > 1))
+        })
+        .collect()
+}
+
+/// The proper ancestors of body `i` in the parent array `parent`, its parent first.
+fn proper_ancestors(parent: &[Option<usize>], i: usize) -> impl Iterator<Item = usize> + '_ {
+    std::iter::successors(parent[i], |&a| parent[a])
+}
+
 /// `Jᵀ F` (18) of the contact Jacobians `jacobian` (12×18) and the contact forces `forces` (12).
 pub fn jacobian_transpose_times<S: Scalar>(jacobian: &[Vec<S>], forces: &[S]) -> Vec<S> {
     (0..NV).map(|i| jacobian.iter().zip(forces).fold(S::zero(), |acc, (row, &f)| acc + row[i] * f)).collect()
+}
+
+/// A world vector in the frame of `body`, rotated down the chain from the
+/// world by each joint's own rotation (`Rᵀ` of every local pose): for a leg,
+/// the base's three axis rotations and its three joints', no world rotation formed.
+fn world_to_body<S: Scalar>(model: &Model, kin: &Kinematics<S>, body: usize, v: &Vec3<S>) -> Vec3<S> {
+    model.chain(body).into_iter().fold(*v, |v, j| kin.local[j].rotation.tr_mul_vec(&v))
+}
+
+/// Leg `leg`'s contact force (`forces[3 leg..3 leg + 3]`, world) as a spatial
+/// force on its foot's body in that body's frame, at the contact point (the
+/// foot point, less `r n` for a ball): what `Jᵀ F` gives that leg's force.
+fn contact_force<S: Scalar>(
+    model: &Model,
+    kin: &Kinematics<S>,
+    foot: &crate::model::Foot,
+    normal: &Vec3<S>,
+    forces: &[S],
+    leg: usize,
+) -> (usize, Force<S>) {
+    let force = world_to_body(model, kin, foot.body, &Vec3([0, 1, 2].map(|a| forces[3 * leg + a])));
+    let centre = Vec3::constant(foot.point);
+    let point = if foot.radius == 0.0 {
+        centre
+    } else {
+        centre.sub(&world_to_body(model, kin, foot.body, normal).scale(S::from_f64(foot.radius)))
+    };
+    (foot.body, Force { moment: point.cross(&force), force })
 }
 
 /// `M⁻¹(q)`, 18×18.
@@ -177,7 +251,9 @@ pub struct ForwardDynamics<S> {
 /// `q̈` from `M q̈ + V + G = [0₆; τ] + Jᵀ F`: the joint torques `tau` (12, N·m),
 /// the contact forces `forces` (12, N, world, on each foot's contact point,
 /// leg order) and the ground normals `normals` (unit, world; ball feet only).
-/// `V + G` is one RNEA pass at `q̈ = 0`; the solve is [`Ltdl::solve`].
+/// `V + G − Jᵀ F` is one RNEA pass at `q̈ = 0` with each contact force taken
+/// off its foot's body ([`rnea_with_external`]: no `J`, no product with it);
+/// the solve is [`Ltdl::solve`].
 pub fn forward_dynamics<S: Scalar>(
     model: &Model,
     q: &[S],
@@ -194,12 +270,19 @@ pub fn forward_dynamics<S: Scalar>(
         .zip(normals)
         .flat_map(|(f, n)| contact_jacobian(model, &kinematics, f, n))
         .collect();
-    let bias = rnea(model, &kinematics, qd, &[S::zero(); NV], GRAVITY);
-    let contact = jacobian_transpose_times(&foot_jacobian, forces);
+    // `V + G − Jᵀ F`: each contact force enters the RNEA's backward pass as an
+    // external force on its foot's body instead of through `J`.
+    let external: Vec<(usize, Force<S>)> = model
+        .feet
+        .iter()
+        .enumerate()
+        .map(|(l, foot)| contact_force(model, &kinematics, foot, &normals[l], forces, l))
+        .collect();
+    let bias = rnea_with_external(model, &kinematics, qd, &[S::zero(); NV], GRAVITY, &external);
     let rhs: Vec<S> = (0..NV)
         .map(|i| {
             let joint = if i >= 6 { tau[i - 6] } else { S::zero() };
-            joint + contact[i] - bias[i]
+            joint - bias[i]
         })
         .collect();
     let qdd = factor.solve(&rhs);
