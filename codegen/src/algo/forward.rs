@@ -61,8 +61,7 @@ impl<S: Scalar> Ltdl<S> {
             let mut i = parent[k];
             while let Some(a_i) = i {
                 let a = h[k][a_i] * inv;
-                let deferred =
-                    branch[k].filter(|&b| !std::iter::successors(Some(a_i), |&x| parent[x]).any(|x| x == b));
+                let deferred = above_branch(&parent, branch[k], a_i);
                 let mut j = Some(a_i);
                 while let Some(a_j) = j {
                     match deferred {
@@ -122,10 +121,26 @@ impl<S: Scalar> Ltdl<S> {
     pub fn solve(&self, y: &[S]) -> Vec<S> {
         let n = self.v_index.len();
         let mut x: Vec<S> = self.v_index.iter().map(|&v| y[v]).collect();
+        // As in the factorisation, a leg's updates of the base's entries are
+        // summed within the leg (in the leg lanes) and subtracted once.
+        let branch = branches(&self.parent);
+        let mut pending: Vec<Vec<(usize, S)>> = vec![Vec::new(); n];
         for i in (0..n).rev() {
+            if let Some(total) =
+                std::mem::take(&mut pending[i]).into_iter().map(|(_, s)| s).reduce(|a, b| a + b)
+            {
+                x[i] = x[i] - total;
+            }
             let mut j = self.parent[i];
             while let Some(a) = j {
-                x[a] = x[a] - self.lower[i][a] * x[i];
+                let update = self.lower[i][a] * x[i];
+                match above_branch(&self.parent, branch[i], a) {
+                    None => x[a] = x[a] - update,
+                    Some(b) => match pending[a].iter_mut().find(|(branch, _)| *branch == b) {
+                        Some((_, s)) => *s = *s + update,
+                        None => pending[a].push((b, update)),
+                    },
+                }
                 j = self.parent[a];
             }
         }
@@ -189,6 +204,13 @@ fn branches(parent: &[Option<usize>]) -> Vec<Option<usize>> {
                 .find(|&a| parent[a].is_some_and(|p| children(p) > 1))
         })
         .collect()
+}
+
+/// `branch` if body `a` is above it (an ancestor of the branch's first body),
+/// `None` if `a` is in it or there is no branch: whether an update of `a`'s
+/// entries from within `branch` is summed with the branch's others first.
+fn above_branch(parent: &[Option<usize>], branch: Option<usize>, a: usize) -> Option<usize> {
+    branch.filter(|&b| !std::iter::successors(Some(a), |&c| parent[c]).any(|c| c == b))
 }
 
 /// The proper ancestors of body `i` in the parent array `parent`, its parent first.
