@@ -51,8 +51,7 @@ impl<S: Scalar> Ltdl<S> {
         for k in (0..n).rev() {
             for j in std::iter::once(k).chain(proper_ancestors(&parent, k)) {
                 if let Some(sums) = pending.remove(&(k, j)) {
-                    let total =
-                        sums.into_iter().map(|(_, s)| s).reduce(|a, b| a + b).expect("one sum or more");
+                    let total = branch_sums_total(sums).expect("one sum or more");
                     h[k][j] = h[k][j] - total;
                 }
             }
@@ -67,11 +66,7 @@ impl<S: Scalar> Ltdl<S> {
                     match deferred {
                         None => h[a_i][a_j] = h[a_i][a_j] - a * h[k][a_j],
                         Some(b) => {
-                            let sums = pending.entry((a_i, a_j)).or_default();
-                            match sums.iter_mut().find(|(branch, _)| *branch == b) {
-                                Some((_, s)) => *s = *s + a * h[k][a_j],
-                                None => sums.push((b, a * h[k][a_j])),
-                            }
+                            add_to_branch_sum(pending.entry((a_i, a_j)).or_default(), b, a * h[k][a_j])
                         }
                     }
                     j = parent[a_j];
@@ -126,9 +121,7 @@ impl<S: Scalar> Ltdl<S> {
         let branch = branches(&self.parent);
         let mut pending: Vec<Vec<(usize, S)>> = vec![Vec::new(); n];
         for i in (0..n).rev() {
-            if let Some(total) =
-                std::mem::take(&mut pending[i]).into_iter().map(|(_, s)| s).reduce(|a, b| a + b)
-            {
+            if let Some(total) = branch_sums_total(std::mem::take(&mut pending[i])) {
                 x[i] = x[i] - total;
             }
             let mut j = self.parent[i];
@@ -136,10 +129,7 @@ impl<S: Scalar> Ltdl<S> {
                 let update = self.lower[i][a] * x[i];
                 match above_branch(&self.parent, branch[i], a) {
                     None => x[a] = x[a] - update,
-                    Some(b) => match pending[a].iter_mut().find(|(branch, _)| *branch == b) {
-                        Some((_, s)) => *s = *s + update,
-                        None => pending[a].push((b, update)),
-                    },
+                    Some(b) => add_to_branch_sum(&mut pending[a], b, update),
                 }
                 j = self.parent[a];
             }
@@ -168,22 +158,22 @@ impl<S: Scalar> Ltdl<S> {
     /// and `j`: the base's six bodies for two different legs.
     pub fn inverse(&self) -> Vec<Vec<S>> {
         let n = self.v_index.len();
-        // Body `i` and its ancestors.
-        let ancestors = |i: usize| -> Vec<usize> { std::iter::once(i).chain(self.ancestors(i)).collect() };
+        let self_and_ancestors =
+            |i: usize| -> Vec<usize> { std::iter::once(i).chain(self.ancestors(i)).collect() };
         let mut x = vec![vec![S::zero(); n]; n];
         for i in 0..n {
             x[i][i] = S::one();
             for m in self.ancestors(i) {
-                for k in ancestors(m) {
+                for k in self_and_ancestors(m) {
                     x[i][k] = x[i][k] - self.lower[i][m] * x[m][k];
                 }
             }
         }
         let mut inv = vec![vec![S::zero(); n]; n];
         for i in 0..n {
-            let of_i = ancestors(i);
+            let of_i = self_and_ancestors(i);
             for j in 0..=i {
-                let common = ancestors(j).into_iter().filter(|k| of_i.contains(k));
+                let common = self_and_ancestors(j).into_iter().filter(|k| of_i.contains(k));
                 let entry = common.fold(S::zero(), |acc, k| acc + x[i][k] * self.inv_diagonal[k] * x[j][k]);
                 let (vi, vj) = (self.v_index[i], self.v_index[j]);
                 inv[vi][vj] = entry;
@@ -211,6 +201,20 @@ fn branches(parent: &[Option<usize>]) -> Vec<Option<usize>> {
 /// entries from within `branch` is summed with the branch's others first.
 fn above_branch(parent: &[Option<usize>], branch: Option<usize>, a: usize) -> Option<usize> {
     branch.filter(|&b| !std::iter::successors(Some(a), |&c| parent[c]).any(|c| c == b))
+}
+
+/// Adds `update` to branch `b`'s sum in `sums` (one sum per branch, in the
+/// order the branches first update).
+fn add_to_branch_sum<S: Scalar>(sums: &mut Vec<(usize, S)>, b: usize, update: S) {
+    match sums.iter_mut().find(|(branch, _)| *branch == b) {
+        Some((_, s)) => *s = *s + update,
+        None => sums.push((b, update)),
+    }
+}
+
+/// The branches' sums added together, in their order; `None` if there are none.
+fn branch_sums_total<S: Scalar>(sums: Vec<(usize, S)>) -> Option<S> {
+    sums.into_iter().map(|(_, s)| s).reduce(|a, b| a + b)
 }
 
 /// The proper ancestors of body `i` in the parent array `parent`, its parent first.
