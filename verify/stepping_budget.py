@@ -256,6 +256,7 @@ def robot_section(budget: Budget, margin: float) -> list[str]:
              "| impulse bound, 4 feet (N·s) | the base at the travel's end, pushed at the bound (s) "
              "| re-placing those legs one / two at a time (s) | measured standing / stepping (N·s) |",
              "|---:|---:|---|---|---|---:|---:|---:|---:|---|---|"]
+    swing = MIN_SWING * math.sqrt(budget.q0[2] / PAPER_BASE_HEIGHT)
     for deg in DIRECTIONS:
         u = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg)), 0.0])
         a4, binding = budget.deceleration(budget.q0, u, (True,) * 4)
@@ -265,7 +266,6 @@ def robot_section(budget: Budget, margin: float) -> list[str]:
         travel, bound, decel = budget.impulse_profile(budget.nominal, u, margin)
         binding_legs = int((budget.leg_travels(budget.nominal, u, margin) < travel + GRID).sum())
         arrival = end_of_travel_time(budget.mass, decel, GRID, 1.001 * bound)
-        swing = MIN_SWING * math.sqrt(budget.q0[2] / PAPER_BASE_HEIGHT)
         stand, step = limits.get((deg, "standing")), limits.get((deg, "stepping"))
         meas = f"{stand:.1f} / {step:.1f}" if stand is not None and step is not None else "–"
         lines.append(f"| {deg:g} | {a4:.2f} | {'; '.join(binding) or '–'} | "
@@ -282,7 +282,7 @@ def steps_cannot_lift_the_bound_note() -> str:
             "than four: the three-foot LP is the four-foot one with a foot's force held at zero). The base can "
             "go on only once every leg that ends its travel there has a new foothold, and with swings of at "
             f"least {MIN_SWING:g} s (the issue's 0.2–0.35 s for the paper's robot; the other robots' Froude-scaled by "
-            "√(h / 0.3735 m), as `sweeps/stepping/` scales the supervisor's times), the first lifted at the push's start, that takes "
+            f"√(h / {PAPER_BASE_HEIGHT} m), as `sweeps/stepping/` scales the supervisor's times), the first lifted at the push's start, that takes "
             "the column *re-placing those legs*. Where that is later, no such stepping pattern that keeps the "
             "base level and the legs short of full reach stops a push above the bound: one leg at a time, as "
             "the step supervisor swings, or two.")
