@@ -22,6 +22,11 @@ pub struct RobotToml {
     /// Foot radius of every leg, m (optional; a leg's own `foot_radius` wins).
     #[serde(default)]
     pub foot_radius: Option<f64>,
+    /// Read the URDF's angles within 1e-9 rad of a multiple of π/2 as that
+    /// multiple, with exact sines and cosines ([`Urdf::snap_quarter_turns`];
+    /// optional, off by default: the URDF as written).
+    #[serde(default)]
+    pub exact_quarter_turns: bool,
     /// The four legs in the conventions' order LF, LH, RH, RF.
     pub legs: Vec<LegToml>,
 }
@@ -73,7 +78,10 @@ impl Robot {
     ) -> Result<Robot, RobotError> {
         let config: RobotToml =
             toml::from_str(toml_text).map_err(|e| RobotError::new(toml_path, "toml", e))?;
-        let urdf = Urdf::parse(urdf_text, urdf_path)?;
+        let mut urdf = Urdf::parse(urdf_text, urdf_path)?;
+        if config.exact_quarter_turns {
+            urdf.snap_quarter_turns();
+        }
         Builder::new(&urdf, urdf_path)?.build(&config, toml_path, urdf_path)
     }
 }

@@ -1,5 +1,7 @@
 //! Constant rigid transforms and inertias used while reading a robot (plain `f64`).
 
+use std::f64::consts::FRAC_PI_2;
+
 /// A rigid transform `x_parent = rotation · x_child + translation`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
@@ -38,16 +40,53 @@ impl Transform {
     }
 }
 
-/// `Rz(yaw)·Ry(pitch)·Rx(roll)`.
+/// `Rz(yaw)·Ry(pitch)·Rx(roll)`, angles in rad (see [`quarter_turn_sin_cos`]).
 pub fn rotation_rpy([roll, pitch, yaw]: [f64; 3]) -> [[f64; 3]; 3] {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
+    let (sr, cr) = quarter_turn_sin_cos(roll);
+    let (sp, cp) = quarter_turn_sin_cos(pitch);
+    let (sy, cy) = quarter_turn_sin_cos(yaw);
     [
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
         [-sp, cp * sr, cp * cr],
     ]
+}
+
+/// An angle within this of a multiple of π/2 is that multiple, rad, for a
+/// robot read with `exact_quarter_turns` ([`snap_quarter_turn`]).
+pub const QUARTER_TURN_TOLERANCE: f64 = 1e-9;
+
+/// `angle` (rad) as the nearest multiple of π/2 if within
+/// [`QUARTER_TURN_TOLERANCE`] of it, else unchanged.
+///
+/// URDF exporters print π/2 and π with 11 or 12 digits (`1.57079632679`,
+/// `3.14159265359`), so a frame meant to be turned by a quarter has a cosine
+/// of `5e-12` where `0` was meant. Read as written, every product with it
+/// stays in the generated code, and a leg turned by `3.14159265359` no longer
+/// has the structure of its mirror image turned by `0`, so the two cannot
+/// share the leg lanes.
+pub fn snap_quarter_turn(angle: f64) -> f64 {
+    let turns = (angle / FRAC_PI_2).round();
+    if (angle - turns * FRAC_PI_2).abs() <= QUARTER_TURN_TOLERANCE {
+        turns * FRAC_PI_2
+    } else {
+        angle
+    }
+}
+
+/// `(sin a, cos a)`; exactly `0` and `±1` for `a` a multiple of π/2 as
+/// [`snap_quarter_turn`] gives it (libm's cosine of `FRAC_PI_2` is `6e-17`).
+pub fn quarter_turn_sin_cos(a: f64) -> (f64, f64) {
+    let turns = (a / FRAC_PI_2).round();
+    if a != turns * FRAC_PI_2 {
+        return a.sin_cos();
+    }
+    match (turns as i64).rem_euclid(4) {
+        0 => (0.0, 1.0),
+        1 => (1.0, 0.0),
+        2 => (0.0, -1.0),
+        _ => (-1.0, 0.0),
+    }
 }
 
 fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -129,4 +168,47 @@ pub fn symmetric_eigenvalues(a: &[[f64; 3]; 3]) -> [f64; 3] {
     let largest = q + 2.0 * p * phi.cos();
     let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
     [smallest, 3.0 * q - largest - smallest, largest]
+}
+
+#[cfg(test)]
+// The angles as URDF exporters print them, short of the constants on purpose.
+#[allow(clippy::approx_constant)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quarter_turns_printed_with_few_digits_snap_to_exact_ones() {
+        for (printed, turns) in [
+            (0.0, 0.0),
+            (1.57079632679, 1.0),
+            (-1.57079632679, -1.0),
+            (3.14159265359, 2.0),
+            (-3.14159265359, -2.0),
+            (4.71238898038, 3.0),
+            (6.28318530718, 4.0),
+        ] {
+            let a = snap_quarter_turn(printed);
+            assert_eq!(a, turns * FRAC_PI_2, "angle {printed}");
+            let (s, c) = quarter_turn_sin_cos(a);
+            assert!(s.fract() == 0.0 && c.fract() == 0.0, "angle {printed}: ({s}, {c})");
+            let (s_libm, c_libm) = f64::sin_cos(printed);
+            assert!((s - s_libm).abs() < 1e-11 && (c - c_libm).abs() < 1e-11, "angle {printed}");
+        }
+    }
+
+    #[test]
+    fn other_angles_are_read_as_written() {
+        for a in [1.5708, 1.5707963, 0.145, -1.71579632679, 3.1416, 1e-6, 1.57079632679] {
+            assert_eq!(quarter_turn_sin_cos(a), a.sin_cos(), "angle {a}");
+        }
+        for a in [1.5708, 1.5707963, 0.145, -1.71579632679, 3.1416, 1e-6] {
+            assert_eq!(snap_quarter_turn(a), a, "angle {a}");
+        }
+    }
+
+    #[test]
+    fn a_snapped_half_turn_about_z_is_exact() {
+        let r = rotation_rpy([0.0, snap_quarter_turn(1.57079632679), snap_quarter_turn(3.14159265359)]);
+        assert_eq!(r, [[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]);
+    }
 }

@@ -93,6 +93,18 @@ pub struct Urdf {
 }
 
 impl Urdf {
+    /// Every `<origin rpy>` angle within 1e-9 rad of a multiple of π/2 made
+    /// that multiple ([`crate::spatial::snap_quarter_turn`]): the joints', the
+    /// inertials' and the collision spheres'.
+    pub fn snap_quarter_turns(&mut self) {
+        let snap = |o: &mut Origin| o.rpy = o.rpy.map(crate::spatial::snap_quarter_turn);
+        self.joints.iter_mut().for_each(|j| snap(&mut j.origin));
+        for link in self.links.values_mut() {
+            link.inertial.iter_mut().for_each(|i| snap(&mut i.origin));
+            link.spheres.iter_mut().for_each(|s| snap(&mut s.origin));
+        }
+    }
+
     /// Parses URDF text; `file` only names the source in errors.
     pub fn parse(text: &str, file: &Path) -> Result<Self, RobotError> {
         let doc = roxmltree::Document::parse(text).map_err(|e| RobotError::new(file, "document", e))?;

@@ -4,4 +4,5 @@ mod foot_radius;
 mod fuzz_robot;
 mod init;
 mod leg_reach;
+mod quarter_turns;
 mod robot_errors;

@@ -131,7 +131,7 @@ fn build(builder: &Builder, chains: &[Chain], names: &[&str], file: &Path) -> Re
             foot_radius: None,
         })
         .collect();
-    let config = RobotToml { urdf: file.to_path_buf(), foot_radius: None, legs };
+    let config = RobotToml { urdf: file.to_path_buf(), foot_radius: None, exact_quarter_turns: false, legs };
     builder.build(&config, file, file)
 }
 
