@@ -105,6 +105,16 @@ impl Urdf {
         }
     }
 
+    /// How many `<origin rpy>` angles [`Urdf::snap_quarter_turns`] would change.
+    pub fn inexact_quarter_turns(&self) -> usize {
+        let joints = self.joints.iter().map(|j| &j.origin);
+        let links = self.links.values().flat_map(|link| {
+            link.inertial.iter().map(|i| &i.origin).chain(link.spheres.iter().map(|s| &s.origin))
+        });
+        let changed = |a: &&f64| crate::spatial::snap_quarter_turn(**a) != **a;
+        joints.chain(links).map(|o| o.rpy.iter().filter(changed).count()).sum()
+    }
+
     /// Parses URDF text; `file` only names the source in errors.
     pub fn parse(text: &str, file: &Path) -> Result<Self, RobotError> {
         let doc = roxmltree::Document::parse(text).map_err(|e| RobotError::new(file, "document", e))?;

@@ -177,3 +177,19 @@ fn a_bent_zero_pose_chooses_the_knee_direction() {
         assert!(found.knees_reason.contains("zero pose"), "{}", found.knees_reason);
     }
 }
+
+#[test]
+fn angles_printed_short_of_a_quarter_turn_get_a_commented_exact_quarter_turns_line() {
+    assert_eq!(init(URDF, None, None).expect("init").inexact_quarter_turns, 0);
+    let exact = r#"<origin xyz="0 0 -0.08" rpy="0 0 0"/>"#;
+    assert_eq!(URDF.matches(exact).count(), 4, "the four shanks' inertials");
+    let printed = URDF.replace(exact, r#"<origin xyz="0 0 -0.08" rpy="1.57079632679 0 0"/>"#);
+    let found = init(&printed, None, None).expect("init");
+    assert_eq!(found.inexact_quarter_turns, 4);
+    let text = found.robot_toml("robot.urdf");
+    assert!(text.contains("\n# exact_quarter_turns = true\n"), "{text}");
+    let on = text.replace("# exact_quarter_turns = true", "exact_quarter_turns = true");
+    let config: RobotToml = toml::from_str(&on).expect("uncommented, it parses");
+    assert!(config.exact_quarter_turns);
+    assert!(found.summary().contains("angles printed short of a quarter turn: 4"));
+}

@@ -80,6 +80,9 @@ pub struct RobotInit {
     pub height: f64,
     /// Why that height.
     pub height_reason: String,
+    /// The URDF's angles printed short of a multiple of π/2 (within 1e-9 rad,
+    /// [`Urdf::inexact_quarter_turns`]).
+    pub inexact_quarter_turns: usize,
 }
 
 /// Finds the legs and feet of the URDF and solves a stance; `urdf_path` names it in errors.
@@ -115,6 +118,7 @@ pub fn init_robot(urdf_text: &str, urdf_path: &Path, options: &InitOptions) -> R
         knees_reason,
         height,
         height_reason,
+        inexact_quarter_turns: urdf.inexact_quarter_turns(),
     })
 }
 
@@ -277,6 +281,18 @@ fn zero_pose_hint(geometry: &[LegGeometry; 4], admitted: &[Knees]) -> Option<Kne
 }
 
 impl RobotInit {
+    /// robot.toml's commented `exact_quarter_turns` line, with why.
+    fn quarter_turns_hint(&self) -> String {
+        format!(
+            "# {} of the URDF's angles are within 1e-9 rad of a multiple of π/2 but\n\
+             # printed short of it (as 1.57079632679). Read as exact quarter turns,\n\
+             # the kernels skip their 5e-12 products and mirrored legs share the\n\
+             # leg lanes (README, *Choosing the robot*):\n\
+             # exact_quarter_turns = true",
+            self.inexact_quarter_turns
+        )
+    }
+
     /// The `robot.toml` text, naming the URDF as `urdf_ref` (relative to the toml's folder).
     pub fn robot_toml(&self, urdf_ref: &str) -> String {
         let mut t = String::new();
@@ -289,6 +305,9 @@ impl RobotInit {
         let _ = writeln!(t, "#   {};", self.height_reason);
         let _ = writeln!(t, "# knees {},\n#   {}.", self.knees.name(), self.knees_reason);
         let _ = writeln!(t, "urdf = {}", toml_string(urdf_ref));
+        if self.inexact_quarter_turns > 0 {
+            let _ = writeln!(t, "{}", self.quarter_turns_hint());
+        }
         for leg in &self.legs {
             let [a, b, c] = leg.stance.angles;
             let joints: Vec<String> = leg.joints.iter().map(|j| toml_string(j)).collect();
@@ -321,6 +340,13 @@ impl RobotInit {
             );
         }
         let _ = writeln!(t, "height: {:.4} m ({})", self.height, self.height_reason);
+        if self.inexact_quarter_turns > 0 {
+            let n = self.inexact_quarter_turns;
+            let _ = writeln!(
+                t,
+                "angles printed short of a quarter turn: {n} (see robot.toml's exact_quarter_turns)"
+            );
+        }
         let _ = writeln!(t, "knees: {} ({})", self.knees.name(), self.knees_reason);
         let _ = writeln!(t, "stance (rad), knee angle, leg Jacobian condition number:");
         for leg in &self.legs {
