@@ -32,7 +32,8 @@ use std::arch::x86_64 as x86;
 /// constructors' safety contract asks, and what makes its operations sound.
 macro_rules! lane_vector {
     ($(#[$doc:meta])* $name:ident, $n:literal, [$($i:literal)*], $reg:ident, $halves:tt,
-     $add:ident, $sub:ident, $mul:ident, $div:ident, $fmadd:ident, $sqrt:ident, $xor:ident, $set1:ident) => {
+     $add:ident, $sub:ident, $mul:ident, $div:ident, $fmadd:ident, $fnmadd:ident, $sqrt:ident, $xor:ident,
+     $set1:ident) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
         #[repr(C, align(32))]
@@ -71,6 +72,19 @@ macro_rules! lane_vector {
                 }
                 #[allow(unreachable_code)]
                 $name([$(madd::<F>(a.0[$i], b.0[$i], c.0[$i])),*])
+            }
+            /// `c − a·b` lane by lane, fused when `F` (the same as
+            /// `madd(-a, b, c)`, negation being exact).
+            #[inline(always)]
+            pub fn nmadd(a: Self, b: Self, c: Self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if F {
+                    lane_vector!(@register $name, $n, $reg, [a, b, c] => x86::$fnmadd(a, b, c));
+                } else {
+                    lane_vector!(@sse2 $halves, $name, [a, b, c] => x86::_mm_sub_pd(c, x86::_mm_mul_pd(a, b)));
+                }
+                #[allow(unreachable_code)]
+                $name([$(madd::<F>(-a.0[$i], b.0[$i], c.0[$i])),*])
             }
             /// Square root of each lane.
             #[inline(always)]
@@ -167,7 +181,7 @@ macro_rules! lane_vector {
 lane_vector!(
     /// Four lanes, one per leg in leg order (LF, LH, RH, RF); with `F` one AVX register.
     F4, 4, [0 1 2 3], __m256d, 2,
-    _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd, _mm256_fmadd_pd, _mm256_sqrt_pd,
+    _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd, _mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_sqrt_pd,
     _mm256_xor_pd, _mm256_set1_pd
 );
 
@@ -188,7 +202,7 @@ lane_vector!(
     /// Two lanes, the left legs (LF, LH) or the right legs (RH, RF), for robots
     /// whose left and right legs differ; with `F` one SSE register.
     F2, 2, [0 1], __m128d, 1,
-    _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_div_pd, _mm_fmadd_pd, _mm_sqrt_pd, _mm_xor_pd, _mm_set1_pd
+    _mm_add_pd, _mm_sub_pd, _mm_mul_pd, _mm_div_pd, _mm_fmadd_pd, _mm_fnmadd_pd, _mm_sqrt_pd, _mm_xor_pd, _mm_set1_pd
 );
 
 /// Generalized positions or velocities, 18.
@@ -502,6 +516,11 @@ mod tests {
             assert_eq!((-x).lanes(), each(&|a, _, _| -a));
             assert_eq!((x * x).sqrt().lanes(), each(&|a, _, _| (a * a).sqrt()));
             assert_eq!(F4::madd(x, y, z).lanes(), each(&|a, b, c| madd::<F>(a, b, c)));
+            assert_eq!(F4::nmadd(x, y, z).lanes(), each(&|a, b, c| madd::<F>(-a, b, c)));
+            assert_eq!(
+                F2::nmadd(x.left(), y.left(), z.left()).lanes(),
+                [madd::<F>(-a[0], b[0], c[0]), madd::<F>(-a[1], b[1], c[1])]
+            );
             let (l, r) = (x.left() * y.left(), F2::madd(x.right(), y.right(), z.right()));
             assert_eq!(l.lanes(), [a[0] * b[0], a[1] * b[1]]);
             assert_eq!(r.lanes(), [madd::<F>(a[2], b[2], c[2]), madd::<F>(a[3], b[3], c[3])]);

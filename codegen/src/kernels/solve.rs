@@ -1,13 +1,17 @@
 //! The solves of [`super::Kernels::forward_dynamics_derivatives`]: `M X = B`
 //! for all 57 right-hand sides at once, with the sparse factors `M = Lᵀ D L`
 //! (Featherstone, *RBDA* Table 6.4): a backward pass with `Lᵀ`, the scaling
-//! by `D⁻¹` and a forward pass with `L`, walking the tree, each step a whole
-//! row of right-hand sides in vectors of four ([`F4`]).
+//! by `D⁻¹` and a forward pass with `L`, walking the tree, on rows of
+//! right-hand sides in vectors of four ([`F4`]).
 //!
 //! A row holds the columns in the output's order, in aligned blocks of
 //! vectors: `∂q̈/∂q`'s three of the base orientation (its first three, of the
 //! base position, are zero), its twelve of the legs, `∂q̈/∂q̇`'s six of the
 //! base and twelve of the legs, the twelve of `∂q̈/∂τ` and those of `∂q̈/∂F`.
+//! Each pass goes a vector at a time through the rows it touches, so that
+//! one pass over memory does a leg's whole backward pass, or the base's six
+//! rows (in registers), and the forward pass writes its results straight
+//! into the output.
 //!
 //! Every leg is a chain of three joints from the base, so a leg joint's rows
 //! of `∂τ/∂q`, `∂(JᵀF)/∂q`, `∂τ/∂q̇`, `[0; I]` and `Jᵀ` are zero in the other
@@ -19,6 +23,7 @@
 
 use super::{FdDerivativeOutputs, ForwardDynamicsParts, RneaDerivativeOutputs, BASE_CHAIN, F4};
 use crate::model::{LEGS, NV};
+use std::mem::MaybeUninit;
 
 /// Where each block of a row starts, in vectors: `∂q̈/∂q` of the base
 /// orientation (three columns and one unused) and of the legs, `∂q̈/∂q̇` of the
@@ -34,7 +39,6 @@ const WIDTH: usize = 15;
 
 /// One coordinate's row of right-hand sides.
 type Row<const F: bool> = [F4<F>; WIDTH];
-type Matrix = [[f64; NV]; NV];
 type Lower = [[f64; super::MAX_ANCESTORS]; NV];
 
 /// Permission to make vectors `F4<F>`: with `F`, the CPU has AVX and FMA.
@@ -86,7 +90,7 @@ unsafe fn solve_avx_fma(
     solve(unsafe { Lanes::<true>::new() }, factors, rnea, out)
 }
 
-/// The rows by coordinate, solved in place.
+/// The rows by coordinate, solved in place, then written into `out`.
 #[inline(always)]
 fn solve<const F: bool>(
     v: Lanes<F>,
@@ -95,79 +99,95 @@ fn solve<const F: bool>(
     out: &mut FdDerivativeOutputs,
 ) {
     let lower = &factors.lower;
-    let mut rows = [[v.splat(0.0); WIDTH]; NV];
-    // `Jᵀ`, for the force columns.
-    let mut jt = [[0.0; 12]; NV];
-    for (r, j) in factors.foot_jacobian.iter().enumerate() {
-        for (c, &x) in j.iter().enumerate() {
-            jt[c][r] = x;
-        }
-    }
+    let mut rows = [const { MaybeUninit::<Row<F>>::uninit() }; NV];
     for (i, row) in rows.iter_mut().enumerate() {
-        right_hand_side(v, &jt, rnea, &factors.contact_force_derivatives, i, row);
+        right_hand_side(v, factors, rnea, i, row);
     }
-    backward_leg::<0, F>(v, lower, &factors.inv_diagonal, &mut rows);
-    backward_leg::<1, F>(v, lower, &factors.inv_diagonal, &mut rows);
-    backward_leg::<2, F>(v, lower, &factors.inv_diagonal, &mut rows);
-    backward_leg::<3, F>(v, lower, &factors.inv_diagonal, &mut rows);
-    base(v, lower, &factors.inv_diagonal, &mut rows);
-    for l in 0..LEGS {
-        forward_leg(v, lower, l, &mut rows);
-    }
+    // SAFETY: `right_hand_side` wrote every vector of every row (it writes
+    // a whole `Row`), and `MaybeUninit<Row<F>>` has the layout of `Row<F>`.
+    let rows = unsafe { &mut *rows.as_mut_ptr().cast::<[Row<F>; NV]>() };
+    backward_leg::<0, F>(v, lower, &factors.inv_diagonal, rows);
+    backward_leg::<1, F>(v, lower, &factors.inv_diagonal, rows);
+    backward_leg::<2, F>(v, lower, &factors.inv_diagonal, rows);
+    backward_leg::<3, F>(v, lower, &factors.inv_diagonal, rows);
+    base(v, lower, &factors.inv_diagonal, rows);
     out.qdd = factors.qdd;
-    for (i, row) in rows.iter().enumerate() {
-        store(i, row, out);
-    }
+    forward(v, lower, rows, out);
 }
 
 /// Row `i` of `B`: `−(∂τ/∂q − ∂(JᵀF)/∂q)`, `−∂τ/∂q̇`, `[0; I]` and `Jᵀ`.
 #[inline(always)]
 fn right_hand_side<const F: bool>(
     v: Lanes<F>,
-    jt: &[[f64; 12]; NV],
+    factors: &ForwardDynamicsParts,
     rnea: &RneaDerivativeOutputs,
-    contact: &Matrix,
     i: usize,
-    row: &mut Row<F>,
+    row: &mut MaybeUninit<Row<F>>,
 ) {
     let four = |x: &[f64], c: usize| -> [f64; 4] { x[c..c + 4].try_into().expect("four entries") };
-    let dq = |c: usize| v.vector(four(&contact[i], c)) - v.vector(four(&rnea.dtau_dq[i], c));
+    let contact = &factors.contact_force_derivatives[i];
+    let dq = |c: usize| v.vector(four(contact, c)) - v.vector(four(&rnea.dtau_dq[i], c));
     let dqd = |c: usize| -v.vector(four(&rnea.dtau_dqd[i], c));
-    // The unused lanes of the base's blocks hold other columns' values; the
-    // lanes never mix and they are not stored.
-    row[DQ_BASE] = dq(3);
-    row[DQD_BASE] = dqd(0);
-    row[DQD_BASE + 1] = dqd(4);
-    for w in 0..3 {
-        row[DQ_LEGS + w] = dq(6 + 4 * w);
-        row[DQD_LEGS + w] = dqd(6 + 4 * w);
-        row[TAU + w] = v.splat(0.0);
-        row[FORCE + w] = v.vector(four(&jt[i], 4 * w));
-    }
-    if i >= 6 {
-        let mut unit = [0.0; 4];
-        unit[(i - 6) % 4] = 1.0;
-        row[TAU + (i - 6) / 4] = v.vector(unit);
-    }
+    let j = &factors.foot_jacobian;
+    let jt = |r: usize| v.vector([j[r][i], j[r + 1][i], j[r + 2][i], j[r + 3][i]]);
+    let tau = |w: usize| match i.checked_sub(6 + 4 * w) {
+        Some(k) if k < 4 => v.vector(UNITS[k]),
+        _ => v.splat(0.0),
+    };
+    // In the order of the blocks (`DQ_BASE`, ...). The unused lanes of the
+    // base's blocks hold other columns' values; the lanes never mix and they
+    // are overwritten in the output.
+    row.write([
+        dq(3),
+        dq(6),
+        dq(10),
+        dq(14),
+        dqd(0),
+        dqd(4),
+        dqd(6),
+        dqd(10),
+        dqd(14),
+        tau(0),
+        tau(1),
+        tau(2),
+        jt(0),
+        jt(4),
+        jt(8),
+    ]);
 }
 
-/// Calls `f` with the vectors of a row where leg `L`'s joints' rows can be
-/// nonzero before the forward pass: the base's columns and the leg's own.
-#[inline(always)]
-fn leg_support<const L: usize>(mut f: impl FnMut(usize)) {
-    f(DQ_BASE);
-    f(DQD_BASE);
-    f(DQD_BASE + 1);
-    for block in [DQ_LEGS, DQD_LEGS, TAU, FORCE] {
-        for w in 3 * L / 4..=(3 * L + 2) / 4 {
-            f(block + w);
+/// The unit vectors of four lanes, for `[0; I]`: a constant to load, not
+/// lanes stored one by one and loaded as a vector (which stalls the load).
+const UNITS: [[f64; 4]; 4] =
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+
+/// The vectors of a row where each leg's joints' rows can be nonzero
+/// before the forward pass: the base's columns and the leg's own.
+const SUPPORT: [[bool; WIDTH]; LEGS] = {
+    let mut support = [[false; WIDTH]; LEGS];
+    let mut l = 0;
+    while l < LEGS {
+        support[l][DQ_BASE] = true;
+        support[l][DQD_BASE] = true;
+        support[l][DQD_BASE + 1] = true;
+        let blocks = [DQ_LEGS, DQD_LEGS, TAU, FORCE];
+        let mut b = 0;
+        while b < blocks.len() {
+            let mut w = 3 * l / 4;
+            while w <= (3 * l + 2) / 4 {
+                support[l][blocks[b] + w] = true;
+                w += 1;
+            }
+            b += 1;
         }
+        l += 1;
     }
-}
+    support
+};
 
 /// Leg `L`'s part of the backward pass (`Lᵀ z = y`, knee to hip, each row
 /// once final taken out of its ancestors' rows: `z_a −= L_ia z_i`) and of the
-/// scaling by `D⁻¹`, on the leg's support only.
+/// scaling by `D⁻¹`, on the leg's support only, a vector at a time.
 #[inline(always)]
 fn backward_leg<const L: usize, const F: bool>(
     v: Lanes<F>,
@@ -175,88 +195,106 @@ fn backward_leg<const L: usize, const F: bool>(
     inv_diagonal: &[f64; NV],
     rows: &mut [Row<F>; NV],
 ) {
-    let joint = |k: usize| 6 + 3 * L + k;
-    for (k, a) in [(2, 1), (2, 0), (1, 0)] {
-        let c = v.splat(-lower[joint(k)][6 + a]);
-        leg_support::<L>(|w| rows[joint(a)][w] = F4::madd(c, rows[joint(k)][w], rows[joint(a)][w]));
-    }
-    for (p, &b) in BASE_CHAIN.iter().enumerate() {
-        let c: [F4<F>; 3] = std::array::from_fn(|k| v.splat(-lower[joint(k)][p]));
-        leg_support::<L>(|w| {
-            let acc = F4::madd(c[0], rows[joint(0)][w], rows[b][w]);
-            let acc = F4::madd(c[1], rows[joint(1)][w], acc);
-            rows[b][w] = F4::madd(c[2], rows[joint(2)][w], acc);
-        });
-    }
-    for k in 0..3 {
-        let d = v.splat(inv_diagonal[joint(k)]);
-        leg_support::<L>(|w| rows[joint(k)][w] = rows[joint(k)][w] * d);
+    let [hip, thigh, knee] = [6 + 3 * L, 7 + 3 * L, 8 + 3 * L];
+    let c = |i: usize| -> [F4<F>; 8] { std::array::from_fn(|d| v.splat(lower[i][d])) };
+    let (c0, c1, c2) = (c(hip), c(thigh), c(knee));
+    let d = |i: usize| v.splat(inv_diagonal[i]);
+    let (d0, d1, d2) = (d(hip), d(thigh), d(knee));
+    for w in (0..WIDTH).filter(|&w| SUPPORT[L][w]) {
+        let z2 = rows[knee][w];
+        let z1 = F4::nmadd(c2[7], z2, rows[thigh][w]);
+        let z0 = F4::nmadd(c1[6], z1, F4::nmadd(c2[6], z2, rows[hip][w]));
+        for (p, &b) in BASE_CHAIN.iter().enumerate() {
+            rows[b][w] = F4::nmadd(c0[p], z0, F4::nmadd(c1[p], z1, F4::nmadd(c2[p], z2, rows[b][w])));
+        }
+        (rows[hip][w], rows[thigh][w], rows[knee][w]) = (z0 * d0, z1 * d1, z2 * d2);
     }
 }
 
 /// The base's rows, after the legs' backward passes: the rest of the
 /// backward pass, the scaling and the forward pass (`L x = z`, from the world
-/// in: `x_i −= L_ia x_a`).
+/// in: `x_i −= L_ia x_a`), a vector of the six rows at a time in registers,
+/// each row's latest term added last (the shortest chain of dependent steps).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // `w` indexes six rows of `rows`, each read and written
 fn base<const F: bool>(v: Lanes<F>, lower: &Lower, inv_diagonal: &[f64; NV], rows: &mut [Row<F>; NV]) {
-    for (p, &b) in BASE_CHAIN.iter().enumerate().rev() {
-        for &child in &BASE_CHAIN[p + 1..] {
-            axpy(v.splat(-lower[child][p]), child, b, rows);
-        }
-    }
-    for &b in &BASE_CHAIN {
-        let d = v.splat(inv_diagonal[b]);
-        rows[b].iter_mut().for_each(|x| *x = *x * d);
-    }
-    for (p, &b) in BASE_CHAIN.iter().enumerate() {
-        for (q, &ancestor) in BASE_CHAIN[..p].iter().enumerate() {
-            axpy(v.splat(-lower[b][q]), ancestor, b, rows);
-        }
-    }
-}
-
-/// Row `y` += `c` · row `x`, vector by vector.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // `w` indexes two rows of `rows`, one written
-fn axpy<const F: bool>(c: F4<F>, x: usize, y: usize, rows: &mut [Row<F>; NV]) {
+    let b = BASE_CHAIN;
     for w in 0..WIDTH {
-        rows[y][w] = F4::madd(c, rows[x][w], rows[y][w]);
-    }
-}
-
-/// Leg `l`'s rows of the forward pass, hip to knee, a vector at a time:
-/// over the six base ancestors, then the leg's joints above.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // `w` indexes nine rows of `rows`, three written
-fn forward_leg<const F: bool>(v: Lanes<F>, lower: &Lower, l: usize, rows: &mut [Row<F>; NV]) {
-    let [hip, thigh, knee] = [6 + 3 * l, 7 + 3 * l, 8 + 3 * l];
-    let c = |i: usize| -> [F4<F>; 8] { std::array::from_fn(|d| v.splat(-lower[i][d])) };
-    let (c0, c1, c2) = (c(hip), c(thigh), c(knee));
-    for w in 0..WIDTH {
-        let base = |c: &[F4<F>; 8], i: usize| {
-            c[..6].iter().zip(&BASE_CHAIN).fold(rows[i][w], |acc, (c, &b)| F4::madd(*c, rows[b][w], acc))
-        };
-        let x0 = base(&c0, hip);
-        let x1 = F4::madd(c1[6], x0, base(&c1, thigh));
-        let x2 = F4::madd(c2[7], x1, F4::madd(c2[6], x0, base(&c2, knee)));
-        (rows[hip][w], rows[thigh][w], rows[knee][w]) = (x0, x1, x2);
-    }
-}
-
-/// Coordinate `i`'s row of the solution into `out`'s four matrices.
-#[inline(always)]
-fn store<const F: bool>(i: usize, row: &Row<F>, out: &mut FdDerivativeOutputs) {
-    let lanes = |from: usize, to: usize, dst: &mut [f64]| {
-        for (w, dst) in (from..to).zip(dst.chunks_mut(4)) {
-            dst.copy_from_slice(&row[w].lanes()[..dst.len()]);
+        let mut x = [v.splat(0.0); 6];
+        for p in 0..6 {
+            x[p] = rows[b[p]][w];
         }
-    };
-    let (dq, dqd) = (&mut out.dqdd_dq[i], &mut out.dqdd_dqd[i]);
-    dq[..3].fill(0.0);
-    lanes(DQ_BASE, DQ_LEGS, &mut dq[3..6]);
-    lanes(DQ_LEGS, DQD_BASE, &mut dq[6..]);
-    lanes(DQD_BASE, DQD_LEGS, &mut dqd[..6]);
-    lanes(DQD_LEGS, TAU, &mut dqd[6..]);
-    lanes(TAU, FORCE, &mut out.dqdd_dtau[i]);
-    lanes(FORCE, WIDTH, &mut out.dqdd_dforces[i]);
+        for p in (0..6).rev() {
+            for c in (p + 1..6).rev() {
+                x[p] = F4::nmadd(v.splat(lower[b[c]][p]), x[c], x[p]);
+            }
+        }
+        for p in 0..6 {
+            x[p] = x[p] * v.splat(inv_diagonal[b[p]]);
+        }
+        for p in 0..6 {
+            for a in 0..p {
+                x[p] = F4::nmadd(v.splat(lower[b[p]][a]), x[a], x[p]);
+            }
+            rows[b[p]][w] = x[p];
+        }
+    }
+}
+
+/// The legs' forward pass, written into `out` with the base's rows, block
+/// by block (see [`forward_block`]).
+#[inline(always)]
+fn forward<const F: bool>(v: Lanes<F>, lower: &Lower, rows: &[Row<F>; NV], out: &mut FdDerivativeOutputs) {
+    for row in &mut out.dqdd_dq {
+        row[..3].fill(0.0);
+    }
+    // The base's blocks first: their unused lanes land on the legs' first
+    // columns, which the legs' blocks then overwrite.
+    forward_block(v, lower, rows, DQ_BASE..DQ_LEGS, &mut out.dqdd_dq, 3);
+    forward_block(v, lower, rows, DQ_LEGS..DQD_BASE, &mut out.dqdd_dq, 6);
+    forward_block(v, lower, rows, DQD_BASE..DQD_LEGS, &mut out.dqdd_dqd, 0);
+    forward_block(v, lower, rows, DQD_LEGS..TAU, &mut out.dqdd_dqd, 6);
+    forward_block(v, lower, rows, TAU..FORCE, &mut out.dqdd_dtau, 0);
+    forward_block(v, lower, rows, FORCE..WIDTH, &mut out.dqdd_dforces, 0);
+}
+
+/// The vectors `ws` of every row into `dst` from column `col` on, four
+/// columns a vector: the base's rows as they are, the legs' after their
+/// forward pass (`L x = z`, hip to knee: over the six base ancestors, then
+/// the leg's joints above).
+#[inline(always)]
+fn forward_block<const F: bool, const N: usize>(
+    v: Lanes<F>,
+    lower: &Lower,
+    rows: &[Row<F>; NV],
+    ws: std::ops::Range<usize>,
+    dst: &mut [[f64; N]; NV],
+    col: usize,
+) {
+    let mut put = |i: usize, c: usize, x: F4<F>| dst[i][c..c + 4].copy_from_slice(&x.lanes());
+    for (k, w) in ws.clone().enumerate() {
+        for &b in &BASE_CHAIN {
+            put(b, col + 4 * k, rows[b][w]);
+        }
+    }
+    for l in 0..LEGS {
+        let [hip, thigh, knee] = [6 + 3 * l, 7 + 3 * l, 8 + 3 * l];
+        let c = |i: usize| -> [F4<F>; 8] { std::array::from_fn(|d| v.splat(lower[i][d])) };
+        let (c0, c1, c2) = (c(hip), c(thigh), c(knee));
+        for (k, w) in ws.clone().enumerate() {
+            let less_base = |c: &[F4<F>; 8], i: usize| {
+                let mut acc = rows[i][w];
+                for p in 0..6 {
+                    acc = F4::nmadd(c[p], rows[BASE_CHAIN[p]][w], acc);
+                }
+                acc
+            };
+            let x0 = less_base(&c0, hip);
+            let x1 = F4::nmadd(c1[6], x0, less_base(&c1, thigh));
+            let x2 = F4::nmadd(c2[7], x1, F4::nmadd(c2[6], x0, less_base(&c2, knee)));
+            put(hip, col + 4 * k, x0);
+            put(thigh, col + 4 * k, x1);
+            put(knee, col + 4 * k, x2);
+        }
+    }
 }
