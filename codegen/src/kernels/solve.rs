@@ -298,3 +298,112 @@ fn forward_block<const F: bool, const N: usize>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernels::{ancestor, MAX_ANCESTORS};
+
+    /// Uniform in `[-1, 1)` from a xorshift state.
+    fn uniform(s: &mut u64) -> f64 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        (*s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    /// Whether column `c` (a coordinate) can be nonzero in row `i`: the
+    /// base's columns everywhere, a leg's in the base's and its own rows.
+    fn coupled(i: usize, c: usize) -> bool {
+        i < 6 || c < 6 || (i - 6) / 3 == (c - 6) / 3
+    }
+
+    /// Random factors and right-hand sides with the kernels' structural zeros.
+    fn inputs(seed: u64) -> (ForwardDynamicsParts, RneaDerivativeOutputs) {
+        let mut s = seed;
+        let mut f = ForwardDynamicsParts::default();
+        let mut r = RneaDerivativeOutputs::default();
+        for i in 0..NV {
+            for d in 0..MAX_ANCESTORS {
+                if ancestor(i, d).is_some() {
+                    f.lower[i][d] = 0.5 * uniform(&mut s);
+                }
+            }
+            f.inv_diagonal[i] = 1.0 / (1.5 + uniform(&mut s));
+            f.qdd[i] = uniform(&mut s);
+            for c in 3..NV {
+                if coupled(i, c) {
+                    r.dtau_dq[i][c] = uniform(&mut s);
+                    f.contact_force_derivatives[i][c] = uniform(&mut s);
+                }
+            }
+            for c in 0..NV {
+                if coupled(i, c) {
+                    r.dtau_dqd[i][c] = uniform(&mut s);
+                }
+            }
+        }
+        for (k, row) in f.foot_jacobian.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                if coupled(6 + k, c) {
+                    *x = uniform(&mut s);
+                }
+            }
+        }
+        (f, r)
+    }
+
+    /// `M = Lᵀ D L` from the factors, dense.
+    fn mass_matrix(f: &ForwardDynamicsParts) -> [[f64; NV]; NV] {
+        let mut l = [[0.0; NV]; NV];
+        for (i, l) in l.iter_mut().enumerate() {
+            l[i] = 1.0;
+            for d in 0..MAX_ANCESTORS {
+                if let Some(a) = ancestor(i, d) {
+                    l[a] = f.lower[i][d];
+                }
+            }
+        }
+        std::array::from_fn(|r| {
+            std::array::from_fn(|c| (0..NV).map(|k| l[k][r] * l[k][c] / f.inv_diagonal[k]).sum())
+        })
+    }
+
+    /// `M X = B` column by column, `B` built from the inputs as the kernel
+    /// documents it, for the portable build and, on a CPU with them, AVX + FMA.
+    #[test]
+    fn solves_the_system() {
+        for seed in 1..20 {
+            let (f, r) = inputs(0x9E37_79B9_7F4A_7C15 ^ seed);
+            let m = mass_matrix(&f);
+            let mut outs = vec![];
+            let mut out = FdDerivativeOutputs::default();
+            // SAFETY: without `F`, vectors need no target feature.
+            solve(unsafe { Lanes::<false>::new() }, &f, &r, &mut out);
+            outs.push(out.clone());
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX and FMA, checked just above.
+                unsafe { solve_avx_fma(&f, &r, &mut out) };
+                outs.push(out.clone());
+            }
+            for out in &outs {
+                assert_eq!(out.qdd, f.qdd);
+                let check = |x: &dyn Fn(usize) -> f64, b: &dyn Fn(usize) -> f64| {
+                    for (i, m) in m.iter().enumerate() {
+                        let mx: f64 = (0..NV).map(|k| m[k] * x(k)).sum();
+                        assert!((mx - b(i)).abs() <= 1e-11 * (1.0 + b(i).abs()), "row {i}: {mx} vs {}", b(i));
+                    }
+                };
+                for c in 0..NV {
+                    check(&|k| out.dqdd_dq[k][c], &|i| f.contact_force_derivatives[i][c] - r.dtau_dq[i][c]);
+                    check(&|k| out.dqdd_dqd[k][c], &|i| -r.dtau_dqd[i][c]);
+                }
+                for c in 0..12 {
+                    check(&|k| out.dqdd_dtau[k][c], &|i| if i == 6 + c { 1.0 } else { 0.0 });
+                    check(&|k| out.dqdd_dforces[k][c], &|i| f.foot_jacobian[c][i]);
+                }
+            }
+        }
+    }
+}
