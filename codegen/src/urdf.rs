@@ -95,24 +95,22 @@ pub struct Urdf {
 impl Urdf {
     /// Every `<origin rpy>` angle within 1e-9 rad of a multiple of π/2 made
     /// that multiple ([`crate::spatial::snap_quarter_turn`]): the joints', the
-    /// inertials' and the collision spheres'.
-    pub fn snap_quarter_turns(&mut self) {
-        let snap = |o: &mut Origin| o.rpy = o.rpy.map(crate::spatial::snap_quarter_turn);
+    /// inertials' and the collision spheres'. Returns how many angles changed.
+    pub fn snap_quarter_turns(&mut self) -> usize {
+        let mut changed = 0;
+        let mut snap = |o: &mut Origin| {
+            for a in &mut o.rpy {
+                let snapped = crate::spatial::snap_quarter_turn(*a);
+                changed += usize::from(snapped != *a);
+                *a = snapped;
+            }
+        };
         self.joints.iter_mut().for_each(|j| snap(&mut j.origin));
         for link in self.links.values_mut() {
             link.inertial.iter_mut().for_each(|i| snap(&mut i.origin));
             link.spheres.iter_mut().for_each(|s| snap(&mut s.origin));
         }
-    }
-
-    /// How many `<origin rpy>` angles [`Urdf::snap_quarter_turns`] would change.
-    pub fn inexact_quarter_turns(&self) -> usize {
-        let joints = self.joints.iter().map(|j| &j.origin);
-        let links = self.links.values().flat_map(|link| {
-            link.inertial.iter().map(|i| &i.origin).chain(link.spheres.iter().map(|s| &s.origin))
-        });
-        let changed = |a: &&f64| crate::spatial::snap_quarter_turn(**a) != **a;
-        joints.chain(links).map(|o| o.rpy.iter().filter(changed).count()).sum()
+        changed
     }
 
     /// Parses URDF text; `file` only names the source in errors.

@@ -81,7 +81,7 @@ pub struct RobotInit {
     /// Why that height.
     pub height_reason: String,
     /// The URDF's angles printed short of a multiple of π/2 (within 1e-9 rad,
-    /// [`Urdf::inexact_quarter_turns`]).
+    /// what [`Urdf::snap_quarter_turns`] would change).
     pub inexact_quarter_turns: usize,
 }
 
@@ -118,7 +118,7 @@ pub fn init_robot(urdf_text: &str, urdf_path: &Path, options: &InitOptions) -> R
         knees_reason,
         height,
         height_reason,
-        inexact_quarter_turns: urdf.inexact_quarter_turns(),
+        inexact_quarter_turns: urdf.clone().snap_quarter_turns(),
     })
 }
 
