@@ -257,8 +257,8 @@ class Controller:
         base_desired, the base pose of the first tick is held. out: a
         writeable float64 array (12,) the torques are written into; it is
         returned as the torques (no array is created). stance: the feet on
-        the ground, all four by default; two feet are refused by the
-        controller (safe torques, Diagnostics.error says why). swing_targets:
+        the ground, all four by default; on two feet only the optimal law
+        balances (the others: safe torques, Diagnostics.error says why). swing_targets:
         (4, 3), each swing foot's target contact point (world, m; stance feet's
         rows ignored), needed when a foot is in the air; swing_velocities (m/s)
         and swing_accelerations (m/s², feed-forward), (4, 3), default 0. Bad

@@ -155,10 +155,11 @@ pub enum TickError {
     /// The feet do not span the base wrench (degenerate support).
     #[error("the support is degenerate")]
     DegenerateSupport,
-    /// A stance set of two feet: its support is a segment, about which no
-    /// contact force gives a moment, so the robot cannot stand on it.
+    /// A stance set of two feet with a torque law other than `optimal`: on a
+    /// segment the contact forces have one internal direction (the squeeze
+    /// along it) that only the `optimal` law's QP chooses.
     #[error(
-        "stance set {}: two feet cannot hold the robot statically; the controller needs three or four feet down",
+        "stance set {}: on two feet the controller needs the `optimal` torque law; the `paper` and `consistent` laws need three or four feet down",
         stance_label(feet)
     )]
     TwoFootStance {
@@ -269,8 +270,10 @@ impl<const N: usize, const NE: usize> Pair<N, NE> {
 enum Solvers {
     /// Paper and consistent laws over β̈: 6 variables with four feet down, 9 with three.
     Base(Pair<6, { 6 + SLACKS }>, Pair<9, { 9 + SLACKS }>),
-    /// Optimal law: β̈ and the 3P − 6 internal-force coordinates, 12 variables with four or three feet.
-    Internal(Pair<12, { 12 + SLACKS }>),
+    /// Optimal law: β̈ and the 3P − 6 internal-force coordinates, 12 variables
+    /// with four or three feet; on two feet (a line support) β̈'s 12 and the one
+    /// internal force along the line, 13.
+    Internal(Pair<12, { 12 + SLACKS }>, Box<Pair<13, { 13 + SLACKS }>>),
 }
 
 /// The push-recovery controller over kernels `K`.
@@ -283,6 +286,8 @@ pub struct Controller<K: Kernels> {
     /// The reduced dynamics with four feet down and with three (workspaces).
     reduced: Box<Reduced<6>>,
     reduced_triangle: Box<Reduced<9>>,
+    /// The reduced dynamics with two feet down (workspace).
+    reduced_line: Box<Reduced<12>>,
     solvers: Solvers,
     /// The position-limit rows of the tick (workspace).
     limit_rows: Box<LimitRowData>,
@@ -299,7 +304,9 @@ impl<K: Kernels> Controller<K> {
     /// (NaN, out of bounds, singular leg).
     pub fn new(settings: ControllerSettings, kernels: K, safe_tau: [f64; 12]) -> Self {
         let solvers = match (settings.torque_law, settings.backend) {
-            (TorqueLaw::Optimal, backend) => Solvers::Internal(Pair::new(backend)),
+            (TorqueLaw::Optimal, backend) => {
+                Solvers::Internal(Pair::new(backend), Box::new(Pair::new(backend)))
+            }
             (_, backend) => Solvers::Base(Pair::new(backend), Pair::new(backend)),
         };
         Controller {
@@ -309,6 +316,7 @@ impl<K: Kernels> Controller<K> {
             stance_rows: Box::default(),
             reduced: Box::new(Reduced::zeros()),
             reduced_triangle: Box::new(Reduced::zeros()),
+            reduced_line: Box::new(Reduced::zeros()),
             solvers,
             limit_rows: Box::new(LimitRowData::off()),
             safe_tau,
@@ -371,7 +379,7 @@ impl<K: Kernels> Controller<K> {
             return Err(TickError::NonFiniteState);
         }
         check_bounds(&self.settings.state_bounds, input)?;
-        if input.stance.count() < 3 {
+        if input.stance.count() < 3 && self.settings.torque_law != TorqueLaw::Optimal {
             return Err(TickError::TwoFootStance { feet: input.stance.feet() });
         }
         for leg in (0..4).filter(|&l| !input.stance.in_stance(l)) {
@@ -403,15 +411,16 @@ impl<K: Kernels> Controller<K> {
             last_normals: self.last_normals.as_ref(),
         };
         let law = self.settings.torque_law;
-        let (solved, qp_time_ns) = match (&mut self.solvers, input.stance.is_all()) {
-            (Solvers::Base(four, _), true) => base_law(&mut self.reduced, four, &context, law)?,
-            (Solvers::Base(_, three), false) => base_law(&mut self.reduced_triangle, three, &context, law)?,
-            (Solvers::Internal(pair), true) => {
+        let (solved, qp_time_ns) = match (&mut self.solvers, input.stance.count()) {
+            (Solvers::Base(four, _), 4) => base_law(&mut self.reduced, four, &context, law)?,
+            (Solvers::Base(_, three), _) => base_law(&mut self.reduced_triangle, three, &context, law)?,
+            (Solvers::Internal(pair, _), 4) => {
                 internal_law::<6, 6, 12, _>(&mut self.reduced, pair, &context)?
             }
-            (Solvers::Internal(pair), false) => {
+            (Solvers::Internal(pair, _), 3) => {
                 internal_law::<9, 3, 12, _>(&mut self.reduced_triangle, pair, &context)?
             }
+            (Solvers::Internal(_, line), _) => line_law(&mut self.reduced_line, line, &context)?,
         };
         let acc = solved.acc;
         self.last_acc = acc;
@@ -477,7 +486,7 @@ fn base_law<const B: usize, const NE: usize>(
     let forces = reduced.min_norm_forces().ok_or(TickError::DegenerateSupport)?;
     let started = Instant::now();
     let torques = reduced.torques(law, &forces).ok_or(TickError::DegenerateSupport)?;
-    let solved = solve_law(pair, context, &forces, &torques);
+    let solved = solve_law(pair, context, &forces, &torques, None);
     Ok((solved, started.elapsed().as_nanos() as u64))
 }
 
@@ -495,7 +504,27 @@ fn internal_law<const B: usize, const Z: usize, const N: usize, const NE: usize>
     let basis = reduced.internal_force_basis::<Z>().ok_or(TickError::DegenerateSupport)?;
     let forces = with_internal::<B, Z, N>(&forces, &basis);
     let torques = reduced.torques_realising(&forces);
-    let solved = solve_law(pair, context, &forces, &torques);
+    let solved = solve_law(pair, context, &forces, &torques, None);
+    Ok((solved, started.elapsed().as_nanos() as u64))
+}
+
+/// The optimal law's tick on two feet (a line support, [`reduced::LineSupport`]):
+/// β̈ (12: the base, then the two swing legs' joints) and the internal force
+/// along the line, with the line's dynamics as the QP's one equality.
+fn line_law<const NE: usize>(
+    reduced: &mut Reduced<12>,
+    pair: &mut Pair<13, NE>,
+    context: &QpContext,
+) -> Result<(Solved, u64), TickError> {
+    reduced.update(context.outputs, context.stance);
+    let line = reduced.line_support().ok_or(TickError::DegenerateSupport)?;
+    let forces = reduced.line_forces(&line).ok_or(TickError::DegenerateSupport)?;
+    let started = Instant::now();
+    let basis = nalgebra::SMatrix::<f64, 12, 1>::from_column_slice(line.internal_force.as_slice());
+    let forces = with_internal::<12, 1, 13>(&forces, &basis);
+    let torques = reduced.torques_realising(&forces);
+    let equality = (&line.equality_gain, line.equality_bound);
+    let solved = solve_law(pair, context, &forces, &torques, Some(equality));
     Ok((solved, started.elapsed().as_nanos() as u64))
 }
 
@@ -719,11 +748,13 @@ fn normal_force_range(context: &QpContext, internal_forces: bool) -> [[f64; 2]; 
 /// has no usable answer, the elastic QP is solved instead (stability and
 /// friction rows soft, torque rows hard, β̈ kept near the last tick's); if
 /// that has none either, the tick holds (`β̈ = 0`). The torques are clamped into their limits in every case.
+/// `equality`: a line support's equality row over β̈ (its tumbling rows are then off).
 fn solve_law<const N: usize, const NE: usize>(
     pair: &mut Pair<N, NE>,
     context: &QpContext,
     forces: &Affine12<N>,
     torques: &Affine12<N>,
+    equality: Option<(&[f64; MAX_BETA], f64)>,
 ) -> Solved {
     let QpContext { settings: s, input, stance, acc_desired, edges, limits, last_acc, .. } = *context;
     let beta = stance.dim;
@@ -731,7 +762,8 @@ fn solve_law<const N: usize, const NE: usize>(
         beta,
         stance: input.stance.feet(),
         edges: (&edges.0, &edges.1),
-        edge_count: edges.2,
+        edge_count: if equality.is_some() { 0 } else { edges.2 },
+        equality,
         min_edge_moment: s.min_edge_moment,
         forces,
         frames: &input.contact_frames,

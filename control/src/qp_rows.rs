@@ -3,7 +3,8 @@
 //! down, nine with three: the base, then the swing leg's joints).
 //!
 //! Row layout (76 rows): 4 stability rows (edges 41, 34, 23, 12; with three
-//! feet the triangle's three edges and the fourth off), 20
+//! feet the triangle's three edges and the fourth off; with two, the first
+//! is the line support's equality and the others off), 20
 //! friction rows (5 per foot: ±t1, ±t2 against `μ_n f_n`, and `f_n ≥ f_min`;
 //! a swing foot's off),
 //! 28 position-limit rows ([`crate::limits`]: 4 knees, then 12 joints' upper
@@ -90,6 +91,10 @@ pub struct RowData<'a, const N: usize> {
     pub edges: (&'a [[f64; MAX_BETA]; 4], &'a [f64; 4]),
     /// Support edges in use (4 with four feet down, 3 with three); the other stability rows are off.
     pub edge_count: usize,
+    /// On a line support (two feet down), the equality `g · β̈ = b` its
+    /// dynamics imposes (`reduced::LineSupport`): row [`STABILITY`], the
+    /// QP's only equality; `edge_count` is then 0.
+    pub equality: Option<(&'a [f64; MAX_BETA], f64)>,
     /// Margin `m_min`, N·m.
     pub min_edge_moment: f64,
     /// Contact forces, world, as a map of x.
@@ -147,6 +152,12 @@ pub fn add_tracking<const N: usize>(p: &mut QpProblem<N, ROWS>, gain: &[f64], ta
 pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, groups: RowGroups) {
     p.n_eq = 0;
     write_stability(p, d, groups.stability);
+    if let Some((gain, bound)) = d.equality {
+        p.rows[STABILITY] = [0.0; N];
+        p.rows[STABILITY][..d.beta].copy_from_slice(&gain[..d.beta]);
+        p.bounds[STABILITY] = bound;
+        p.n_eq = 1;
+    }
     write_friction(p, d, groups.friction);
     write_limits(p, d.limits, d.beta);
     write_torque(p, d, groups.torque);
@@ -158,7 +169,7 @@ pub fn write_rows<const N: usize>(p: &mut QpProblem<N, ROWS>, d: &RowData<N>, gr
 /// each stability row (N·m) and each friction row (N), and one shared by the
 /// 28 position-limit rows (rad/s²), penalised by the constants above; a
 /// foot's normal-force upper bound takes its `f_min` row's slack. The torque
-/// rows stay hard. A disabled row stays disabled; with every position-limit
+/// rows and an equality row (a line support's dynamics) stay hard. A disabled row stays disabled; with every position-limit
 /// row off, their slack costs nothing (`H` entry 1, no linear
 /// term), so it stays 0 and never enters the active set, and the elastic QP
 /// takes the steps it took before the limit rows existed.
@@ -179,7 +190,9 @@ pub fn write_elastic<const N: usize, const NE: usize>(
         elastic.rows[r][..N].copy_from_slice(&plain.rows[r]);
         elastic.bounds[r] = plain.bounds[r];
     }
-    for r in (STABILITY..TORQUE).chain(NORMAL_UPPER..ROWS) {
+    // The equality rows (the first `n_eq`, from STABILITY = 0) stay hard: no slack.
+    const { assert!(STABILITY == 0, "the equality rows lead the stability rows") };
+    for r in (plain.n_eq..TORQUE).chain(NORMAL_UPPER..ROWS) {
         elastic.rows[r][N + slack_of(r)] = 1.0;
     }
     let limits_on = (LIMITS..TORQUE).any(|r| plain.is_row_enabled(r));

@@ -156,6 +156,55 @@ impl<const B: usize> Reduced<B> {
         Some(Affine12 { gain: self.j_base * x, offset: self.j_base * b })
     }
 
+    /// The line support of two stance feet ([`LineSupport`]), from their
+    /// Jacobians. `None` unless exactly two feet are in stance and their base
+    /// columns have rank five (two distinct contact points).
+    pub fn line_support(&self) -> Option<LineSupport> {
+        let feet = match self.stance_legs() {
+            ([a, b, ..], 2) => [a, b],
+            _ => return None,
+        };
+        let rows = |r: usize| 3 * feet[r / 3] + r % 3;
+        let j = SMatrix::<f64, 6, 6>::from_fn(|r, c| self.j_base[(rows(r), c)]);
+        let twist = null_direction(&(j.transpose() * j))?;
+        let squeeze = null_direction(&(j * j.transpose()))?;
+        let mut internal_force = V12::zeros();
+        for r in 0..6 {
+            internal_force[rows(r)] = squeeze[r];
+        }
+        let to_base = self.ms.fixed_rows::<6>(0).transpose() * twist;
+        let equality_gain = std::array::from_fn(|i| if i < B { to_base[i] } else { 0.0 });
+        let equality_bound = -twist.dot(&self.h.fixed_rows::<6>(0));
+        Some(LineSupport { twist, internal_force, equality_gain, equality_bound })
+    }
+
+    /// The least-norm contact forces on a line support that realise the base
+    /// rows `M_b S β̈ + h_b` for every β̈ satisfying [`LineSupport::equality_gain`]:
+    /// `F = J_ua (J_uaᵀ J_ua + s u uᵀ)⁻¹ (M_b S β̈ + h_b)`, `u` the line's
+    /// twist and `s` the mean diagonal of `J_uaᵀ J_ua` (the completion
+    /// changes nothing on the wrenches the two feet can exert, which are orthogonal to `u`).
+    pub fn line_forces(&self, line: &LineSupport) -> Option<Affine12<B>> {
+        let gram = self.j_base.transpose() * self.j_base;
+        let scale = gram.trace() / 6.0;
+        let completed = gram + line.twist * line.twist.transpose() * scale;
+        let (x, b) = solve_normal(
+            &std::array::from_fn(|i| std::array::from_fn(|j| completed[(i, j)])),
+            &self.ms.fixed_rows::<6>(0).into_owned(),
+            &self.h.fixed_rows::<6>(0).into_owned(),
+        )?;
+        Some(Affine12 { gain: self.j_base * x, offset: self.j_base * b })
+    }
+
+    /// The stance legs in leg order, and how many there are.
+    fn stance_legs(&self) -> ([usize; LEGS], usize) {
+        let mut legs = [0; LEGS];
+        let n = (0..LEGS).filter(|&l| self.stance[l]).fold(0, |n, l| {
+            legs[n] = l;
+            n + 1
+        });
+        (legs, n)
+    }
+
     /// Torques of a law given the contact-force map `forces` (paper law ignores it).
     pub fn torques(&self, law: TorqueLaw, forces: &Affine12<B>) -> Option<Affine12<B>> {
         match law {
@@ -237,6 +286,49 @@ impl<const B: usize> Reduced<B> {
     }
 }
 
+/// Two feet down: the support is the segment between their contact points.
+/// Their forces cannot exert a moment about it, so the base rows of the
+/// dynamics hold only when β̈ satisfies one equality (the robot tips about the
+/// line as gravity and inertia make it), and one force is internal (the feet
+/// squeezing along the line).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineSupport {
+    /// The base motion the two planted feet allow (`J_ua u = 0`, unit): a
+    /// rotation about the line, in the base's coordinates.
+    pub twist: V6,
+    /// The internal force (unit, 12, world, leg order): equal and opposite
+    /// along the line on the two feet, no net wrench on the base.
+    pub internal_force: V12,
+    /// `uᵀ M_b S` over the first `B` entries of β̈ (the rest 0): the equality
+    /// row `uᵀ (M_b S β̈ + h_b) = 0`.
+    pub equality_gain: [f64; pushrec_codegen::stance::MAX_BETA],
+    /// Its right-hand side `−uᵀ h_b`, N·m.
+    pub equality_bound: f64,
+}
+
+/// The unit null vector of a symmetric positive semi-definite 6 × 6 matrix of
+/// rank five, by two steps of inverse iteration with a shift of 1e-12 of its
+/// trace. `None` if the matrix has no such null direction (the residual
+/// `|A x|` above 1e-6 of the trace, or the shifted matrix not positive definite).
+fn null_direction(a: &SMatrix<f64, 6, 6>) -> Option<V6> {
+    let trace = a.trace();
+    let shifted: [[f64; 6]; 6] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| a[(i, j)] + if i == j { 1e-12 * trace } else { 0.0 })
+    });
+    let l = cholesky(&shifted)?;
+    let mut x = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5];
+    for _ in 0..3 {
+        cholesky_solve(&l, &mut x);
+        let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        x = x.map(|v| v / norm);
+    }
+    let x = V6::from(x);
+    ((a * x).norm() <= 1e-6 * trace).then_some(x)
+}
+
 /// `y += w x` on the first `y.len()` entries of `x`.
 fn axpy(y: &mut [f64], w: f64, x: &[f64]) {
     for (y, x) in y.iter_mut().zip(x) {
@@ -256,7 +348,17 @@ fn least_norm<const K: usize, const C: usize>(
     let normal: [[f64; K]; K] = std::array::from_fn(|i| {
         std::array::from_fn(|j| if j <= i { a.column(i).dot(&a.column(j)) } else { 0.0 })
     });
-    let l = cholesky(&normal)?;
+    solve_normal(&normal, x, b)
+}
+
+/// `A⁻¹ [X | b]` for the symmetric positive definite K × K `A` whose lower
+/// triangle is `lower`, by Cholesky. `None` unless positive definite.
+fn solve_normal<const K: usize, const C: usize>(
+    lower: &[[f64; K]; K],
+    x: &SMatrix<f64, K, C>,
+    b: &SVector<f64, K>,
+) -> Option<(SMatrix<f64, K, C>, SVector<f64, K>)> {
+    let l = cholesky(lower)?;
     let mut solved = SMatrix::<f64, K, C>::zeros();
     for j in 0..C {
         let mut column: [f64; K] = std::array::from_fn(|i| x[(i, j)]);

@@ -84,8 +84,8 @@ impl PyController {
     /// ``out``: a writeable float64 array (12,) to write the torques into (it
     /// is returned as ``tau``; no array is created). ``stance``: the feet on
     /// the ground, 4 bools in leg order (LF, LH, RH, RF) or the written set
-    /// (``"123"``), all four by default; a two-foot set is refused by the
-    /// controller (safe torques, ``Diagnostics.error`` says why).
+    /// (``"123"``), all four by default; on two feet only the ``optimal``
+    /// law balances (the others return safe torques, ``Diagnostics.error`` says why).
     /// ``swing_targets``: float64 (4, 3), each swing foot's target contact
     /// point (world, m; a stance foot's row is ignored), needed when one foot
     /// is in the air; ``swing_velocities`` (m/s) and ``swing_accelerations``
@@ -292,8 +292,7 @@ fn contact_arg(obj: &Bound<'_, PyAny>) -> PyResult<[bool; 4]> {
     Ok(contact)
 }
 
-/// The swing targets of `tick`: positions needed when one foot is in the air
-/// (a two-foot set is left to the controller, which refuses it), velocities
+/// The swing targets of `tick`: positions needed when a foot is in the air, velocities
 /// and accelerations 0 by default; each (4, 3), leg order.
 fn swing_arg(
     stance: StanceSet,
@@ -304,7 +303,7 @@ fn swing_arg(
     let read = |obj: Option<&Bound<'_, PyAny>>, key: &str| -> PyResult<[f64; 12]> {
         obj.map_or(Ok([0.0; 12]), |o| block::<12>(o, key, &[4, 3]))
     };
-    if positions.is_none() && stance.count() == 3 {
+    if positions.is_none() && !stance.is_all() {
         return Err(PyValueError::new_err(format!(
             "\"swing_targets\" (4, 3) is needed when a foot is in the air (stance {stance})"
         )));

@@ -188,7 +188,7 @@ proptest! {
         assert_torques_within_limits(&out, &format!("stance {stance}"));
         if stance.count() == 2 {
             let refused = matches!(out.diagnostics.error, Some(TickError::TwoFootStance { .. }));
-            prop_assert!(refused, "two feet: {:?}", out.diagnostics.error);
+            prop_assert_eq!(refused, law != TorqueLaw::Optimal, "two feet: {:?}", out.diagnostics.error);
         }
     }
 

@@ -63,6 +63,7 @@ fn problem<const N: usize>(settings: &ControllerSettings, input: &TickInput) -> 
         stance: [true; 4],
         edges: (&stance.edge_gain, &stance.edge_offset),
         edge_count: 4,
+        equality: None,
         min_edge_moment: settings.min_edge_moment,
         forces: &forces,
         frames: &input.contact_frames,

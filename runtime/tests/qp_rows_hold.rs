@@ -265,6 +265,7 @@ proptest! {
             stance: [true; 4],
             edges: (&gain, &offset),
             edge_count: 4,
+            equality: None,
             min_edge_moment: m_min,
             forces: &forces,
             frames: &frames,

@@ -101,21 +101,72 @@ fn controller(law: TorqueLaw) -> Controller<Generated> {
     Controller::new(settings, Generated, [0.5; 12])
 }
 
+/// On two feet (the `optimal` law), the torques and the predicted forces put
+/// through the generated forward dynamics (checked against Pinocchio's `aba`
+/// elsewhere) give the base the accelerations the QP chose and keep both stance
+/// feet still: the line support's equality row is the dynamics' own.
 #[test]
-fn two_feet_and_bad_swing_targets_are_refused_with_finite_torques() {
+fn two_feet_with_the_optimal_law_predict_what_the_forward_dynamics_does() {
+    let limits = pushrec_control::torque_limits(&pushrec_generated::built_robot().unwrap()).unwrap();
+    for (stance, push) in [("13", [0.0, 0.0]), ("24", [0.3, -0.2]), ("12", [0.0, 0.1])] {
+        let mut c = controller(TorqueLaw::Optimal);
+        let mut input = standing_input();
+        input.stance = stance.parse().unwrap();
+        input.qd[0] = push[0];
+        input.qd[1] = push[1];
+        let out = c.tick(&input);
+        let d = &out.diagnostics;
+        assert!(
+            d.error.is_none() && d.fallback == Fallback::None,
+            "{stance}: {:?} {:?}",
+            d.error,
+            d.fallback
+        );
+        assert!(out.tau.iter().zip(&limits).all(|(t, l)| t.abs() <= *l), "{stance}: {:?}", out.tau);
+        let forces: [f64; 12] = std::array::from_fn(|i| d.forces_predicted[i / 3][i % 3]);
+        let mut qdd = [0.0; 18];
+        Generated.forward_dynamics(&input.q, &input.qd, &out.tau, &forces, &FLAT_GROUND, &mut qdd);
+        for (i, (&simulated, &planned)) in qdd.iter().zip(&d.acc_admissible).enumerate() {
+            assert!(
+                (simulated - planned).abs() < 1e-6 * (1.0 + planned.abs()),
+                "{stance} β̈[{i}]: {simulated} against {planned}"
+            );
+        }
+        let mut k = pushrec_codegen::KernelOutputs::default();
+        Generated.all(&input.q, &input.qd, &FLAT_GROUND, &mut k);
+        let set: StanceSet = stance.parse().unwrap();
+        for leg in (0..4).filter(|&l| set.in_stance(l)) {
+            for axis in 0..3 {
+                let row = 3 * leg + axis;
+                let a = k.foot_bias[row] + (0..18).map(|v| k.foot_jacobian[row][v] * qdd[v]).sum::<f64>();
+                assert!(a.abs() < 1e-6, "{stance}: stance foot {leg} accelerates at {a} m/s² along {axis}");
+            }
+        }
+        let weight: f64 = (0..4).map(|f| d.forces_predicted[f][2]).sum();
+        assert!(
+            weight > 0.0
+                && d.forces_predicted.iter().enumerate().all(|(f, v)| set.in_stance(f) || v == &[0.0; 3])
+        );
+    }
+}
+
+#[test]
+fn two_feet_with_other_laws_and_bad_swing_targets_are_refused_with_finite_torques() {
     let limits = pushrec_control::torque_limits(&pushrec_generated::built_robot().unwrap()).unwrap();
     for law in [TorqueLaw::Paper, TorqueLaw::Optimal] {
         let mut c = controller(law);
-        let mut diagonal = standing_input();
-        diagonal.stance = "13".parse().unwrap();
-        let out = c.tick(&diagonal);
-        assert_eq!(
-            out.diagnostics.error,
-            Some(TickError::TwoFootStance { feet: [true, false, true, false] })
-        );
-        assert_eq!(out.diagnostics.fallback, Fallback::SafeTorques);
-        let message = out.diagnostics.error.unwrap().to_string();
-        assert!(message.contains("stance set 13") && message.contains("three or four"), "{message}");
+        if law == TorqueLaw::Paper {
+            let mut diagonal = standing_input();
+            diagonal.stance = "13".parse().unwrap();
+            let out = c.tick(&diagonal);
+            assert_eq!(
+                out.diagnostics.error,
+                Some(TickError::TwoFootStance { feet: [true, false, true, false] })
+            );
+            assert_eq!(out.diagnostics.fallback, Fallback::SafeTorques);
+            let message = out.diagnostics.error.unwrap().to_string();
+            assert!(message.contains("stance set 13") && message.contains("`optimal`"), "{message}");
+        }
         let mut nan = standing_input();
         nan.stance = "123".parse().unwrap();
         nan.swing_targets[3] = SwingTarget { position: [0.3, -0.2, f64::NAN], ..SwingTarget::default() };

@@ -2,7 +2,7 @@
 `pushrec kernels` with `"stance"` on all seven sets, bad sets raise ValueError with the
 command line's words, and `Controller.tick(stance=, swing_targets=)` lifts a foot (three
 feet: finite torques within the limits, the swing leg's differing from four feet's) or
-refuses two feet with the controller's message."""
+refuses two feet for the paper law with the controller's message, and balances them with the optimal law."""
 
 from __future__ import annotations
 
@@ -204,15 +204,32 @@ def test_four_feet_default_and_explicit_agree():
 
 
 @pytest.mark.parametrize("written", ["13", "24"])
-def test_two_feet_are_refused(written):
+def test_two_feet_are_refused_by_the_paper_law(written):
     controller = pushrec.Controller(CASE_A)
-    safe, _ = pushrec.Controller(CASE_A).tick(Q0, ZERO, stance="12")
-    tau, d = controller.tick(Q0, ZERO, stance=written)
-    assert d.error == (f"stance set {written}: two feet cannot hold the robot statically; "
-                       "the controller needs three or four feet down")
+    safe, _ = pushrec.Controller(CASE_A).tick(Q0, ZERO, stance="12", swing_targets=lift_targets("12"))
+    tau, d = controller.tick(Q0, ZERO, stance=written, swing_targets=lift_targets(written))
+    assert d.error == (f"stance set {written}: on two feet the controller needs the `optimal` torque law; "
+                       "the `paper` and `consistent` laws need three or four feet down")
     assert d.fallback == "SafeTorques" and not d.to_dict()["ok"] and d.stance == written
     assert np.isfinite(tau).all()
     np.testing.assert_array_equal(tau, safe)
+
+
+@pytest.mark.parametrize("written", ["13", "24"])
+def test_two_feet_balance_with_the_optimal_law(written):
+    """On a diagonal the optimal law's QP answers (no fallback): the swing feet
+    carry nothing and the two stance feet the robot's weight, to the
+    tipping about the line the robot starts on (a few percent at rest)."""
+    controller = pushrec.Controller(CASE_A, law="optimal")
+    tau, d = controller.tick(Q0, ZERO, stance=written, swing_targets=lift_targets(written))
+    assert d.error is None and d.fallback == "None" and d.stance == written, d.to_dict()
+    forces = np.asarray(d.forces_predicted)
+    swing = [leg for leg in range(4) if str(leg + 1) not in written]
+    np.testing.assert_array_equal(forces[swing], 0.0)
+    weight = pushrec.Controller(CASE_A, law="optimal").tick(Q0, ZERO)[1]
+    standing = np.asarray(weight.forces_predicted)[:, 2].sum()
+    assert abs(forces[:, 2].sum() - standing) < 0.1 * standing
+    assert np.isfinite(tau).all()
 
 
 def bad_tick_calls():
