@@ -111,6 +111,10 @@ pub struct StepSettings {
     pub shift_duration: f64,
     /// How far the base shifts towards the centroid of the three feet before a restoring step (0–1).
     pub shift_fraction: f64,
+    /// Whether two unloading feet start a pair step: the unloaded foot and
+    /// its diagonal partner swing together while the controller balances on
+    /// the other diagonal (a trot step; off: such a push takes no step).
+    pub pair_steps: bool,
 }
 
 impl Default for StepSettings {
@@ -134,6 +138,7 @@ impl Default for StepSettings {
             restore_tolerance: 0.05,
             shift_duration: 0.35,
             shift_fraction: 0.6,
+            pair_steps: false,
         }
     }
 }
@@ -224,6 +229,9 @@ pub enum Trigger {
 }
 
 /// Where the supervisor is.
+// A pair step's two swing paths make `Swinging` large; boxing it would
+// allocate at every step, and the tick must not.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepMode {
     /// Four feet down; stepping when a trigger fires.
@@ -234,7 +242,7 @@ pub enum StepMode {
     Swinging(Swing),
 }
 
-/// One swing: from lift-off to the foothold.
+/// One swing: from lift-off to the foothold, of one leg or of a diagonal pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Swing {
     /// The leg, 0-based leg order.
@@ -247,6 +255,26 @@ pub struct Swing {
     pub foothold: [f64; 3],
     path: SwingPath,
     left_ground: bool,
+    landed: bool,
+    /// In a pair step, the diagonal partner swinging with `leg`.
+    pub partner: Option<PartnerSwing>,
+}
+
+/// The second leg of a pair step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PartnerSwing {
+    /// The leg, 0-based leg order.
+    pub leg: usize,
+    /// The foothold it aims for, world, m.
+    pub foothold: [f64; 3],
+    path: SwingPath,
+    left_ground: bool,
+    landed: bool,
+}
+
+/// A leg's diagonal partner (LF–RH, LH–RF), leg order.
+pub fn diagonal_partner(leg: usize) -> usize {
+    (leg + 2) % 4
 }
 
 /// Decides, tick by tick, whether to stand or step, and where (see the module docs).
@@ -331,12 +359,16 @@ impl StepSupervisor {
         self.omega
     }
 
-    /// The foothold of the swinging leg, world, m, if a leg swings.
-    pub fn planned_foothold(&self) -> Option<(usize, [f64; 3])> {
-        match self.mode {
-            StepMode::Swinging(swing) => Some((swing.leg, swing.foothold)),
-            _ => None,
+    /// The foothold of each swinging leg, world, m (`None` for a foot down), leg order.
+    pub fn planned_footholds(&self) -> [Option<[f64; 3]>; 4] {
+        let mut footholds = [None; 4];
+        if let StepMode::Swinging(swing) = &self.mode {
+            footholds[swing.leg] = (!swing.landed).then_some(swing.foothold);
+            if let Some(p) = &swing.partner {
+                footholds[p.leg] = (!p.landed).then_some(p.foothold);
+            }
         }
+        footholds
     }
 
     /// Why the last step started.
@@ -376,6 +408,13 @@ impl StepSupervisor {
             };
             if let Some(leg) = leg {
                 return self.start_swing(leg, trigger, self.capture_foothold(leg, input), input);
+            }
+            let pair = match trigger {
+                Trigger::Unloaded(leg) => self.can_pair_step(leg, input).then_some(leg),
+                _ => self.pair_towards_capture(input),
+            };
+            if let Some(leg) = pair {
+                return self.start_pair_swing(leg, trigger, input);
             }
         }
         match self.restore_candidate(input) {
@@ -454,6 +493,48 @@ impl StepSupervisor {
             .map(|(leg, _)| leg)
     }
 
+    /// Whether `leg` and its diagonal partner may swing together: pair steps
+    /// on, both down for `min_stance_time`, and another foot than `leg`
+    /// unloading too (else `leg` steps alone, or not at all).
+    pub fn can_pair_step(&self, leg: usize, input: &StepInput) -> bool {
+        let partner = diagonal_partner(leg);
+        let down_long = |l: usize| input.t - self.landed[l] >= self.settings.min_stance_time;
+        self.settings.pair_steps && down_long(leg) && down_long(partner) && !self.others_carry(leg, input)
+    }
+
+    /// With pair steps on and a capture point no single step can chase: the
+    /// leg of the diagonal pair (the lower-numbered) whose two capture
+    /// footholds put it deepest inside the new polygon, if deeper than now by
+    /// 1 mm; both feet down for `min_stance_time`.
+    pub fn pair_towards_capture(&self, input: &StepInput) -> Option<usize> {
+        if !self.settings.pair_steps {
+            return None;
+        }
+        let depth = |feet: &[[f64; 3]; 4]| {
+            let (corners, count) = xy_corners(feet, StanceSet::ALL);
+            plane::margin(self.capture_point, &corners[..count])
+        };
+        let now = depth(&input.feet);
+        let down_long = |l: usize| input.t - self.landed[l] >= self.settings.min_stance_time;
+        [0, 1]
+            .into_iter()
+            .filter(|&leg| down_long(leg) && down_long(diagonal_partner(leg)))
+            .map(|leg| (leg, depth(&self.pair_footholds(leg, input))))
+            .filter(|&(_, d)| d > now + 1e-3)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(leg, _)| leg)
+    }
+
+    /// The feet after a pair step of `leg` and its diagonal partner to their
+    /// capture footholds (the partner's kept off `leg`'s new one).
+    fn pair_footholds(&self, leg: usize, input: &StepInput) -> [[f64; 3]; 4] {
+        let mut feet = input.feet;
+        feet[leg] = self.capture_foothold(leg, input);
+        let partner = diagonal_partner(leg);
+        feet[partner] = self.capture_foothold(partner, &StepInput { feet, ..*input });
+        feet
+    }
+
     /// How far `p` lies inside the triangle of the three feet other than `leg`, m.
     fn triangle_margin(&self, leg: usize, p: Point, feet: &[[f64; 3]; 4]) -> f64 {
         let (corners, count) = xy_corners(feet, without(leg));
@@ -494,31 +575,82 @@ impl StepSupervisor {
         input: &StepInput,
     ) -> StepMode {
         let (t, duration) = (input.t, self.settings.swing_duration);
-        let path = SwingPath::with_travel(
-            t,
-            duration,
-            (input.feet[leg], foothold),
-            self.settings.apex_height,
-            self.settings.touch_down_depth,
-            self.settings.swing_travel,
-        );
+        let path = self.swing_path(t, input.feet[leg], foothold);
         self.last_trigger = Some(trigger);
         if !matches!(trigger, Trigger::Restore(_)) {
             let mut feet = input.feet;
             feet[leg] = foothold;
             self.move_base(self.rest_point(&feet), t, duration);
         }
-        StepMode::Swinging(Swing { leg, trigger, start: t, foothold, path, left_ground: false })
+        StepMode::Swinging(Swing {
+            leg,
+            trigger,
+            start: t,
+            foothold,
+            path,
+            left_ground: false,
+            landed: false,
+            partner: None,
+        })
+    }
+
+    /// A pair step of `leg` and its diagonal partner, each to its capture
+    /// foothold (the partner's kept off `leg`'s), the base target moved to
+    /// the rest point of the support they will make.
+    fn start_pair_swing(&mut self, leg: usize, trigger: Trigger, input: &StepInput) -> StepMode {
+        let (partner, t) = (diagonal_partner(leg), input.t);
+        let feet = self.pair_footholds(leg, input);
+        let partner_swing = PartnerSwing {
+            leg: partner,
+            foothold: feet[partner],
+            path: self.swing_path(t, input.feet[partner], feet[partner]),
+            left_ground: false,
+            landed: false,
+        };
+        self.last_trigger = Some(trigger);
+        self.move_base(self.rest_point(&feet), t, self.settings.swing_duration);
+        StepMode::Swinging(Swing {
+            leg,
+            trigger,
+            start: t,
+            foothold: feet[leg],
+            path: self.swing_path(t, input.feet[leg], feet[leg]),
+            left_ground: false,
+            landed: false,
+            partner: Some(partner_swing),
+        })
+    }
+
+    /// A swing from `from` to `to` starting at `t`.
+    fn swing_path(&self, t: f64, from: [f64; 3], to: [f64; 3]) -> SwingPath {
+        let s = &self.settings;
+        SwingPath::with_travel(
+            t,
+            s.swing_duration,
+            (from, to),
+            s.apex_height,
+            s.touch_down_depth,
+            s.swing_travel,
+        )
     }
 
     fn swinging(&mut self, mut swing: Swing, input: &StepInput) -> StepMode {
-        let (leg, t) = (swing.leg, input.t);
-        swing.left_ground |= !input.in_contact[leg];
-        if !(swing.left_ground && input.in_contact[leg]) {
+        let t = input.t;
+        let mut land = |leg: usize, left_ground: &mut bool, landed: &mut bool| {
+            *left_ground |= !input.in_contact[leg];
+            if *left_ground && input.in_contact[leg] && !*landed {
+                *landed = true;
+                self.steps += 1;
+                self.landed[leg] = t;
+            }
+        };
+        land(swing.leg, &mut swing.left_ground, &mut swing.landed);
+        if let Some(p) = &mut swing.partner {
+            land(p.leg, &mut p.left_ground, &mut p.landed);
+        }
+        if !(swing.landed && swing.partner.is_none_or(|p| p.landed)) {
             return StepMode::Swinging(swing);
         }
-        self.steps += 1;
-        self.landed[leg] = t;
         match swing.trigger {
             Trigger::Restore(_) => self.move_base(self.home, t, self.settings.shift_duration),
             _ => {
@@ -588,14 +720,18 @@ impl StepSupervisor {
         let mut feet = [true; 4];
         let mut swing_targets = [SwingTarget::default(); 4];
         if let StepMode::Swinging(swing) = &self.mode {
-            feet[swing.leg] = false;
+            feet[swing.leg] = swing.landed;
             swing_targets[swing.leg] = swing.path.target(t);
+            if let Some(p) = &swing.partner {
+                feet[p.leg] = p.landed;
+                swing_targets[p.leg] = p.path.target(t);
+            }
         }
         let (mut base_desired, mut base_rate_desired) = (self.target, [0.0; 6]);
         for k in 0..2 {
             [base_desired[k], base_rate_desired[k], _] = self.base_xy[k].at(t);
         }
-        let stance = StanceSet::new(feet).expect("three or four feet");
+        let stance = StanceSet::new(feet).expect("two feet or more");
         FootCommand { stance, swing_targets, base_desired, base_rate_desired }
     }
 }
@@ -696,6 +832,61 @@ mod tests {
         s.tick(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED));
         assert_eq!(s.mode(), StepMode::Standing);
         assert_eq!(s.leg_towards_capture(&input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED)), None);
+    }
+
+    fn pair_supervisor() -> StepSupervisor {
+        let settings = StepSettings { pair_steps: true, ..StepSettings::default() };
+        StepSupervisor::new(settings, geometry(), [0.0, 0.0, 0.37, 0.0, 0.0, 0.0]).unwrap()
+    }
+
+    #[test]
+    fn with_pair_steps_two_feet_unloading_together_swing_with_their_diagonal_partners() {
+        // Pushed left along y: RH and RF unload together. RH (the least loaded) and LF swing.
+        let mut s = pair_supervisor();
+        let unloading = input(0.0, [0.0, 0.03], [0.0, 0.3], [230.0, 230.0, 2.0, 15.0]);
+        let command = s.tick(&unloading);
+        let swing = swinging(&s).expect("a pair step");
+        assert_eq!((swing.leg, swing.partner.map(|p| p.leg)), (2, Some(0)));
+        assert_eq!(command.stance.to_string(), "24");
+        let footholds = s.planned_footholds();
+        assert!(
+            footholds[0].is_some()
+                && footholds[2].is_some()
+                && footholds[1].is_none()
+                && footholds[3].is_none()
+        );
+        let (lf, rh) = (footholds[0].unwrap(), footholds[2].unwrap());
+        assert!((lf[0] - rh[0]).hypot(lf[1] - rh[1]) >= 0.12 - 1e-9, "kept off each other: {lf:?} {rh:?}");
+        // Both leave the ground; RH lands first (three feet down, LF still swinging), then LF.
+        let mut airborne = input(0.01, [0.0, 0.03], [0.0, 0.3], [230.0, 0.0, 0.0, 230.0]);
+        airborne.in_contact = [false, true, false, true];
+        s.tick(&airborne);
+        let mut one_down = input(0.2, [0.0, 0.05], [0.0, 0.1], [200.0, 0.0, 0.0, 200.0]);
+        one_down.in_contact = [false, true, true, true];
+        let command = s.tick(&one_down);
+        assert_eq!((command.stance.to_string(), s.steps()), ("234".to_string(), 1));
+        assert!(swinging(&s).is_some(), "LF still swings");
+        let mut both_down = input(0.21, [0.0, 0.05], [0.0, 0.1], [150.0, 100.0, 100.0, 150.0]);
+        both_down.in_contact = [true; 4];
+        let command = s.tick(&both_down);
+        assert!(command.stance.is_all());
+        assert_eq!((s.mode(), s.steps()), (StepMode::Standing, 2));
+        // Without pair steps the same push takes no step (two_feet_unloading_together_lift_neither).
+    }
+
+    #[test]
+    fn with_pair_steps_a_capture_point_past_an_edge_no_single_step_can_move_steps_a_diagonal() {
+        // ξ = 0.263 m, past the front edge LF-RF (no_step_is_taken_that_cannot_move…): a
+        // diagonal pair moves a front foot forward with the hind foot that frees it.
+        let mut s = pair_supervisor();
+        let pushed = input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED);
+        let command = s.tick(&pushed);
+        let swing = swinging(&s).expect("a pair step");
+        assert_eq!(s.last_trigger(), Some(Trigger::CapturePoint));
+        assert_eq!(command.stance.count(), 2);
+        let front =
+            if swing.leg == 0 || swing.leg == 3 { swing.foothold } else { swing.partner.unwrap().foothold };
+        assert!(front[0] > FEET[0][0] + 0.01, "the front foot steps forward: {front:?}");
     }
 
     #[test]

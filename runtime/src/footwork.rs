@@ -181,10 +181,7 @@ impl Footwork {
             return Some(walk_sample(walker));
         }
         let Footwork::Step(supervisor) = self else { return None };
-        let mut foothold = [[0.0; 3]; 4];
-        if let Some((leg, at)) = supervisor.planned_foothold() {
-            foothold[leg] = at;
-        }
+        let foothold = supervisor.planned_footholds().map(|f| f.unwrap_or([0.0; 3]));
         let mode = match supervisor.mode() {
             StepMode::Standing => "standing",
             StepMode::Shifting(_) => "shifting",

@@ -362,6 +362,8 @@ impl GaitPlan {
 }
 
 /// The running planner of a [`GaitPlan`].
+// One per session, held by value: the supervisor's pair-step swing paths make it the larger.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 enum Planner {
     Step(StepSupervisor),
@@ -551,12 +553,14 @@ impl ServeStepping {
             "base_desired": self.base_desired,
         });
         let (planned, more) = match &self.planner {
-            None => (None, json!({"step_error": self.problem})),
-            Some(Planner::Step(s)) => (s.planned_foothold(), step_fields(s)),
-            Some(Planner::Walk(w)) => (w.crawler().planned_foothold(), walk_fields(w)),
+            None => ([None; 4], json!({"step_error": self.problem})),
+            Some(Planner::Step(s)) => (s.planned_footholds(), step_fields(s)),
+            Some(Planner::Walk(w)) => (crawl_footholds(w.crawler()), walk_fields(w)),
         };
-        if let Some((leg, at)) = planned {
-            foothold[leg] = json!(at);
+        for (slot, at) in foothold.iter_mut().zip(planned) {
+            if let Some(at) = at {
+                *slot = json!(at);
+            }
         }
         if let (Value::Object(fields), Value::Object(more)) = (&mut fields, more) {
             fields.extend(more);
@@ -568,6 +572,15 @@ impl ServeStepping {
 }
 
 const LEGS: [&str; 4] = ["LF", "LH", "RH", "RF"];
+
+/// The crawl gait's planned foothold, leg order (one leg at a time).
+fn crawl_footholds(crawler: &pushrec_gait::Crawler) -> [Option<[f64; 3]>; 4] {
+    let mut footholds = [None; 4];
+    if let Some((leg, at)) = crawler.planned_foothold() {
+        footholds[leg] = Some(at);
+    }
+    footholds
+}
 
 /// The step supervisor's own answer fields.
 fn step_fields(s: &StepSupervisor) -> Value {

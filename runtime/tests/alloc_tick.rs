@@ -125,6 +125,24 @@ fn three_foot_ticks_allocate_nothing_for_every_law() {
     }
 }
 
+/// Ticks recorded from `scenarios/step_forward.toml` pushed at 1.3× the
+/// standing limit with pair steps on: four feet, a diagonal pair in the air
+/// (two feet down, the line support's QP), three as the pair lands, four again.
+#[test]
+fn two_foot_ticks_allocate_nothing() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/step_forward.toml");
+    let mut s = Scenario::load(std::path::Path::new(path)).expect("step_forward loads");
+    s.push.as_mut().expect("a push").force = 607.75;
+    s.stepping.as_mut().expect("stepping").pair_steps = true;
+    s.duration = 1.0;
+    let inputs = recorded_inputs(&s);
+    let two = inputs.iter().filter(|i| i.stance.count() == 2).count();
+    assert!(two > 100, "only {two} two-foot ticks");
+    let n = allocations_over(&mut controller(&s), &inputs);
+    assert_eq!(n, 0, "{n} allocations over {} ticks, {two} on two feet", inputs.len());
+}
+
 #[test]
 fn generated_kernels_allocate_nothing() {
     let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
