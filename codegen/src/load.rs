@@ -22,7 +22,7 @@ pub struct RobotToml {
     /// Foot radius of every leg, m (optional; a leg's own `foot_radius` wins).
     #[serde(default)]
     pub foot_radius: Option<f64>,
-    /// Read the URDF's angles within 1e-9 rad of a multiple of π/2 as that
+    /// Read the URDF's angles within [`crate::spatial::QUARTER_TURN_TOLERANCE`] of a multiple of π/2 as that
     /// multiple, with exact sines and cosines ([`Urdf::snap_quarter_turns`];
     /// optional, off by default: the URDF as written).
     #[serde(default)]

@@ -93,7 +93,7 @@ pub struct Urdf {
 }
 
 impl Urdf {
-    /// Every `<origin rpy>` angle within 1e-9 rad of a multiple of π/2 made
+    /// Every `<origin rpy>` angle within [`crate::spatial::QUARTER_TURN_TOLERANCE`] of a multiple of π/2 made
     /// that multiple ([`crate::spatial::snap_quarter_turn`]): the joints', the
     /// inertials' and the collision spheres'. Returns how many angles changed.
     pub fn snap_quarter_turns(&mut self) -> usize {

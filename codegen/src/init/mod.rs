@@ -80,8 +80,8 @@ pub struct RobotInit {
     pub height: f64,
     /// Why that height.
     pub height_reason: String,
-    /// The URDF's angles printed short of a multiple of π/2 (within 1e-9 rad,
-    /// what [`Urdf::snap_quarter_turns`] would change).
+    /// The URDF's angles printed short of a multiple of π/2 (within
+    /// [`crate::spatial::QUARTER_TURN_TOLERANCE`], what [`Urdf::snap_quarter_turns`] would change).
     pub inexact_quarter_turns: usize,
 }
 
@@ -284,12 +284,13 @@ impl RobotInit {
     /// robot.toml's commented `exact_quarter_turns` line, with why.
     fn quarter_turns_hint(&self) -> String {
         format!(
-            "# {} of the URDF's angles are within 1e-9 rad of a multiple of π/2 but\n\
+            "# {} of the URDF's angles are within {:e} rad of a multiple of π/2 but\n\
              # printed short of it (as 1.57079632679). Read as exact quarter turns,\n\
              # the kernels skip their 5e-12 products and mirrored legs share the\n\
              # leg lanes (README, *Choosing the robot*):\n\
              # exact_quarter_turns = true",
-            self.inexact_quarter_turns
+            self.inexact_quarter_turns,
+            crate::spatial::QUARTER_TURN_TOLERANCE
         )
     }
 
