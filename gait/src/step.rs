@@ -174,6 +174,34 @@ impl StepSettings {
     }
 }
 
+/// On a line support (two feet down at `line`, x–y), where the capture point
+/// and the base will be after `duration`, linear inverted pendulum about the
+/// line (rate `omega`): across the line the capture point's distance grows as
+/// `e^{ωT}` and the base's as `x⊥(T) = ξ⊥/2 e^{ωT} + (x⊥ − ξ⊥/2) e^{−ωT}`;
+/// along it both keep their place (the feet can brake along the line). World x–y, m.
+pub fn line_capture_at_touch_down(
+    input: &StepInput,
+    line: [Point; 2],
+    omega: f64,
+    duration: f64,
+) -> (Point, Point) {
+    let base = [input.base[0], input.base[1]];
+    let xi = capture_point(&input.base, &input.base_rate, omega);
+    let along = [line[0][0] - line[1][0], line[0][1] - line[1][1]];
+    let length = along[0].hypot(along[1]);
+    if length < 1e-9 {
+        return (xi, base);
+    }
+    let across = [-along[1] / length, along[0] / length];
+    let distance = |p: Point| (p[0] - line[1][0]) * across[0] + (p[1] - line[1][1]) * across[1];
+    let (xi_across, base_across) = (distance(xi), distance(base));
+    let grown = xi_across * (omega * duration).exp();
+    let base_then = grown / 2.0 + (base_across - xi_across / 2.0) * (-omega * duration).exp();
+    let moved =
+        |p: Point, from: f64, to: f64| [p[0] + (to - from) * across[0], p[1] + (to - from) * across[1]];
+    (moved(xi, xi_across, grown), moved(base, base_across, base_then))
+}
+
 /// One leg's geometry, from the robot's model at its nominal stance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegGeometry {
@@ -410,8 +438,8 @@ impl StepSupervisor {
                 return self.start_swing(leg, trigger, self.capture_foothold(leg, input), input);
             }
             let pair = match trigger {
-                Trigger::Unloaded(leg) => self.can_pair_step(leg, input).then_some(leg),
-                _ => self.pair_towards_capture(input),
+                Trigger::CapturePoint => self.pair_towards_capture(input),
+                _ => None,
             };
             if let Some(leg) = pair {
                 return self.start_pair_swing(leg, trigger, input);
@@ -493,46 +521,49 @@ impl StepSupervisor {
             .map(|(leg, _)| leg)
     }
 
-    /// Whether `leg` and its diagonal partner may swing together: pair steps
-    /// on, both down for `min_stance_time`, and another foot than `leg`
-    /// unloading too (else `leg` steps alone, or not at all).
-    pub fn can_pair_step(&self, leg: usize, input: &StepInput) -> bool {
-        let partner = diagonal_partner(leg);
-        let down_long = |l: usize| input.t - self.landed[l] >= self.settings.min_stance_time;
-        self.settings.pair_steps && down_long(leg) && down_long(partner) && !self.others_carry(leg, input)
-    }
-
     /// With pair steps on and a capture point no single step can chase: the
-    /// leg of the diagonal pair (the lower-numbered) whose two capture
-    /// footholds put it deepest inside the new polygon, if deeper than now by
-    /// 1 mm; both feet down for `min_stance_time`.
+    /// leg of the diagonal pair (the lower-numbered) whose two footholds
+    /// ([`StepSupervisor::pair_footholds`]) put the capture point predicted
+    /// for their touch-down deepest inside the new polygon, if deeper than the
+    /// capture point is in the polygon now by 1 mm; both feet down for `min_stance_time`.
     pub fn pair_towards_capture(&self, input: &StepInput) -> Option<usize> {
         if !self.settings.pair_steps {
             return None;
         }
-        let depth = |feet: &[[f64; 3]; 4]| {
+        let depth = |capture: Point, feet: &[[f64; 3]; 4]| {
             let (corners, count) = xy_corners(feet, StanceSet::ALL);
-            plane::margin(self.capture_point, &corners[..count])
+            plane::margin(capture, &corners[..count])
         };
-        let now = depth(&input.feet);
+        let now = depth(self.capture_point, &input.feet);
         let down_long = |l: usize| input.t - self.landed[l] >= self.settings.min_stance_time;
+        let after = |leg: usize| {
+            let (feet, capture, _) = self.pair_footholds(leg, input);
+            depth(capture, &feet)
+        };
         [0, 1]
             .into_iter()
             .filter(|&leg| down_long(leg) && down_long(diagonal_partner(leg)))
-            .map(|leg| (leg, depth(&self.pair_footholds(leg, input))))
+            .map(|leg| (leg, after(leg)))
             .filter(|&(_, d)| d > now + 1e-3)
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(leg, _)| leg)
     }
 
-    /// The feet after a pair step of `leg` and its diagonal partner to their
-    /// capture footholds (the partner's kept off `leg`'s new one).
-    fn pair_footholds(&self, leg: usize, input: &StepInput) -> [[f64; 3]; 4] {
-        let mut feet = input.feet;
-        feet[leg] = self.capture_foothold(leg, input);
+    /// The feet after a pair step of `leg` and its diagonal partner: each at
+    /// its nominal place around the capture point predicted for touch-down on
+    /// the other diagonal ([`line_capture_at_touch_down`]), clipped to its
+    /// reach from the base predicted then and kept off the other feet (the
+    /// partner's off `leg`'s new foothold). Also that capture point and base, x–y.
+    pub fn pair_footholds(&self, leg: usize, input: &StepInput) -> ([[f64; 3]; 4], Point, Point) {
         let partner = diagonal_partner(leg);
-        feet[partner] = self.capture_foothold(partner, &StepInput { feet, ..*input });
-        feet
+        let line = [input.feet[(leg + 1) % 4], input.feet[(leg + 3) % 4]].map(|f| [f[0], f[1]]);
+        let (capture, base) =
+            line_capture_at_touch_down(input, line, self.omega, self.settings.swing_duration);
+        let mut feet = input.feet;
+        for l in [leg, partner] {
+            feet[l] = self.clip_foothold(l, self.around(l, capture), base, &StepInput { feet, ..*input });
+        }
+        (feet, capture, base)
     }
 
     /// How far `p` lies inside the triangle of the three feet other than `leg`, m.
@@ -599,7 +630,7 @@ impl StepSupervisor {
     /// the rest point of the support they will make.
     fn start_pair_swing(&mut self, leg: usize, trigger: Trigger, input: &StepInput) -> StepMode {
         let (partner, t) = (diagonal_partner(leg), input.t);
-        let feet = self.pair_footholds(leg, input);
+        let (feet, _, _) = self.pair_footholds(leg, input);
         let partner_swing = PartnerSwing {
             leg: partner,
             foothold: feet[partner],
@@ -840,41 +871,6 @@ mod tests {
     }
 
     #[test]
-    fn with_pair_steps_two_feet_unloading_together_swing_with_their_diagonal_partners() {
-        // Pushed left along y: RH and RF unload together. RH (the least loaded) and LF swing.
-        let mut s = pair_supervisor();
-        let unloading = input(0.0, [0.0, 0.03], [0.0, 0.3], [230.0, 230.0, 2.0, 15.0]);
-        let command = s.tick(&unloading);
-        let swing = swinging(&s).expect("a pair step");
-        assert_eq!((swing.leg, swing.partner.map(|p| p.leg)), (2, Some(0)));
-        assert_eq!(command.stance.to_string(), "24");
-        let footholds = s.planned_footholds();
-        assert!(
-            footholds[0].is_some()
-                && footholds[2].is_some()
-                && footholds[1].is_none()
-                && footholds[3].is_none()
-        );
-        let (lf, rh) = (footholds[0].unwrap(), footholds[2].unwrap());
-        assert!((lf[0] - rh[0]).hypot(lf[1] - rh[1]) >= 0.12 - 1e-9, "kept off each other: {lf:?} {rh:?}");
-        // Both leave the ground; RH lands first (three feet down, LF still swinging), then LF.
-        let mut airborne = input(0.01, [0.0, 0.03], [0.0, 0.3], [230.0, 0.0, 0.0, 230.0]);
-        airborne.in_contact = [false, true, false, true];
-        s.tick(&airborne);
-        let mut one_down = input(0.2, [0.0, 0.05], [0.0, 0.1], [200.0, 0.0, 0.0, 200.0]);
-        one_down.in_contact = [false, true, true, true];
-        let command = s.tick(&one_down);
-        assert_eq!((command.stance.to_string(), s.steps()), ("234".to_string(), 1));
-        assert!(swinging(&s).is_some(), "LF still swings");
-        let mut both_down = input(0.21, [0.0, 0.05], [0.0, 0.1], [150.0, 100.0, 100.0, 150.0]);
-        both_down.in_contact = [true; 4];
-        let command = s.tick(&both_down);
-        assert!(command.stance.is_all());
-        assert_eq!((s.mode(), s.steps()), (StepMode::Standing, 2));
-        // Without pair steps the same push takes no step (two_feet_unloading_together_lift_neither).
-    }
-
-    #[test]
     fn with_pair_steps_a_capture_point_past_an_edge_no_single_step_can_move_steps_a_diagonal() {
         // ξ = 0.263 m, past the front edge LF-RF (no_step_is_taken_that_cannot_move…): a
         // diagonal pair moves a front foot forward with the hind foot that frees it.
@@ -882,11 +878,60 @@ mod tests {
         let pushed = input(0.0, [0.03, 0.0], [1.2, 0.0], LOADED);
         let command = s.tick(&pushed);
         let swing = swinging(&s).expect("a pair step");
+        let partner = swing.partner.expect("its partner");
         assert_eq!(s.last_trigger(), Some(Trigger::CapturePoint));
+        assert_eq!(partner.leg, diagonal_partner(swing.leg));
         assert_eq!(command.stance.count(), 2);
-        let front =
-            if swing.leg == 0 || swing.leg == 3 { swing.foothold } else { swing.partner.unwrap().foothold };
+        assert!(!command.stance.in_stance(swing.leg) && !command.stance.in_stance(partner.leg));
+        let footholds = s.planned_footholds();
+        let front = [0, 3].into_iter().find_map(|l| footholds[l]).expect("a front foot swings");
         assert!(front[0] > FEET[0][0] + 0.01, "the front foot steps forward: {front:?}");
+        let (a, b) = (swing.foothold, partner.foothold);
+        assert!((a[0] - b[0]).hypot(a[1] - b[1]) >= 0.12 - 1e-9, "kept off each other: {a:?} {b:?}");
+        // Both leave the ground and land one by one: three feet down while the other swings.
+        let mut airborne = input(0.01, [0.04, 0.0], [1.2, 0.0], [230.0; 4]);
+        airborne.in_contact = command.stance.feet();
+        s.tick(&airborne);
+        let mut one_down = input(0.2, [0.2, 0.0], [0.8, 0.0], [150.0; 4]);
+        one_down.in_contact = command.stance.feet();
+        one_down.in_contact[swing.leg] = true;
+        let three = s.tick(&one_down);
+        assert_eq!((three.stance.count(), s.steps()), (3, 1));
+        assert!(!three.stance.in_stance(partner.leg) && swinging(&s).is_some(), "the partner still swings");
+        let mut both_down = input(0.21, [0.2, 0.0], [0.8, 0.0], [150.0; 4]);
+        both_down.in_contact = [true; 4];
+        assert!(s.tick(&both_down).stance.is_all());
+        assert_eq!((s.mode(), s.steps()), (StepMode::Standing, 2));
+    }
+
+    #[test]
+    fn on_a_line_support_the_capture_point_runs_away_from_the_line() {
+        // The base on the diagonal LH-RF through the origin, moving across it at 0.3 m/s.
+        let line = [[-0.25, 0.18], [0.25, -0.18]];
+        let norm = 0.25f64.hypot(0.18);
+        let across = [0.18 / norm, 0.25 / norm];
+        let pushed = input(0.0, [0.0, 0.0], [0.3 * across[0], 0.3 * across[1]], LOADED);
+        let omega = pendulum_rate(0.37);
+        let (xi, base) = line_capture_at_touch_down(&pushed, line, omega, 0.25);
+        let distance = |p: Point| p[0] * across[0] + p[1] * across[1];
+        let xi0 = 0.3 / omega;
+        assert!((distance(xi) - xi0 * (omega * 0.25).exp()).abs() < 1e-9, "ξ across: {}", distance(xi));
+        // The pendulum's own solution: x(T) = x0 cosh ωT + v0/ω sinh ωT.
+        assert!(
+            (distance(base) - xi0 * (omega * 0.25).sinh()).abs() < 1e-9,
+            "base across: {}",
+            distance(base)
+        );
+        // Along the line nothing moves.
+        let along = |p: Point| p[0] * across[1] - p[1] * across[0];
+        assert!(along(xi).abs() < 1e-9 && along(base).abs() < 1e-9);
+    }
+
+    #[test]
+    fn with_pair_steps_two_feet_unloading_together_still_lift_neither() {
+        let mut s = pair_supervisor();
+        s.tick(&input(0.0, [0.0, 0.03], [0.0, 0.3], [230.0, 230.0, 2.0, 15.0]));
+        assert_eq!(s.mode(), StepMode::Standing, "an unload trigger never starts a pair step");
     }
 
     #[test]
