@@ -24,15 +24,30 @@ const PI_2_PARTS: [f64; 3] =
 /// after the addition, the mantissa's last bits are that integer's.
 const ROUNDING: f64 = 6_755_399_441_055_744.0;
 
+/// Angles the polynomial loop takes at a time: it runs on a multiple of
+/// [`CHUNK`] angles (zeros after the last), so that the compiler vectorises it
+/// into whole vectors. With 15 angles it otherwise folds the last partial vector
+/// into masked loads and stores (`vmaskmovpd`), which AMD's Zen 1 runs as
+/// dozens of micro-operations and cannot forward to the loads that follow.
+const CHUNK: usize = 4;
+
+/// Most angles [`sin_cos`] takes (a kernel has 15).
+pub const MAX_ANGLES: usize = 32;
+
 /// `(sin x, cos x)` for each angle `x` (rad), within an ulp or two of
 /// `f64::sin_cos`. `F`: the polynomials with fused multiply-adds (the
 /// kernels' AVX + FMA build) or with separate products (the portable build).
+/// At most [`MAX_ANGLES`] angles (checked at compile time).
 ///
 /// `#[inline(always)]` so that it is compiled with the caller's target features.
 #[inline(always)]
 pub fn sin_cos<const F: bool, const N: usize>(angles: [f64; N]) -> [(f64, f64); N] {
-    let (mut sines, mut cosines) = ([0.0; N], [0.0; N]);
-    for ((s, c), &x) in sines.iter_mut().zip(&mut cosines).zip(&angles) {
+    const { assert!(N <= MAX_ANGLES, "sin_cos takes at most MAX_ANGLES angles") };
+    let mut padded = [0.0; MAX_ANGLES];
+    padded[..N].copy_from_slice(&angles);
+    let (mut sines, mut cosines) = ([0.0; MAX_ANGLES], [0.0; MAX_ANGLES]);
+    let whole = N.div_ceil(CHUNK) * CHUNK;
+    for ((s, c), &x) in sines[..whole].iter_mut().zip(&mut cosines[..whole]).zip(&padded[..whole]) {
         (*s, *c) = reduced_sin_cos::<F>(x);
     }
     let mut out: [(f64, f64); N] = std::array::from_fn(|i| (sines[i], cosines[i]));
