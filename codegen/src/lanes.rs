@@ -82,30 +82,44 @@ pub fn strip(graph: &Graph, mut e: Expr) -> (Expr, bool) {
     (e, negated)
 }
 
-/// The leg each node belongs to: `Some(leg)` for the nodes that depend on one
-/// leg's inputs, and for the base's nodes that only that leg's nodes use (a
-/// hip's position, say); `None` for the rest of the base's nodes and for
+/// The leg each node belongs to: `Some(leg)` for the nodes whose operands
+/// of the legs are all that leg's (the base's nodes, even those that depend on
+/// every leg, such as the base's factors of `M`, count as shared), and for
+/// the base's nodes that depend on no leg and that only that leg's nodes use
+/// (a hip's position, say); `None` for the rest of the base's nodes and for
 /// nodes of several legs.
 fn one_leg(graph: &Graph, live: &[Expr], legs: &LegInputs) -> HashMap<Expr, Option<usize>> {
+    // Per node: the legs it depends on, and the leg of its own (if any).
     let mut mask: HashMap<Expr, u8> = HashMap::new();
+    let mut own: HashMap<Expr, Option<usize>> = HashMap::new();
     let mut users: HashMap<Expr, Vec<Expr>> = HashMap::new();
     for &e in live {
-        let m = match graph.node(e) {
-            Node::Input(n) => legs[n as usize].map_or(0, |(leg, _)| 1 << leg),
-            node => node.operands().iter().fold(0, |m, o| m | mask[o]),
+        let (m, leg) = match graph.node(e) {
+            Node::Input(n) => {
+                let leg = legs[n as usize].map(|(leg, _)| leg);
+                (leg.map_or(0, |l| 1 << l), leg)
+            }
+            node => {
+                let operands = node.operands();
+                let m = operands.iter().fold(0, |m, o| m | mask[o]);
+                // The legs of the operands that are a leg's own.
+                let of_legs = operands.iter().filter_map(|o| own[o]).fold(0u8, |m, l| m | 1 << l);
+                let leg = (of_legs.count_ones() == 1).then(|| of_legs.trailing_zeros() as usize);
+                (m, leg)
+            }
         };
         mask.insert(e, m);
+        own.insert(e, leg);
         for o in graph.node(e).operands() {
             users.entry(o).or_default().push(e);
         }
     }
     let mut leg_of: HashMap<Expr, Option<usize>> = HashMap::new();
     for &e in live.iter().rev() {
-        let m = mask[&e];
         let leg = match graph.node(e) {
-            _ if m.count_ones() == 1 => Some(m.trailing_zeros() as usize),
+            _ if own[&e].is_some() => own[&e],
             Node::Const(_) | Node::Input(_) => None,
-            _ if m == 0 => {
+            _ if mask[&e] == 0 => {
                 let mut user_legs = users.get(&e).into_iter().flatten().map(|u| leg_of[u]);
                 let first = user_legs.next().flatten();
                 first.filter(|&l| user_legs.all(|u| u == Some(l)))
