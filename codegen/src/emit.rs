@@ -5,6 +5,7 @@
 mod header;
 mod lane_code;
 mod specs;
+mod stores;
 
 pub use header::fnv1a;
 
@@ -21,6 +22,7 @@ use quote::quote;
 use specs::{kernel_specs, optimal_specs, record_optimal, KernelSpec, Output};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
+use stores::Stores;
 
 /// Version of the generator, written into every generated file.
 pub const GENERATOR_VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -175,13 +177,17 @@ fn emit_function(graph: &Graph, spec: &KernelSpec, legs: &LegInputs) -> (TokenSt
         lets: Vec::new(),
         trig: Vec::new(),
         stored_here,
+        stores: Stores::default(),
     };
-    for item in body.order(&live) {
+    let order = body.order(&live);
+    body.stores = Stores::plan(graph, &spec.outputs, &body.lanes);
+    for item in order {
         match item {
             Item::Node(e) => body.emit_node(e),
             Item::Group(g) => body.emit_group(g),
         }
     }
+    assert!(body.stores.all_written(), "every paired store written");
     let in_lanes = (0..body.lanes.groups.len())
         .filter(|&g| !body.lanes.is_leaf(graph, g))
         .flat_map(|g| body.lanes.groups[g].nodes.clone())
@@ -273,6 +279,8 @@ struct Body<'a> {
     trig: Vec<(Ident, Ident, TokenStream)>,
     // The outputs of each node, until they are stored.
     stored_here: HashMap<Expr, Vec<&'a Output>>,
+    // The outputs stored two columns at a time.
+    stores: Stores,
 }
 
 impl<'a> Body<'a> {
@@ -413,10 +421,22 @@ impl<'a> Body<'a> {
 
     /// Stores `value` into the outputs of `e`, as soon as it is computed:
     /// shorter live ranges, less spill code.
+    /// Outputs of lane values in adjacent columns wait for their pair ([`Stores`]).
     fn store(&mut self, e: Expr, value: &TokenStream) {
         for o in self.stored_here.remove(&e).unwrap_or_default() {
-            let target = &o.target;
-            self.lets.push(quote!(#target = #value;));
+            match &o.cell {
+                Some(cell) if self.stores.is_paired(cell) => {
+                    let (lane_values, groups) = (&self.lane_values, &self.lanes.groups);
+                    let vector = |g: usize| lane_values[&g].tokens();
+                    if let Some(code) = self.stores.ready(cell, vector, |g, l| groups[g].negated[l]) {
+                        self.lets.push(code);
+                    }
+                }
+                _ => {
+                    let target = &o.target;
+                    self.lets.push(quote!(#target = #value;));
+                }
+            }
         }
     }
 }

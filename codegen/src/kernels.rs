@@ -196,6 +196,68 @@ impl<const F: bool> F4<F> {
     pub fn right(self) -> F2<F> {
         F2([self.0[2], self.0[3]])
     }
+    /// `[x[A], y[B], x[2 + A], y[2 + B]]` for `A`, `B` 0 or 1: a lane of `x`
+    /// and one of `y` from each half, the same in both halves (with `F` one
+    /// `vshufpd`, which stays within the halves), for [`F4::store_low`] and
+    /// [`F4::store_high`] to write two outputs at a time.
+    #[inline(always)]
+    pub fn pairs<const A: usize, const B: usize>(x: Self, y: Self) -> Self {
+        const { assert!(A < 2 && B < 2, "a lane of each half") };
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            // SAFETY: a vector with `F` exists only on a CPU with AVX and FMA
+            // (see `new`); `[f64; 4]` and `__m256d` have the same size.
+            unsafe {
+                let a = std::mem::transmute::<[f64; 4], x86::__m256d>(x.0);
+                let b = std::mem::transmute::<[f64; 4], x86::__m256d>(y.0);
+                let v = match (A, B) {
+                    (0, 0) => x86::_mm256_shuffle_pd::<0b0000>(a, b),
+                    (1, 0) => x86::_mm256_shuffle_pd::<0b0101>(a, b),
+                    (0, 1) => x86::_mm256_shuffle_pd::<0b1010>(a, b),
+                    _ => x86::_mm256_shuffle_pd::<0b1111>(a, b),
+                };
+                return F4(std::mem::transmute::<x86::__m256d, [f64; 4]>(v));
+            }
+        }
+        #[allow(unreachable_code)]
+        F4([x.0[A], y.0[B], x.0[2 + A], y.0[2 + B]])
+    }
+    /// Writes lanes 0 and 1 to `out[0]` and `out[1]`.
+    ///
+    /// # Panics
+    /// If `out` has fewer than two entries.
+    #[inline(always)]
+    pub fn store_low(self, out: &mut [f64]) {
+        let out = &mut out[..2];
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            // SAFETY: as in `pairs`; `out` holds two `f64`, what `_mm_storeu_pd` writes.
+            unsafe {
+                let v = std::mem::transmute::<[f64; 4], x86::__m256d>(self.0);
+                return x86::_mm_storeu_pd(out.as_mut_ptr(), x86::_mm256_castpd256_pd128(v));
+            }
+        }
+        #[allow(unreachable_code)]
+        out.copy_from_slice(&self.0[..2]);
+    }
+    /// Writes lanes 2 and 3 to `out[0]` and `out[1]`.
+    ///
+    /// # Panics
+    /// If `out` has fewer than two entries.
+    #[inline(always)]
+    pub fn store_high(self, out: &mut [f64]) {
+        let out = &mut out[..2];
+        #[cfg(target_arch = "x86_64")]
+        if F {
+            // SAFETY: as in `store_low`.
+            unsafe {
+                let v = std::mem::transmute::<[f64; 4], x86::__m256d>(self.0);
+                return x86::_mm_storeu_pd(out.as_mut_ptr(), x86::_mm256_extractf128_pd::<1>(v));
+            }
+        }
+        #[allow(unreachable_code)]
+        out.copy_from_slice(&self.0[2..]);
+    }
 }
 
 lane_vector!(

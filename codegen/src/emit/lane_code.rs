@@ -29,6 +29,13 @@ pub(super) enum Slot {
     Gather(Vec<TokenStream>),
 }
 
+impl LaneValue {
+    /// The vector's tokens.
+    pub(super) fn tokens(&self) -> TokenStream {
+        self.tokens.clone()
+    }
+}
+
 impl<'a> Body<'a> {
     pub(super) fn emit_group(&mut self, g: usize) {
         let nodes = self.lanes.groups[g].nodes.clone();
@@ -52,6 +59,8 @@ impl<'a> Body<'a> {
             self.lets.push(quote!(let #ident = #tokens;));
             LaneValue { tokens: quote!(#ident), product: None }
         };
+        // Before the stores: a paired store reads the group's vector.
+        self.lane_values.insert(g, value.clone());
         for (l, &e) in nodes.iter().enumerate() {
             let lane = Literal::usize_unsuffixed(l);
             let v = &value.tokens;
@@ -60,7 +69,6 @@ impl<'a> Body<'a> {
             self.store(e, &tokens);
             self.rendered.insert(e, Rendered { tokens, precedence, size: 0, product: None });
         }
-        self.lane_values.insert(g, value);
     }
 
     /// Each lane's operands of the group's nodes as `(operand, negated)`, negations stripped.

@@ -15,6 +15,16 @@ use quote::quote;
 pub(super) struct Output {
     pub(super) target: TokenStream,
     pub(super) expr: Expr,
+    /// Matrix outputs: where the target is ([`Cell`]), for stores of two columns at a time.
+    pub(super) cell: Option<Cell>,
+}
+
+/// An entry of an output matrix: the matrix's expression (`out`, `out.dtau_dq`) as text, row, column.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub(super) struct Cell {
+    pub(super) matrix: String,
+    pub(super) row: usize,
+    pub(super) col: usize,
 }
 
 /// One function to emit.
@@ -81,8 +91,9 @@ fn matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
         .flat_map(|(i, row)| {
             let prefix = prefix.clone();
             row.iter().enumerate().map(move |(j, &e)| {
+                let cell = Cell { matrix: prefix.to_string(), row: i, col: j };
                 let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                Output { target: quote!(#prefix[#i][#j]), expr: e }
+                Output { target: quote!(#prefix[#i][#j]), expr: e, cell: Some(cell) }
             })
         })
         .collect()
@@ -94,7 +105,7 @@ fn vector_outputs(prefix: TokenStream, v: &[Expr]) -> Vec<Output> {
         .enumerate()
         .map(|(i, &e)| {
             let i = Literal::usize_unsuffixed(i);
-            Output { target: quote!(#prefix[#i]), expr: e }
+            Output { target: quote!(#prefix[#i]), expr: e, cell: None }
         })
         .collect()
 }
@@ -180,7 +191,7 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
                 let prefix = prefix.clone();
                 row.iter().enumerate().map(move |(j, &e)| {
                     let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                    Output { target: quote!(#prefix[#i][#j]), expr: e }
+                    Output { target: quote!(#prefix[#i][#j]), expr: e, cell: None }
                 })
             })
             .collect()
@@ -190,7 +201,7 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
             .enumerate()
             .map(|(i, &e)| {
                 let i = Literal::usize_unsuffixed(i);
-                Output { target: quote!(#prefix[#i]), expr: e }
+                Output { target: quote!(#prefix[#i]), expr: e, cell: None }
             })
             .collect()
     };
