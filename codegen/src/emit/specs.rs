@@ -91,12 +91,24 @@ fn matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
         .flat_map(|(i, row)| {
             let prefix = prefix.clone();
             row.iter().enumerate().map(move |(j, &e)| {
-                let cell = Cell { matrix: prefix.to_string(), row: i, col: j };
                 let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                Output { target: quote!(#prefix[#i][#j]), expr: e, cell: Some(cell) }
+                Output { target: quote!(#prefix[#i][#j]), expr: e, cell: None }
             })
         })
         .collect()
+}
+
+/// [`matrix_outputs`] with each entry's [`Cell`], so that the emitter may store
+/// lane values two columns at a time (`M⁻¹`; in the other kernels for optimal
+/// control the paired stores measured no faster).
+fn paired_matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
+    let matrix = prefix.to_string();
+    let width = rows.first().map_or(0, Vec::len);
+    let mut outputs = matrix_outputs(prefix, rows);
+    for (k, o) in outputs.iter_mut().enumerate() {
+        o.cell = Some(Cell { matrix: matrix.clone(), row: k / width, col: k % width });
+    }
+    outputs
 }
 
 /// `out[i] = v[i]` for every entry.
@@ -123,7 +135,7 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
             doc: "`M(q)⁻¹` (18×18), from the sparse `LᵀDL` factors of `M`.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
             args: quote!(q, out),
-            outputs: matrix_outputs(quote!(out), &o.mass_matrix_inverse),
+            outputs: paired_matrix_outputs(quote!(out), &o.mass_matrix_inverse),
         },
         KernelSpec {
             name: "forward_dynamics",
