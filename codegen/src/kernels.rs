@@ -589,6 +589,14 @@ mod tests {
             // SAFETY: as above.
             let k = unsafe { F2::<F>::splat(c[0]) };
             assert_eq!((-(l - k)).lanes(), [-(a[0] * b[0] - c[0]), -(a[1] * b[1] - c[0])]);
+            assert_eq!(F4::pairs::<0, 0>(x, y).lanes(), [a[0], b[0], a[2], b[2]]);
+            assert_eq!(F4::pairs::<1, 0>(x, y).lanes(), [a[1], b[0], a[3], b[2]]);
+            assert_eq!(F4::pairs::<0, 1>(x, y).lanes(), [a[0], b[1], a[2], b[3]]);
+            assert_eq!(F4::pairs::<1, 1>(x, y).lanes(), [a[1], b[1], a[3], b[3]]);
+            let mut row = [0.0; 5];
+            x.store_low(&mut row[1..]);
+            x.store_high(&mut row[3..]);
+            assert_eq!(row, [0.0, a[0], a[1], a[2], a[3]]);
         }
     }
 

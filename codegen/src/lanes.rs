@@ -304,6 +304,32 @@ mod tests {
     }
 
     #[test]
+    fn leg_nodes_that_read_a_sum_over_every_leg_stay_in_the_lanes() {
+        // Per leg `y_l` as in `legs_graph`, their sum `s` over the legs (a base
+        // node that depends on every leg), then per leg `y_l · s + q_l`.
+        Graph::begin();
+        let x = Graph::input("x", "q", &[0]);
+        let (mut ys, mut qs) = (Vec::new(), Vec::new());
+        for l in 0..LANES {
+            let q = Graph::input(&format!("q{l}"), "q", &[1 + l]);
+            let k = Expr::from_f64(0.1 + l as f64);
+            ys.push(k * q.sin() + x * q.cos());
+            qs.push(q);
+        }
+        let sum = ys[1..].iter().fold(ys[0], |acc, &y| acc + y);
+        let zs: Vec<Expr> = ys.iter().zip(&qs).map(|(&y, &q)| y * sum + q).collect();
+        let graph = Graph::take();
+        let live: Vec<Expr> = (0..graph.nodes.len() as u32).map(Expr).collect();
+        let legs: LegInputs = (0..=LANES).map(|n| (n > 0).then(|| (n - 1, 0))).collect();
+        let lanes = group(&graph, &live, &legs);
+        assert_well_formed(&graph, &lanes, &one_leg(&graph, &live, &legs));
+        let places: Vec<_> = zs.iter().map(|z| lanes.place.get(z).copied()).collect();
+        let g = places[0].expect("leg 0's last node in a group").0;
+        assert_eq!(places, (0..LANES).map(|l| Some((g, l))).collect::<Vec<_>>());
+        assert_eq!(one_leg(&graph, &live, &legs)[&sum], None, "the sum over the legs is the base's");
+    }
+
+    #[test]
     fn left_and_right_legs_that_differ_make_two_lane_groups() {
         let (graph, live, legs) = legs_graph(&[0, 1]);
         let lanes = group(&graph, &live, &legs);

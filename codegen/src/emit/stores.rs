@@ -152,3 +152,74 @@ fn slice(c: &Cell) -> TokenStream {
     let (i, j) = (Literal::usize_unsuffixed(c.row), Literal::usize_unsuffixed(c.col));
     quote!(#matrix[#i][#j..])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::Group;
+    use crate::scalar::Scalar;
+
+    /// Two 4-lane groups `r0`, `r1` (a leg's first two joints, one lane per
+    /// leg) stored as a base row's leg columns `out[0][2 + 2l + r]` and as
+    /// the legs' rows' column 0, `out[1 + l][0]`; and the matrix outputs.
+    fn layout() -> (Graph, Lanes, Vec<Output>) {
+        Graph::begin();
+        let x = Graph::input("x", "q", &[0]);
+        let groups: Vec<Vec<Expr>> = (0..2)
+            .map(|r| (0..LANES).map(|l| x * Expr::from_f64((2 + 10 * r + l) as f64)).collect())
+            .collect();
+        let graph = Graph::take();
+        let lanes = Lanes::of(
+            groups.iter().map(|nodes| Group { negated: vec![false; LANES], nodes: nodes.clone() }).collect(),
+        );
+        let cell = |row, col| Some(Cell { matrix: "out".into(), row, col });
+        let mut outputs = Vec::new();
+        for (r, nodes) in groups.iter().enumerate() {
+            for (l, &e) in nodes.iter().enumerate() {
+                outputs.push(Output { target: quote!(out), expr: e, cell: cell(0, 2 + 2 * l + r) });
+                outputs.push(Output { target: quote!(out), expr: e, cell: cell(1 + l + 4 * r, 0) });
+            }
+        }
+        (graph, lanes, outputs)
+    }
+
+    #[test]
+    fn adjacent_columns_of_lanes_pair_up_with_the_high_halves() {
+        let (graph, lanes, outputs) = layout();
+        let stores = Stores::plan(&graph, &outputs, &lanes);
+        // out[0][2..4] (lane 0 of both groups) with out[0][6..8] (lane 2), and
+        // out[0][4..6] (lane 1) with out[0][8..10] (lane 3); column 0 has no
+        // right neighbour and stays single.
+        assert_eq!(stores.quads.len(), 2);
+        for q in &stores.quads {
+            assert_eq!(q.groups, [0, 1]);
+            let a = q.lanes[0];
+            let cols: Vec<usize> = q.cells.iter().map(|c| c.col).collect();
+            assert_eq!(cols, [2 + 2 * a, 3 + 2 * a, 6 + 2 * a, 7 + 2 * a]);
+        }
+        assert!(outputs
+            .iter()
+            .filter(|o| o.cell.as_ref().unwrap().col == 0)
+            .all(|o| !stores.is_paired(o.cell.as_ref().unwrap())));
+    }
+
+    #[test]
+    fn a_quad_is_written_once_all_four_values_are_ready() {
+        let (graph, lanes, outputs) = layout();
+        let mut stores = Stores::plan(&graph, &outputs, &lanes);
+        let cells = stores.quads[0].cells.clone();
+        let vector = |g: usize| if g == 0 { quote!(r0) } else { quote!(r1) };
+        let negated = |g: usize, l: usize| g == 1 && l == 2;
+        for c in &cells[..3] {
+            assert!(stores.ready(c, vector, negated).is_none());
+        }
+        let code = stores.ready(&cells[3], vector, negated).expect("the fourth value completes the quad");
+        let text = code.to_string().replace(' ', "");
+        assert!(text.contains("F4::<F>::pairs::<0,0>(r0,r1)*F4::<F>::new([1.0,1.0,1.0,-1.0])"), "{text}");
+        assert!(
+            text.contains("store_low(&mutout[0][2..])") && text.contains("store_high(&mutout[0][6..])"),
+            "{text}"
+        );
+        assert!(!stores.all_written());
+    }
+}
