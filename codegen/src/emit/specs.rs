@@ -15,6 +15,16 @@ use quote::quote;
 pub(super) struct Output {
     pub(super) target: TokenStream,
     pub(super) expr: Expr,
+    /// Matrix outputs: where the target is ([`Cell`]), for stores of two columns at a time.
+    pub(super) cell: Option<Cell>,
+}
+
+/// An entry of an output matrix: the matrix's expression (`out`, `out.dtau_dq`) as text, row, column.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub(super) struct Cell {
+    pub(super) matrix: String,
+    pub(super) row: usize,
+    pub(super) col: usize,
 }
 
 /// One function to emit.
@@ -82,10 +92,23 @@ fn matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
             let prefix = prefix.clone();
             row.iter().enumerate().map(move |(j, &e)| {
                 let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                Output { target: quote!(#prefix[#i][#j]), expr: e }
+                Output { target: quote!(#prefix[#i][#j]), expr: e, cell: None }
             })
         })
         .collect()
+}
+
+/// [`matrix_outputs`] with each entry's [`Cell`], so that the emitter may store
+/// lane values two columns at a time (`M⁻¹`; in the other kernels for optimal
+/// control the paired stores measured no faster).
+fn paired_matrix_outputs(prefix: TokenStream, rows: &[Vec<Expr>]) -> Vec<Output> {
+    let matrix = prefix.to_string();
+    let width = rows.first().map_or(0, Vec::len);
+    let mut outputs = matrix_outputs(prefix, rows);
+    for (k, o) in outputs.iter_mut().enumerate() {
+        o.cell = Some(Cell { matrix: matrix.clone(), row: k / width, col: k % width });
+    }
+    outputs
 }
 
 /// `out[i] = v[i]` for every entry.
@@ -94,7 +117,7 @@ fn vector_outputs(prefix: TokenStream, v: &[Expr]) -> Vec<Output> {
         .enumerate()
         .map(|(i, &e)| {
             let i = Literal::usize_unsuffixed(i);
-            Output { target: quote!(#prefix[#i]), expr: e }
+            Output { target: quote!(#prefix[#i]), expr: e, cell: None }
         })
         .collect()
 }
@@ -112,7 +135,7 @@ pub(super) fn optimal_specs(o: &Optimal) -> Vec<KernelSpec> {
             doc: "`M(q)⁻¹` (18×18), from the sparse `LᵀDL` factors of `M`.".into(),
             params: quote!(#q_param, out: &mut [[f64; 18]; 18]),
             args: quote!(q, out),
-            outputs: matrix_outputs(quote!(out), &o.mass_matrix_inverse),
+            outputs: paired_matrix_outputs(quote!(out), &o.mass_matrix_inverse),
         },
         KernelSpec {
             name: "forward_dynamics",
@@ -180,7 +203,7 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
                 let prefix = prefix.clone();
                 row.iter().enumerate().map(move |(j, &e)| {
                     let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                    Output { target: quote!(#prefix[#i][#j]), expr: e }
+                    Output { target: quote!(#prefix[#i][#j]), expr: e, cell: None }
                 })
             })
             .collect()
@@ -190,7 +213,7 @@ pub(super) fn kernel_specs(d: &algo::Dynamics<Expr>) -> Vec<KernelSpec> {
             .enumerate()
             .map(|(i, &e)| {
                 let i = Literal::usize_unsuffixed(i);
-                Output { target: quote!(#prefix[#i]), expr: e }
+                Output { target: quote!(#prefix[#i]), expr: e, cell: None }
             })
             .collect()
     };
