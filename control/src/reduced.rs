@@ -307,7 +307,7 @@ pub struct LineSupport {
 }
 
 /// The unit null vector of a symmetric positive semi-definite 6 × 6 matrix of
-/// rank five, by two steps of inverse iteration with a shift of 1e-12 of its
+/// rank five, by three steps of inverse iteration with a shift of 1e-12 of its
 /// trace. `None` if the matrix has no such null direction (the residual
 /// `|A x|` above 1e-6 of the trace, or the shifted matrix not positive definite).
 fn null_direction(a: &SMatrix<f64, 6, 6>) -> Option<V6> {
