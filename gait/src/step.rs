@@ -4,7 +4,8 @@
 //! Called every tick before the controller with what the controller already
 //! knows (the measured base state, the feet, the contact sensors, and the
 //! normal forces its last tick predicted), it answers the tick's stance set,
-//! swing target and base target ([`FootCommand`]). One leg swings at a time.
+//! swing target and base target ([`FootCommand`]). One leg swings at a time,
+//! or with `pair_steps` a diagonal pair.
 //!
 //! - **Trigger** ([`Trigger`]). A capture step starts when, with four feet
 //!   down, a foot is being unloaded (its predicted normal force, extrapolated
@@ -37,6 +38,11 @@
 //!   base position whose nominal stance has the feet's centroid), and on
 //!   touch-down to the centre of the support it made: the robot does not walk
 //!   back to where it was pushed from.
+//! - **Pair steps** (`pair_steps`, off by default). A capture point past an
+//!   edge that no single step moves (along a body axis: the two feet of that
+//!   edge carry the robot) steps a diagonal pair, each foot to its nominal
+//!   place around the capture point predicted for touch-down on the other
+//!   diagonal ([`line_capture_at_touch_down`]); the feet land one by one.
 //! - **Restoring steps.** Once the base has settled (speed under
 //!   `settle_speed`, four feet down for `settle_time`), each foot more than
 //!   `restore_tolerance` from its nominal place around the (now fixed) base
@@ -111,9 +117,10 @@ pub struct StepSettings {
     pub shift_duration: f64,
     /// How far the base shifts towards the centroid of the three feet before a restoring step (0–1).
     pub shift_fraction: f64,
-    /// Whether two unloading feet start a pair step: the unloaded foot and
-    /// its diagonal partner swing together while the controller balances on
-    /// the other diagonal (a trot step; off: such a push takes no step).
+    /// Whether a capture point past an edge no single step can move starts a
+    /// pair step: two diagonal feet swing together while the controller
+    /// balances on the other diagonal (a trot step; off: such a push takes no
+    /// step). See [`StepSupervisor::pair_towards_capture`].
     pub pair_steps: bool,
 }
 
