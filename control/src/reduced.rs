@@ -309,7 +309,8 @@ pub struct LineSupport {
 /// The unit null vector of a symmetric positive semi-definite 6 × 6 matrix of
 /// rank five, by three steps of inverse iteration with a shift of 1e-12 of its
 /// trace. `None` if the matrix has no such null direction (the residual
-/// `|A x|` above 1e-6 of the trace, or the shifted matrix not positive definite).
+/// `|A x|` above 1e-6 of the trace, or the shifted matrix not positive
+/// definite) or more than one (`A + tr(A) x xᵀ` has a Cholesky pivot² below 1e-9 of the trace).
 fn null_direction(a: &SMatrix<f64, 6, 6>) -> Option<V6> {
     let trace = a.trace();
     let shifted: [[f64; 6]; 6] = std::array::from_fn(|i| {
@@ -326,7 +327,10 @@ fn null_direction(a: &SMatrix<f64, 6, 6>) -> Option<V6> {
         x = x.map(|v| v / norm);
     }
     let x = V6::from(x);
-    ((a * x).norm() <= 1e-6 * trace).then_some(x)
+    let deflated = a + x * x.transpose() * trace;
+    let l = cholesky::<6>(&std::array::from_fn(|i| std::array::from_fn(|j| deflated[(i, j)])))?;
+    let rank_five = (0..6).all(|i| l[i][i] * l[i][i] >= 1e-9 * trace);
+    ((a * x).norm() <= 1e-6 * trace && rank_five).then_some(x)
 }
 
 /// `y += w x` on the first `y.len()` entries of `x`.

@@ -162,3 +162,55 @@ fn a_triangle_has_three_internal_forces_and_a_degenerate_one_none() {
     assert!(r.min_norm_forces().is_none());
     assert!(r.internal_force_basis::<3>().is_none());
 }
+
+/// Two feet down: the line support's twist is one the planted feet allow
+/// (`J_ua u = 0`), its internal force exerts no net wrench, and for any β̈ on
+/// the equality row the line forces realise the base rows of the dynamics
+/// (`J_uaᵀ F = M_u S β̈ + h_u`), nothing on the swing feet; off the equality
+/// no force can (the residual is the equality's own). Two feet on one point
+/// (LF's Jacobian copied onto RH) have no line support.
+#[test]
+fn a_line_support_allows_its_twist_and_realises_the_base_rows_on_its_equality() {
+    use pushrec_codegen::stance::{StanceRows, StanceSet};
+    let mut k = Box::<KernelOutputs>::default();
+    for written in ["13", "24", "12"] {
+        let set: StanceSet = written.parse().unwrap();
+        for (q, qd) in states().into_iter().take(10) {
+            Generated.all(&q, &qd, &FLAT_GROUND, &mut k);
+            let mut r = Reduced::<12>::zeros();
+            r.update(&k, &StanceRows::new(&k, set));
+            let line = r.line_support().expect("two distinct feet");
+            assert!(
+                (line.twist.norm() - 1.0).abs() < 1e-12 && (line.internal_force.norm() - 1.0).abs() < 1e-12
+            );
+            assert!((r.j_base * line.twist).norm() < 1e-9, "{written}: the twist moves a planted foot");
+            assert!((r.j_base.transpose() * line.internal_force).norm() < 1e-9, "{written}: a net wrench");
+            let forces = r.line_forces(&line).expect("forces");
+            let gain = SVector::<f64, 12>::from_fn(|i, _| line.equality_gain[i]);
+            let mut acc = SVector::<f64, 12>::from_fn(|i, _| 0.3 * (i as f64 - 5.0));
+            let off = gain.dot(&acc) - line.equality_bound;
+            let on = acc - gain * (off / gain.norm_squared());
+            let base_rows = |a: &SVector<f64, 12>| r.ms.fixed_rows::<6>(0) * a + r.h.fixed_rows::<6>(0);
+            let realised = r.j_base.transpose() * forces.at(&on);
+            assert!(relative(realised.as_slice(), base_rows(&on).as_slice()) < 1e-10, "{written}");
+            for leg in (0..4).filter(|&l| !set.in_stance(l)) {
+                assert!(
+                    forces.at(&on).fixed_rows::<3>(3 * leg).iter().all(|&x| x == 0.0),
+                    "{written}: swing foot"
+                );
+            }
+            acc = on + gain * (1.0 / gain.norm());
+            let missed = (r.j_base.transpose() * forces.at(&acc) - base_rows(&acc)).norm();
+            assert!(missed > 1e-3, "{written}: off the equality the base rows still hold ({missed})");
+        }
+    }
+    let robot = pushrec_generated::built_robot().expect("the built robot loads");
+    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
+    for row in 0..3 {
+        let lf = k.foot_jacobian[row];
+        k.foot_jacobian[6 + row][..6].copy_from_slice(&lf[..6]);
+    }
+    let mut r = Reduced::<12>::zeros();
+    r.update(&k, &StanceRows::new(&k, "13".parse().unwrap()));
+    assert!(r.line_support().is_none(), "one point is no line");
+}
