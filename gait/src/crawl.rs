@@ -254,14 +254,16 @@ impl Crawler {
         self.reference
     }
 
-    /// The planned foothold of the leg about to swing or swinging, world, m.
-    pub fn planned_foothold(&self) -> Option<(usize, [f64; 3])> {
-        match self.phase {
-            CrawlPhase::Shifting { leg, foothold, .. } | CrawlPhase::Swinging { leg, foothold, .. } => {
-                Some((leg, foothold))
-            }
-            CrawlPhase::Standing => None,
+    /// The planned foothold of the leg about to swing or swinging, world, m,
+    /// leg order (`None` for the others; as [`crate::StepSupervisor::planned_footholds`]).
+    pub fn planned_footholds(&self) -> [Option<[f64; 3]>; 4] {
+        let mut footholds = [None; 4];
+        if let CrawlPhase::Shifting { leg, foothold, .. } | CrawlPhase::Swinging { leg, foothold, .. } =
+            self.phase
+        {
+            footholds[leg] = Some(foothold);
         }
+        footholds
     }
 
     /// The largest multiple (≤ 1) of `command` the gait can walk: for each

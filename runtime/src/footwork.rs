@@ -199,10 +199,7 @@ impl Footwork {
 /// What the crawl gait said in a tick, in the stepping log's columns.
 fn walk_sample(walker: &Walker) -> StepSample {
     let crawler = walker.crawler();
-    let mut foothold = [[0.0; 3]; 4];
-    if let Some((leg, at)) = crawler.planned_foothold() {
-        foothold[leg] = at;
-    }
+    let foothold = crawler.planned_footholds().map(|f| f.unwrap_or([0.0; 3]));
     let mode = match crawler.phase() {
         CrawlPhase::Standing => "standing",
         CrawlPhase::Shifting { .. } => "shifting",

@@ -555,7 +555,7 @@ impl ServeStepping {
         let (planned, more) = match &self.planner {
             None => ([None; 4], json!({"step_error": self.problem})),
             Some(Planner::Step(s)) => (s.planned_footholds(), step_fields(s)),
-            Some(Planner::Walk(w)) => (crawl_footholds(w.crawler()), walk_fields(w)),
+            Some(Planner::Walk(w)) => (w.crawler().planned_footholds(), walk_fields(w)),
         };
         for (slot, at) in foothold.iter_mut().zip(planned) {
             if let Some(at) = at {
@@ -572,15 +572,6 @@ impl ServeStepping {
 }
 
 const LEGS: [&str; 4] = ["LF", "LH", "RH", "RF"];
-
-/// The crawl gait's planned foothold, leg order (one leg at a time).
-fn crawl_footholds(crawler: &pushrec_gait::Crawler) -> [Option<[f64; 3]>; 4] {
-    let mut footholds = [None; 4];
-    if let Some((leg, at)) = crawler.planned_foothold() {
-        footholds[leg] = Some(at);
-    }
-    footholds
-}
 
 /// The step supervisor's own answer fields.
 fn step_fields(s: &StepSupervisor) -> Value {
