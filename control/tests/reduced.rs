@@ -44,6 +44,19 @@ fn pinv(a: &SMatrix<f64, 12, 6>) -> SMatrix<f64, 12, 6> {
     inverse.fixed_view::<12, 6>(0, 12).into_owned()
 }
 
+/// The kernels at the nominal stance with RH's base columns of the foot
+/// Jacobian replaced by LF's: two stance feet on one point.
+fn rh_on_lf() -> Box<KernelOutputs> {
+    let robot = pushrec_generated::built_robot().expect("the built robot loads");
+    let mut k = Box::<KernelOutputs>::default();
+    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
+    for row in 0..3 {
+        let lf = k.foot_jacobian[row];
+        k.foot_jacobian[6 + row][..6].copy_from_slice(&lf[..6]);
+    }
+    k
+}
+
 #[test]
 fn structured_assembly_equals_the_dense_products() {
     let mut k = Box::<KernelOutputs>::default();
@@ -151,12 +164,7 @@ fn a_triangle_has_three_internal_forces_and_a_degenerate_one_none() {
         let rhs = r.j_base.transpose() * forces.at(&acc);
         assert!(relative(rhs.as_slice(), lhs.as_slice()) < 1e-10, "{lhs} vs {rhs}");
     }
-    let robot = pushrec_generated::built_robot().expect("the built robot loads");
-    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
-    for row in 0..3 {
-        let lf = k.foot_jacobian[row];
-        k.foot_jacobian[6 + row][..6].copy_from_slice(&lf[..6]);
-    }
+    let k = rh_on_lf();
     let mut r = Reduced::<9>::zeros();
     r.update(&k, &StanceRows::new(&k, set));
     assert!(r.min_norm_forces().is_none());
@@ -204,12 +212,7 @@ fn a_line_support_allows_its_twist_and_realises_the_base_rows_on_its_equality() 
             assert!(missed > 1e-3, "{written}: off the equality the base rows still hold ({missed})");
         }
     }
-    let robot = pushrec_generated::built_robot().expect("the built robot loads");
-    Generated.all(&robot.stance_q([0.0; 6]), &[0.0; 18], &FLAT_GROUND, &mut k);
-    for row in 0..3 {
-        let lf = k.foot_jacobian[row];
-        k.foot_jacobian[6 + row][..6].copy_from_slice(&lf[..6]);
-    }
+    let k = rh_on_lf();
     let mut r = Reduced::<12>::zeros();
     r.update(&k, &StanceRows::new(&k, "13".parse().unwrap()));
     assert!(r.line_support().is_none(), "one point is no line");
