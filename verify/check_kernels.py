@@ -63,6 +63,13 @@ PAPER_ROBOT = "starleth18"
 PAPER_TOML = REPO_DIR / "robots" / PAPER_ROBOT / "robot.toml"   # generated/build.rs's default
 # The package selection of the workspace's build (see the module's doc): its artefacts are reused.
 BUILD = ["cargo", "build", "--release", "--workspace", "--bin", "pushrec"]
+# The other robots' binaries run the kernel checks and short episodes, never a benchmark,
+# so the two crates they recompile besides the kernels build at opt-level 1: 25 CPU s
+# less per robot (102 -> 77 CPU s, Solo12, 2026-12-18, AMD host). The kernels
+# (`pushrec-generated`), the code these checks verify, stay at the release profile's
+# opt-level 3; optimisation does not change Rust's floating-point results.
+OTHER_ROBOT_PROFILE = ["--config", "profile.release.package.pushrec.opt-level=1",
+                       "--config", "profile.release.package.pushrec-sim.opt-level=1"]
 DEFAULT_SEED = 20240611
 BALL_RADIUS = 0.02          # m, the radius of the --foot-radius and ball-variant checks
 
@@ -212,6 +219,12 @@ def cargo_env(robot: Robot) -> tuple[dict[str, str], Path]:
     return env, target
 
 
+def robot_command(env: dict[str, str], cmd: list[str]) -> list[str]:
+    """cmd for the robot of env (:func:`cargo_env`): the other robots' profile
+    (``OTHER_ROBOT_PROFILE``) unless it is the paper robot, whose build is the seed's."""
+    return cmd + (OTHER_ROBOT_PROFILE if "PUSHREC_ROBOT" in env else [])
+
+
 def _cargo_line(env: dict[str, str], cmd: list[str]) -> str:
     """The command as a shell line with the variables that select the robot."""
     robot = f"PUSHREC_ROBOT={env['PUSHREC_ROBOT']} " if "PUSHREC_ROBOT" in env else ""
@@ -224,10 +237,11 @@ def build_binary(robot: Robot) -> str:
         env, target = cargo_env(robot)
     except OSError as exc:
         return f"cannot prepare {robot_target(robot)}: {exc}"
-    print(f"[build] {_cargo_line(env, BUILD)}", flush=True)
+    cmd = robot_command(env, BUILD)
+    print(f"[build] {_cargo_line(env, cmd)}", flush=True)
     t0 = time.monotonic()
     try:
-        proc = subprocess.run(BUILD, cwd=REPO_DIR,
+        proc = subprocess.run(cmd, cwd=REPO_DIR,
                               env=env, capture_output=True, text=True, timeout=3600)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"cargo build failed: {exc}"
@@ -258,7 +272,7 @@ def run_rolling_sim_test(robot: Robot) -> str:
     Run it right after :func:`build_binary` of the same robot: it then compiles
     only the test (in the robot's target dir)."""
     env, target = cargo_env(robot)
-    cmd = ROLLING_TEST + ["--", "--nocapture"]
+    cmd = robot_command(env, ROLLING_TEST) + ["--", "--nocapture"]
     print(f"[test] {_cargo_line(env, cmd)}", flush=True)
     proc = subprocess.run(cmd, cwd=REPO_DIR, env=env, capture_output=True, text=True, timeout=3600)
     print("\n".join(l for l in proc.stdout.splitlines() if l.startswith(("rigid", "soft", "test "))),
@@ -496,8 +510,9 @@ def build_all() -> int:
         error = error or build_binary(robot)
         if not error and any(robot.foot_radii):
             env, _ = cargo_env(robot)
-            print(f"[build] {robot.name}: {' '.join(ROLLING_TEST)} --no-run", flush=True)
-            if subprocess.run(ROLLING_TEST + ["--no-run"], cwd=REPO_DIR, env=env).returncode != 0:
+            cmd = robot_command(env, ROLLING_TEST) + ["--no-run"]
+            print(f"[build] {robot.name}: {' '.join(cmd)}", flush=True)
+            if subprocess.run(cmd, cwd=REPO_DIR, env=env).returncode != 0:
                 error = f"{robot.name}: the rolling test did not build"
     if error:
         print(f"[build] {error}", flush=True)

@@ -3,7 +3,8 @@
 
 ``scripts/test`` builds ``cargo test --workspace --release --no-run`` first, and
 the verification suite then builds pushrec per robot (``check_kernels.BUILD``
-in a copy of ``target/release``), the rolling test (``check_kernels.ROLLING_TEST``)
+with ``OTHER_ROBOT_PROFILE``, in a copy of ``target/release``), the rolling test
+(``check_kernels.ROLLING_TEST``)
 and the Python extension (maturin into ``target/``). Those reuse the workspace's
 artefacts only if cargo resolves every dependency with the same features, which
 ``workspace-hack/`` arranges. This compares cargo's unit graphs (``--unit-graph``,
@@ -66,8 +67,9 @@ def unshared(cmd: list[str], workspace: dict[str, str]) -> list[str]:
 
 def builds() -> list[tuple[str, list[str], set[str]]]:
     """(name, cargo command, the packages it may compile on its own)."""
-    return [("robot build", check_kernels.BUILD, ROBOT_PACKAGES),
-            ("rolling test", check_kernels.ROLLING_TEST + ["--no-run"], ROBOT_PACKAGES),
+    other = check_kernels.OTHER_ROBOT_PROFILE
+    return [("robot build", check_kernels.BUILD + other, ROBOT_PACKAGES),
+            ("rolling test", check_kernels.ROLLING_TEST + other + ["--no-run"], ROBOT_PACKAGES),
             ("Python extension", EXTENSION_BUILD, ROBOT_PACKAGES | EXTENSION_PACKAGES)]
 
 
