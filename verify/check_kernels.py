@@ -24,11 +24,13 @@ over the sample (tol = 1e-9).  Exit status 1 on any FAIL.
     .venv/bin/python verify/check_kernels.py --build-only   # the binaries only (scripts/test)
 
 A robot's target dir starts as a copy of ``target/release``, the build of
-``cargo test --workspace --release`` (everything but its executables). The robot
+``cargo test --workspace --release`` (everything but its executables; in
+``scripts/test``, of ``--lib --no-run``, its dependencies and libraries). The robot
 is built with the same package selection (``--workspace --bin pushrec``) and, by
 ``workspace-hack/``, the same features, so cargo rebuilds only what the robot
-changes (``pushrec-generated``, ``pushrec-sim``, ``pushrec``), not every
-dependency; the paper robot (no ``PUSHREC_ROBOT``) only links its binary. The
+changes (``pushrec-generated``, ``pushrec-sim``, ``pushrec``; the last two at
+opt-level 1, ``OTHER_ROBOT_PROFILE``), not every dependency; the paper robot
+(no ``PUSHREC_ROBOT``) only links its binary. The
 next run finds each robot's build current instead of rebuilding the robots in
 turn over one another. Without ``target/release`` a robot builds from scratch.
 """
